@@ -1,0 +1,49 @@
+// cotilt-bench: benchmarks, one JSON line per figure on stdout.
+// Usage: cotilt-bench <subcommand> [options]; cotilt-bench --help lists them.
+
+#include "bench_registry.h"
+
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace cotilt::bench {
+// Each subcommand is defined in its own bench_<name>.cpp and listed here.
+} // namespace cotilt::bench
+
+namespace {
+
+using cotilt::bench::Subcommand;
+
+const std::vector<Subcommand>& subcommands()
+{
+    static const std::vector<Subcommand> all = {
+    };
+    return all;
+}
+
+void printUsage(FILE* out)
+{
+    std::fprintf(out, "usage: cotilt-bench <subcommand> [options]\n\nsubcommands:\n");
+    for (const auto& s : subcommands())
+        std::fprintf(out, "  %-16s %s\n", s.name, s.summary);
+    std::fprintf(out, "\n'cotilt-bench <subcommand> --help' shows its options.\n");
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
+        printUsage(argc < 2 ? stderr : stdout);
+        return argc < 2 ? 2 : 0;
+    }
+    const std::vector<std::string> args(argv + 2, argv + argc);
+    for (const auto& s : subcommands())
+        if (std::strcmp(argv[1], s.name) == 0)
+            return s.run(args);
+    std::fprintf(stderr, "cotilt-bench: unknown subcommand '%s'\n\n", argv[1]);
+    printUsage(stderr);
+    return 2;
+}
