@@ -1,0 +1,54 @@
+#pragma once
+// An experiment protocol: the blocks of interaction and learning a session
+// runs, read from a JSON file (resources/protocols/*.json) and validated.
+
+#include <QString>
+
+#include <stdexcept>
+#include <vector>
+
+namespace cotilt::app {
+
+class ProtocolError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error; // message names the file and the field
+};
+
+enum class Schedule {
+    Offline,    // updates run in bursts between interaction blocks (the paper)
+    Concurrent, // updates run in the background during interaction
+};
+
+struct ProtocolBlock {
+    int interactionSteps = 0; // training steps with the partner (0 for block 0)
+    int offlineUpdates = 0;   // gradient updates after the interaction (Offline schedule)
+    int testTrials = 0;       // test episodes after the updates (agent uses the mean action)
+    int probeTrials = 0;      // test episodes with the fixed simulated probe partner
+    bool randomAgent = false; // the agent acts uniformly at random in this block
+};
+
+struct Protocol {
+    QString name;
+    QString description;
+    Schedule schedule = Schedule::Offline;
+    double updatesPerStep = 0.0;    // Concurrent schedule only
+    int episodeStepCap = 200;       // training and test episodes
+    // blocks[0] is block 0: test trials before any learning, agent random.
+    std::vector<ProtocolBlock> blocks;
+    int humanHumanTrials = 0;       // after the last block, expert on the agent's axis
+    QString probePartner = "intermediate"; // simulated profile used for probe trials
+
+    int totalInteractionSteps() const;
+    long long totalOfflineUpdates() const;
+    int totalTestTrials() const;
+
+    QByteArray toJson() const;
+};
+
+// Parse and validate; throws ProtocolError("<source>: <field>: <what is wrong>").
+Protocol parseProtocol(const QByteArray& json, const QString& sourceName);
+Protocol loadProtocolFile(const QString& path);
+// A shipped name ("exp1") resolved in resources/protocols, or a path to a file.
+Protocol loadProtocol(const QString& nameOrPath, const QString& resourcesDir);
+
+} // namespace cotilt::app

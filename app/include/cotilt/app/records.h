@@ -1,0 +1,111 @@
+#pragma once
+// Value types that cross threads between the control loop, the learner, the
+// recorder and the GUI, and that the study database stores. Plain data only:
+// copies travel through queued signals, never pointers into live state.
+
+#include <QDateTime>
+#include <QMetaType>
+#include <QString>
+#include <QVector>
+
+#include <array>
+#include <cstdint>
+
+namespace cotilt::app {
+
+enum class Phase { Train, Test, Probe, HumanHuman };
+QString phaseName(Phase phase);            // "train", "test", "probe", "human-human"
+bool phaseFromName(const QString& name, Phase* out);
+
+enum class EpisodeStatus { Running, Completed, Aborted };
+QString episodeStatusName(EpisodeStatus status); // "running", "completed", "aborted"
+
+enum class SessionStatus { Created, Running, Paused, Interrupted, Completed, Aborted };
+QString sessionStatusName(SessionStatus status);
+
+struct SubjectRecord {
+    qint64 id = 0;           // 0 until stored
+    QString code;            // unique within a study, e.g. "S01"
+    int age = 0;             // years; 0 = not given
+    QString sex;             // free text as the study's form has it ("", "f", "m", ...)
+    QString handedness;      // "", "left", "right", "ambidextrous"
+    QString notes;
+    QDateTime created;
+    bool archived = false;   // subjects are archived, never deleted
+};
+
+struct SessionRecord {
+    qint64 id = 0;
+    qint64 subjectId = 0;
+    QString protocolJson;    // the protocol as run, verbatim
+    QString layoutJson;      // the layout as run, verbatim
+    QString partner;         // e.g. "intermediate", "keyboard", "mocap"
+    QString backend;         // "sim" or "rig"
+    QString preset;          // agent hyper-parameter preset name
+    quint64 seed = 0;
+    QDateTime started;
+    QDateTime ended;
+    SessionStatus status = SessionStatus::Created;
+    int lastCompletedBlock = -1; // -1: none; resume starts at lastCompletedBlock + 1
+    int attempt = 0;         // 0 for the first run, +1 for each resume
+};
+
+// One row per episode. Identified within a session by (attempt, seq): the
+// control loop numbers episodes itself, so it never waits for a database id.
+struct EpisodeRecord {
+    qint64 sessionId = 0;
+    int attempt = 0;
+    qint64 seq = 0;          // increasing within (session, attempt)
+    int block = 0;
+    Phase phase = Phase::Train;
+    int index = 0;           // index of the episode within its block and phase
+    int steps = 0;
+    bool reached = false;
+    int score = 0;           // 201 - k if reached at step k (1-based), else 0
+    double episodeReturn = 0.0;
+    EpisodeStatus status = EpisodeStatus::Running;
+    QString partner;         // who held the person's axis
+    QString agentMode;       // "random", "stochastic", "mean", "expert" (human-human)
+};
+
+struct TransitionRecord {
+    qint64 sessionId = 0;
+    int attempt = 0;
+    qint64 episodeSeq = 0;
+    int t = 0;               // 0-based step within the episode
+    std::array<float, 6> state{};
+    float agentAction = 0.f; // [-1, 1], rate command about x
+    float humanCommand = 0.f; // [-1, 1], rate command about y
+    float reward = 0.f;
+    std::array<float, 6> nextState{};
+    bool done = false;
+};
+
+struct UpdateRecord {
+    qint64 sessionId = 0;
+    int attempt = 0;
+    int block = 0;
+    qint64 updateIndex = 0;  // agent's total update count after this update
+    float criticLoss = 0.f;
+    float actorLoss = 0.f;
+    float alpha = 0.f;
+    float entropy = 0.f;
+};
+
+struct EventRecord {
+    qint64 sessionId = 0;
+    int attempt = 0;
+    QDateTime time;
+    QString type;            // "e-stop", "fault", "limit", "pause", "resume", "overrun", ...
+    QString detail;
+    qint64 episodeSeq = -1;  // -1 when not tied to an episode
+};
+
+} // namespace cotilt::app
+
+Q_DECLARE_METATYPE(cotilt::app::SubjectRecord)
+Q_DECLARE_METATYPE(cotilt::app::SessionRecord)
+Q_DECLARE_METATYPE(cotilt::app::EpisodeRecord)
+Q_DECLARE_METATYPE(cotilt::app::TransitionRecord)
+Q_DECLARE_METATYPE(cotilt::app::UpdateRecord)
+Q_DECLARE_METATYPE(cotilt::app::EventRecord)
