@@ -1,0 +1,79 @@
+#pragma once
+// The Soft Actor-Critic learner: networks, optimisers, temperature, replay
+// buffer and RNG behind one object. Not thread-safe: one thread (the learner)
+// owns it; other threads act through snapshot()s.
+
+#include "cotilt/agent/policy_snapshot.h"
+#include "cotilt/agent/sac_config.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+namespace cotilt::agent {
+
+struct UpdateMetrics {
+    float criticLoss = 0; // Q loss (sum of both critics' MSE; ValueNetwork: + V's MSE)
+    float actorLoss = 0;  // mean(α log π − Q)
+    float alpha = 0;      // α used in this update
+    float alphaLoss = 0;  // −log α · mean(log π + target entropy)
+    float entropy = 0;    // −mean(log π) of the policy's batch sample
+};
+
+// A checkpoint could not be written or read; what() names the file and the problem.
+class CheckpointError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+class SacAgent {
+public:
+    static constexpr std::uint32_t kCheckpointVersion = 1;
+
+    // Throws std::invalid_argument for a config that does not validate().
+    explicit SacAgent(const SacConfig& config);
+    ~SacAgent();
+    SacAgent(SacAgent&&) noexcept;
+    SacAgent& operator=(SacAgent&&) noexcept;
+    SacAgent(const SacAgent&) = delete;
+    SacAgent& operator=(const SacAgent&) = delete;
+
+    // obs: obsDim values; action: actDim values in [−1, 1]. Stochastic actions
+    // use the agent's own RNG (saved in checkpoints).
+    void act(const float* obs, float* action, bool deterministic);
+
+    // done: the episode ended in a terminal state (no bootstrapping from
+    // nextObs). An episode cut by a step limit is not done.
+    void addTransition(const float* obs, const float* action, float reward, const float* nextObs,
+                       bool done);
+
+    // One gradient update: sample a batch, one critic step, one actor step, one
+    // α step, polyak update of the targets. Needs replaySize() ≥ 1 (samples
+    // with replacement); throws std::logic_error on an empty buffer.
+    UpdateMetrics update();
+
+    std::shared_ptr<const PolicySnapshot> snapshot() const;
+
+    // One versioned binary file with everything needed to continue bit-identically:
+    // networks, targets, Adam moments and steps, α and its optimiser, the
+    // normaliser, the replay buffer and the RNG. Written atomically (temp file,
+    // fsync, rename). Throws CheckpointError naming the file and the problem.
+    void saveCheckpoint(const std::string& path) const;
+    // Throws CheckpointError (truncated, not a checkpoint, other version, other
+    // sizes or settings, unreadable); the agent is unchanged then.
+    void loadCheckpoint(const std::string& path);
+
+    std::size_t replaySize() const;
+    std::uint64_t updateCount() const;
+    const SacConfig& config() const;
+    float alpha() const;
+    bool firstRewardSeen() const; // a reward > firstRewardThreshold is in the buffer
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> m_impl;
+};
+
+} // namespace cotilt::agent

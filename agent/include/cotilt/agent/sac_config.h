@@ -1,0 +1,93 @@
+#pragma once
+// The learner's settings: network sizes, optimiser, SAC hyper-parameters and the
+// exploration safeguards of DESIGN.md §1 (α learning rate, α floor, acting at
+// random until the first reward). Plain data with defaults, like b2BodyDef.
+
+#include <cstdint>
+#include <optional>
+#include <string_view>
+#include <vector>
+
+namespace cotilt::agent {
+
+enum class Activation { Tanh, ReLU };
+
+// Which SAC: TwinQ is Haarnoja et al. 2018b (arXiv 1812.05905): two Q critics
+// with polyak-averaged target critics and the clipped double-Q target.
+// ValueNetwork is the paper's lineage (Haarnoja et al. 2018a): a state-value
+// network V with a polyak-averaged target V bootstraps the Q targets, V is
+// regressed on min(Q1, Q2) − α log π, and the policy loss uses Q1 only.
+enum class SacVariant { TwinQ, ValueNetwork };
+
+// Weight initialisation of every linear layer. PyTorchDefault is nn.Linear's:
+// weights and biases U(−1/√fan_in, 1/√fan_in).
+enum class WeightInit { PyTorchDefault, XavierUniform, HeUniform };
+
+struct SacConfig {
+    int obsDim = 6; // the tray state: ball x, y, vx, vy, tilt about x, about y
+    int actDim = 1; // the tilt velocity command of the agent's axis, in [−1, 1]
+    std::vector<int> hidden = {32, 32}; // hidden layer widths of every network
+    Activation activation = Activation::Tanh;
+    WeightInit init = WeightInit::PyTorchDefault;
+
+    // Adam (PyTorch's equations) for actor, critics and V.
+    float lr = 1e-3f;
+    float adamBeta1 = 0.9f;
+    float adamBeta2 = 0.999f;
+    float adamEps = 1e-8f;
+
+    int batchSize = 128;
+    float gamma = 0.99f; // discount per control step
+    float tau = 0.005f;  // polyak factor of the target networks
+    std::size_t replayCapacity = 100000;
+
+    // Temperature α (entropy weight), learned in log space by its own Adam.
+    float initialAlpha = 1.0f;
+    bool learnAlpha = true;
+    float alphaLr = 3e-4f;
+    // α never goes below this (0 = no floor): log α is projected after each step.
+    float alphaMin = 0.0f;
+    // Target entropy; unset means −actDim (Haarnoja 2018). The lab code of the
+    // paper used −2 for a 1-D action; that is not the default here.
+    std::optional<float> targetEntropy;
+
+    // Until a transition with reward > firstRewardThreshold is in the replay
+    // buffer, act() and the policy snapshots act uniformly at random and update()
+    // leaves α where it is (the critics and the actor still learn). This keeps
+    // a learner that has not yet seen a goal from collapsing α and exploring no
+    // more (DESIGN.md §1).
+    bool randomUntilFirstReward = false;
+    float firstRewardThreshold = 0.0f;
+
+    SacVariant variant = SacVariant::TwinQ;
+
+    // Running mean/variance normalisation of observations (updated as
+    // transitions are added; clipped to ±obsClip standard deviations).
+    bool normalizeObservations = false;
+    float obsClip = 10.0f;
+
+    float logStdMin = -20.0f; // clamp of the policy's log standard deviation
+    float logStdMax = 2.0f;
+
+    std::uint64_t seed = 1; // networks, replay sampling and action noise
+    // 1 or 2. With 2, independent parts of an update (the two critics, the
+    // policy at s and s') run on two threads; results are identical to 1 thread.
+    int threads = 1;
+
+    float effectiveTargetEntropy() const {
+        return targetEntropy ? *targetEntropy : -static_cast<float>(actDim);
+    }
+
+    // "paper": 2×32 tanh, lr 1e-3, batch 128, γ 0.99, τ 0.005, replay 100,000 (the
+    //          code the paper built on), α lr 3e-4, α ≥ 0.01, random until the first
+    //          reward > 0.
+    // "sb3":   2×256 ReLU, lr 3e-4, batch 256, γ 0.99, τ 0.005, replay 1,000,000,
+    //          α lr 3e-4, no floor, no random phase (Stable-Baselines3's SAC).
+    // Throws std::invalid_argument naming an unknown preset.
+    static SacConfig preset(std::string_view name);
+
+    // Throws std::invalid_argument naming the first field that is out of range.
+    void validate() const;
+};
+
+} // namespace cotilt::agent
