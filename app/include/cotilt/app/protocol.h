@@ -3,6 +3,7 @@
 // runs, read from a JSON file (resources/protocols/*.json) and validated.
 
 #include <QString>
+#include <QStringList>
 
 #include <stdexcept>
 #include <vector>
@@ -40,7 +41,18 @@ struct Protocol {
 
     int totalInteractionSteps() const;
     long long totalOfflineUpdates() const;
-    int totalTestTrials() const;
+    int totalTestTrials() const; // including block 0's
+    // Test trials after learning has begun (every block but block 0).
+    int totalTestTrialsAfterBlockZero() const;
+    int totalProbeTrials() const;
+    // Offline bursts plus, for the Concurrent schedule, updatesPerStep x steps.
+    long long totalUpdates() const;
+    // Interaction steps of blocks 0..block (the x axis of the learning curve).
+    int cumulativeInteractionSteps(int block) const;
+    // The first block with interaction steps (1 for every valid protocol).
+    int firstTrainingBlock() const;
+    // The last block with test trials, or -1 if none.
+    int lastTestBlock() const;
 
     QByteArray toJson() const;
 };
@@ -49,6 +61,9 @@ struct Protocol {
 Protocol parseProtocol(const QByteArray& json, const QString& sourceName);
 Protocol loadProtocolFile(const QString& path);
 // A shipped name ("exp1") resolved in resources/protocols, or a path to a file.
+// resourcesDir is the resources folder (the one holding protocols/).
 Protocol loadProtocol(const QString& nameOrPath, const QString& resourcesDir);
+// Names of the protocols shipped in resourcesDir/protocols, sorted.
+QStringList shippedProtocolNames(const QString& resourcesDir);
 
 } // namespace cotilt::app

@@ -19,9 +19,12 @@ bool phaseFromName(const QString& name, Phase* out);
 
 enum class EpisodeStatus { Running, Completed, Aborted };
 QString episodeStatusName(EpisodeStatus status); // "running", "completed", "aborted"
+bool episodeStatusFromName(const QString& name, EpisodeStatus* out);
 
 enum class SessionStatus { Created, Running, Paused, Interrupted, Completed, Aborted };
+// "created", "running", "paused", "interrupted", "completed", "aborted"
 QString sessionStatusName(SessionStatus status);
+bool sessionStatusFromName(const QString& name, SessionStatus* out);
 
 struct SubjectRecord {
     qint64 id = 0;           // 0 until stored
@@ -66,6 +69,10 @@ struct EpisodeRecord {
     EpisodeStatus status = EpisodeStatus::Running;
     QString partner;         // who held the person's axis
     QString agentMode;       // "random", "stochastic", "mean", "expert" (human-human)
+    // Set by the database only (markAttemptInterrupted): the row belongs to a
+    // block that was cut short and run again in a later attempt. Kept, never
+    // deleted; statistics skip it. The recorder ignores this field on write.
+    bool interrupted = false;
 };
 
 struct TransitionRecord {
@@ -90,6 +97,7 @@ struct UpdateRecord {
     float actorLoss = 0.f;
     float alpha = 0.f;
     float entropy = 0.f;
+    bool interrupted = false; // set by the database only, as EpisodeRecord::interrupted
 };
 
 struct EventRecord {
@@ -101,6 +109,24 @@ struct EventRecord {
     qint64 episodeSeq = -1;  // -1 when not tied to an episode
 };
 
+// An agent checkpoint written after a block (the file itself is the engine's;
+// the database only records where it is and how to check it).
+struct CheckpointRecord {
+    qint64 sessionId = 0;
+    int attempt = 0;
+    int block = 0;            // the block completed when the checkpoint was taken
+    QString path;             // absolute path of the checkpoint file
+    QString sha256;           // lower-case hex; the recorder fills it (and sizeBytes) if empty
+    qint64 sizeBytes = -1;    // -1: not known yet
+    QDateTime created;        // the recorder stamps the current time if invalid
+    bool interrupted = false; // set by the database only, as EpisodeRecord::interrupted
+};
+
+// Registers every record type (and the QVector batches) with the meta-type
+// system, for queued connections and QMetaObject::invokeMethod. Call once at
+// start-up, before the first cross-thread call; repeated calls are harmless.
+void registerRecordMetaTypes();
+
 } // namespace cotilt::app
 
 Q_DECLARE_METATYPE(cotilt::app::SubjectRecord)
@@ -109,3 +135,4 @@ Q_DECLARE_METATYPE(cotilt::app::EpisodeRecord)
 Q_DECLARE_METATYPE(cotilt::app::TransitionRecord)
 Q_DECLARE_METATYPE(cotilt::app::UpdateRecord)
 Q_DECLARE_METATYPE(cotilt::app::EventRecord)
+Q_DECLARE_METATYPE(cotilt::app::CheckpointRecord)

@@ -1,0 +1,1 @@
+# Tests of app/ (QtTest, offscreen). One cotilt_add_test per suite; append yours.
