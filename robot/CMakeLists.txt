@@ -1,0 +1,18 @@
+# robot/: the real rig's protocols and safety (QtCore + QtNetwork only).
+# The parsers, geometry, tele-operation and the safety supervisor are plain
+# C++ (cotilt_robot_core) so the fuzz targets build them with clang alone.
+set(COTILT_ROBOT_CORE_SOURCES
+  src/ur_state.cpp
+  src/ur_stream_framer.cpp
+  src/natnet.cpp
+  src/tray_geometry.cpp
+  src/tool_tray_calibration.cpp
+  src/mocap_tray_calibration.cpp
+)
+
+add_library(cotilt_robot STATIC
+  ${COTILT_ROBOT_CORE_SOURCES}
+)
+target_include_directories(cotilt_robot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(cotilt_robot PUBLIC Qt6::Core Qt6::Network)
