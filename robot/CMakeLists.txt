@@ -8,6 +8,8 @@ set(COTILT_ROBOT_CORE_SOURCES
   src/tray_geometry.cpp
   src/tool_tray_calibration.cpp
   src/mocap_tray_calibration.cpp
+  src/safety_supervisor.cpp
+  src/teleoperation_controller.cpp
 )
 
 add_library(cotilt_robot STATIC

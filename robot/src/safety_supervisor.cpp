@@ -1,0 +1,415 @@
+#include "cotilt/robot/safety_supervisor.h"
+
+#include "cotilt/robot/ur_state.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace cotilt::robot {
+
+namespace {
+
+enum ConditionBit : std::uint32_t {
+    kEstop = 1u << 0,
+    kRobotStale = 1u << 1,
+    kRobotNotRunning = 1u << 2,
+    kRobotFault = 1u << 3,
+    kAgentStale = 1u << 4,
+    kPersonStale = 1u << 5,
+    kMocapStale = 1u << 6,
+    kMocapDropout = 1u << 7,
+    kMocapDropoutStop = 1u << 8,
+};
+
+std::string seconds(double s) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3f s", s);
+    return buf;
+}
+
+std::string radians(double r) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.4f rad", r);
+    return buf;
+}
+
+} // namespace
+
+std::string SafetyConfig::validate() const {
+    auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+    if (!positive(tiltLimitRad)) {
+        return "tiltLimitRad must be a positive number of radians";
+    }
+    if (!std::isfinite(tiltMarginRad) || tiltMarginRad < 0.0 || tiltMarginRad >= tiltLimitRad) {
+        return "tiltMarginRad must be at least 0 and smaller than tiltLimitRad";
+    }
+    if (!positive(maxRateRadPerS)) {
+        return "maxRateRadPerS must be positive";
+    }
+    if (!positive(maxAccelRadPerS2)) {
+        return "maxAccelRadPerS2 must be positive";
+    }
+    if (!std::isfinite(lowPassTimeConstantS) || lowPassTimeConstantS < 0.0) {
+        return "lowPassTimeConstantS must be 0 (off) or positive";
+    }
+    if (!positive(commandHoldS)) {
+        return "commandHoldS (the speedl t) must be positive";
+    }
+    if (!positive(agentTimeoutS) || !positive(personTimeoutS) || !positive(mocapTimeoutS) ||
+        !positive(robotStateTimeoutS)) {
+        return "every input timeout must be positive";
+    }
+    if (!std::isfinite(mocapDropoutGraceS) || mocapDropoutGraceS < 0.0) {
+        return "mocapDropoutGraceS must be 0 or positive";
+    }
+    return {};
+}
+
+std::string safetyEventName(SafetyEventType type) {
+    switch (type) {
+    case SafetyEventType::NonFiniteCommand:
+        return "non_finite_command";
+    case SafetyEventType::CommandClipped:
+        return "command_clipped";
+    case SafetyEventType::TiltLimit:
+        return "tilt_limit";
+    case SafetyEventType::AgentStale:
+        return "agent_stale";
+    case SafetyEventType::PersonStale:
+        return "person_stale";
+    case SafetyEventType::MocapStale:
+        return "mocap_stale";
+    case SafetyEventType::MocapDropout:
+        return "mocap_dropout";
+    case SafetyEventType::MocapDropoutStop:
+        return "mocap_dropout_stop";
+    case SafetyEventType::RobotStateStale:
+        return "robot_state_stale";
+    case SafetyEventType::RobotNotRunning:
+        return "robot_not_running";
+    case SafetyEventType::RobotSafetyStop:
+        return "robot_safety_stop";
+    case SafetyEventType::EmergencyStop:
+        return "emergency_stop";
+    case SafetyEventType::EmergencyStopReleased:
+        return "emergency_stop_released";
+    case SafetyEventType::RobotFaultAcknowledged:
+        return "robot_fault_acknowledged";
+    case SafetyEventType::MotionResumed:
+        return "motion_resumed";
+    case SafetyEventType::BadInput:
+        return "bad_input";
+    }
+    return "unknown";
+}
+
+SafetySupervisor::SafetySupervisor(const SafetyConfig& config)
+    : m_config(config) {
+    if (std::string why = m_config.validate(); !why.empty()) {
+        // A bad configuration must not make the arm move: fall back to the
+        // defaults and say so in the first event.
+        m_config = SafetyConfig{};
+        record(SafetyEventType::BadInput, 0.0,
+               "safety configuration rejected (" + why + "); using the defaults");
+    }
+}
+
+void SafetySupervisor::record(SafetyEventType type, double timeS, std::string detail) {
+    // Bounded: a caller that never drains keeps the newest events.
+    constexpr std::size_t kMaxEvents = 10000;
+    if (m_events.size() >= kMaxEvents) {
+        m_events.erase(m_events.begin());
+    }
+    m_events.push_back({type, timeS, std::move(detail)});
+}
+
+std::vector<SafetyEvent> SafetySupervisor::takeEvents() {
+    std::vector<SafetyEvent> out;
+    out.swap(m_events);
+    return out;
+}
+
+void SafetySupervisor::acceptCommand(Command& cmd, double command, double timeS,
+                                     const char* source) {
+    if (!std::isfinite(timeS)) {
+        record(SafetyEventType::BadInput, m_lastTickS,
+               std::string(source) + " command with a non-finite timestamp ignored");
+        return;
+    }
+    const bool nonFinite = !std::isfinite(command);
+    if (nonFinite && !cmd.nonFinite) {
+        record(SafetyEventType::NonFiniteCommand, timeS,
+               std::string(source) + " command is " + (std::isnan(command) ? "NaN" : "infinite") +
+                   "; treated as zero");
+    }
+    const double finite = nonFinite ? 0.0 : command;
+    const bool clipped = std::abs(finite) > 1.0;
+    if (clipped && !cmd.clipped) {
+        record(SafetyEventType::CommandClipped, timeS,
+               std::string(source) + " command " + std::to_string(finite) +
+                   " is outside [-1, 1]; clipped to the maximum rate");
+    }
+    cmd.value = std::clamp(finite, -1.0, 1.0);
+    cmd.timeS = timeS;
+    cmd.received = true;
+    cmd.nonFinite = nonFinite;
+    cmd.clipped = clipped;
+}
+
+void SafetySupervisor::setAgentCommand(double command, double timeS) {
+    acceptCommand(m_agent, command, timeS, "agent");
+}
+
+void SafetySupervisor::setPersonCommand(double command, double timeS) {
+    acceptCommand(m_person, command, timeS, "person");
+}
+
+void SafetySupervisor::setRobotState(double timeS, int robotMode, int safetyMode,
+                                     const TrayTilt& measured) {
+    if (!std::isfinite(timeS) || !std::isfinite(measured.xRad) || !std::isfinite(measured.yRad)) {
+        record(SafetyEventType::BadInput, m_lastTickS,
+               "robot state with a non-finite time or tilt ignored");
+        return;
+    }
+    if (m_haveRobotState && timeS < m_robotTimeS) {
+        return; // out of order: keep the newer sample
+    }
+    m_haveRobotState = true;
+    m_robotTimeS = timeS;
+    m_robotMode = robotMode;
+    m_safetyMode = safetyMode;
+    m_x.tilt = measured.xRad;
+    m_y.tilt = measured.yRad;
+    m_anchorTimeS = timeS;
+}
+
+void SafetySupervisor::setMocapFrame(double timeS, bool ballTracked, bool handTracked) {
+    if (!std::isfinite(timeS)) {
+        record(SafetyEventType::BadInput, m_lastTickS,
+               "mocap frame with a non-finite time ignored");
+        return;
+    }
+    m_haveMocap = true;
+    m_mocapTimeS = std::max(m_mocapTimeS, timeS);
+    const bool dropout = !ballTracked || !handTracked;
+    if (dropout && !m_inDropout) {
+        m_dropoutSinceS = timeS;
+    }
+    m_inDropout = dropout;
+}
+
+void SafetySupervisor::emergencyStop(double timeS, const std::string& reason) {
+    if (!m_estopLatched) {
+        record(SafetyEventType::EmergencyStop, timeS, reason.empty() ? "emergency stop" : reason);
+    }
+    m_estopLatched = true;
+    m_active |= kEstop;
+    m_estopReason = reason.empty() ? "emergency stop" : reason;
+}
+
+void SafetySupervisor::releaseEmergencyStop(double timeS) {
+    if (m_estopLatched) {
+        record(SafetyEventType::EmergencyStopReleased, timeS, "emergency stop released");
+    }
+    m_estopLatched = false;
+    m_active &= ~kEstop;
+}
+
+bool SafetySupervisor::acknowledgeRobotFault(double timeS, std::string* why) {
+    if (m_haveRobotState && m_safetyMode != static_cast<int>(UrSafetyMode::Normal)) {
+        if (why) {
+            *why = "the robot still reports safety mode " + safetyModeName(m_safetyMode) +
+                   "; clear it on the teach pendant first";
+        }
+        return false;
+    }
+    if (m_robotFaultLatched) {
+        record(SafetyEventType::RobotFaultAcknowledged, timeS,
+               "robot safety stop acknowledged (" + m_robotFaultDetail + ")");
+    }
+    m_robotFaultLatched = false;
+    m_active &= ~kRobotFault;
+    return true;
+}
+
+double SafetySupervisor::stepAxis(Axis& axis, double target, bool hardStop, double dt,
+                                  double heldDt, double nowS, const char* name) {
+    const double accel = m_config.maxAccelRadPerS2;
+    const double hold = m_config.commandHoldS;
+    const double limit = m_config.tiltLimitRad - m_config.tiltMarginRad;
+
+    // The arm carried out the previous command for heldDt (then its dead-man
+    // timer stopped it if the tick came late).
+    axis.tilt += axis.rate * heldDt;
+    double previous = dt > hold ? 0.0 : axis.rate;
+    const double step = accel * std::min(dt, hold);
+
+    if (hardStop) {
+        axis.filtered = 0.0;
+        target = 0.0;
+    } else if (m_config.lowPassTimeConstantS > 0.0) {
+        axis.filtered +=
+            (target - axis.filtered) * (1.0 - std::exp(-dt / m_config.lowPassTimeConstantS));
+        target = axis.filtered;
+    } else {
+        axis.filtered = target;
+    }
+
+    double rate = std::clamp(target, previous - step, previous + step);
+
+    // Toward a limit, go no faster than lets the tray brake at `accel` before
+    // it, allowing for a full hold before the next tick:
+    // θ + v·hold + v²/(2a) ≤ L.
+    auto brakingRate = [&](double room) {
+        if (room <= 0.0) {
+            return 0.0;
+        }
+        return accel * (-hold + std::sqrt(hold * hold + 2.0 * room / accel));
+    };
+    const double maxUp = brakingRate(limit - axis.tilt);
+    const double maxDown = -brakingRate(limit + axis.tilt);
+    const double wanted = rate;
+    rate = std::clamp(rate, maxDown, std::max(maxDown, maxUp));
+    // The acceleration clamp wins over the tilt cap only when a measurement
+    // put the tray beyond what the cap allows: brake as hard as allowed.
+    rate = std::clamp(rate, previous - step, previous + step);
+    rate = std::clamp(rate, -m_config.maxRateRadPerS, m_config.maxRateRadPerS);
+
+    const bool limiting = std::abs(rate - wanted) > 1e-12 && std::abs(wanted) > std::abs(rate);
+    if (limiting && !axis.limiting) {
+        record(SafetyEventType::TiltLimit, nowS,
+               std::string("tilt about ") + name + " at " + radians(axis.tilt) +
+                   ": rate toward the limit ±" + radians(m_config.tiltLimitRad) + " (margin " +
+                   radians(m_config.tiltMarginRad) + ") reduced");
+    }
+    axis.limiting = limiting;
+    axis.rate = rate;
+    return rate;
+}
+
+SafetyOutput SafetySupervisor::update(double nowS) {
+    SafetyOutput out;
+    bool badClock = !std::isfinite(nowS);
+    double dt = 0.0;
+    if (!badClock) {
+        if (!m_started) {
+            m_started = true;
+            m_lastTickS = nowS;
+            m_anchorTimeS = std::min(m_anchorTimeS, nowS);
+        }
+        dt = nowS - m_lastTickS;
+        if (dt < 0.0) {
+            badClock = true;
+        }
+    }
+    if (badClock) {
+        record(SafetyEventType::BadInput, m_lastTickS,
+               "motion tick with a clock that went backwards or is not finite");
+        dt = 0.0;
+        nowS = m_lastTickS;
+    }
+    const double since = std::max(m_lastTickS, m_anchorTimeS);
+    const double heldDt = std::clamp(nowS - since, 0.0, m_config.commandHoldS);
+
+    // Hard-stop rules.
+    const bool robotStale = !m_haveRobotState || nowS - m_robotTimeS > m_config.robotStateTimeoutS;
+    const bool notRunning =
+        m_haveRobotState && m_robotMode != static_cast<int>(UrRobotMode::Running);
+    if (m_haveRobotState && m_safetyMode != static_cast<int>(UrSafetyMode::Normal) &&
+        !m_robotFaultLatched) {
+        m_robotFaultLatched = true;
+        m_robotFaultDetail = "safety mode " + safetyModeName(m_safetyMode);
+    }
+    condition(kEstop, m_estopLatched, SafetyEventType::EmergencyStop, nowS,
+              [&] { return std::string(m_estopReason); });
+    condition(kRobotStale, robotStale, SafetyEventType::RobotStateStale, nowS, [&] {
+        return std::string(m_haveRobotState
+                               ? "no robot state for " + seconds(nowS - m_robotTimeS) +
+                                     " (timeout " + seconds(m_config.robotStateTimeoutS) + ")"
+                               : "no robot state received yet");
+    });
+    condition(kRobotNotRunning, notRunning, SafetyEventType::RobotNotRunning, nowS, [&] {
+        return std::string("robot mode is " + robotModeName(m_robotMode) + ", not RUNNING");
+    });
+    condition(kRobotFault, m_robotFaultLatched, SafetyEventType::RobotSafetyStop, nowS, [&] {
+        return std::string(m_robotFaultDetail +
+                           "; motion stays stopped until the fault is acknowledged");
+    });
+
+    // Ramp-to-zero rules.
+    const bool agentStale = !m_agent.received || nowS - m_agent.timeS > m_config.agentTimeoutS;
+    const bool personStale =
+        m_config.requirePerson &&
+        (!m_person.received || nowS - m_person.timeS > m_config.personTimeoutS);
+    const bool mocapStale =
+        m_config.requireMocap && (!m_haveMocap || nowS - m_mocapTimeS > m_config.mocapTimeoutS);
+    const bool dropout = m_config.requireMocap && m_inDropout;
+    const bool dropoutStop = dropout && nowS - m_dropoutSinceS > m_config.mocapDropoutGraceS;
+    condition(kAgentStale, agentStale, SafetyEventType::AgentStale, nowS, [&] {
+        return std::string(m_agent.received
+                               ? "last agent action " + seconds(nowS - m_agent.timeS) +
+                                     " old (timeout " + seconds(m_config.agentTimeoutS) + ")"
+                               : "no agent action yet");
+    });
+    condition(kPersonStale, personStale, SafetyEventType::PersonStale, nowS, [&] {
+        return std::string(m_person.received
+                               ? "last person command " + seconds(nowS - m_person.timeS) +
+                                     " old (timeout " + seconds(m_config.personTimeoutS) + ")"
+                               : "no person command yet");
+    });
+    condition(kMocapStale, mocapStale, SafetyEventType::MocapStale, nowS, [&] {
+        return std::string(m_haveMocap ? "no mocap frame for " + seconds(nowS - m_mocapTimeS) +
+                                             " (timeout " + seconds(m_config.mocapTimeoutS) + ")"
+                                       : "no mocap frame yet");
+    });
+    condition(kMocapDropout, dropout, SafetyEventType::MocapDropout, nowS, [&] {
+        return std::string(
+            "ball or hand tray not tracked; holding the last good values for up to " +
+            seconds(m_config.mocapDropoutGraceS));
+    });
+    condition(kMocapDropoutStop, dropoutStop, SafetyEventType::MocapDropoutStop, nowS, [&] {
+        return std::string("tracking lost for longer than the grace period " +
+                           seconds(m_config.mocapDropoutGraceS) + "; halted, episode flagged");
+    });
+
+    out.hardStop = m_estopLatched || robotStale || notRunning || m_robotFaultLatched || badClock;
+    const bool softHalt = agentStale || personStale || mocapStale || dropoutStop;
+    out.halted = out.hardStop || softHalt;
+    if (m_estopLatched) {
+        out.haltReason = "emergency stop: " + m_estopReason;
+    } else if (badClock) {
+        out.haltReason = "motion clock not usable";
+    } else if (m_robotFaultLatched) {
+        out.haltReason = "robot " + m_robotFaultDetail;
+    } else if (robotStale) {
+        out.haltReason = "robot state stale";
+    } else if (notRunning) {
+        out.haltReason = "robot mode " + robotModeName(m_robotMode);
+    } else if (agentStale) {
+        out.haltReason = "agent action stale";
+    } else if (personStale) {
+        out.haltReason = "person command stale";
+    } else if (mocapStale) {
+        out.haltReason = "mocap stale";
+    } else if (dropoutStop) {
+        out.haltReason = "mocap dropout";
+    }
+
+    const double targetX = out.halted ? 0.0 : m_agent.value * m_config.maxRateRadPerS;
+    const double targetY =
+        out.halted || !m_config.requirePerson ? 0.0 : m_person.value * m_config.maxRateRadPerS;
+    out.rateXRadPerS = stepAxis(m_x, targetX, out.hardStop, dt, heldDt, nowS, "x");
+    out.rateYRadPerS = stepAxis(m_y, targetY, out.hardStop, dt, heldDt, nowS, "y");
+    out.predictedTilt = {m_x.tilt, m_y.tilt};
+
+    if (m_wasHalted && !out.halted) {
+        record(SafetyEventType::MotionResumed, nowS, "all inputs fresh and the robot ready");
+    }
+    m_wasHalted = out.halted;
+    m_lastTickS = nowS;
+    m_anchorTimeS = nowS;
+    return out;
+}
+
+} // namespace cotilt::robot
