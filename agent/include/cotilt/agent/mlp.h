@@ -11,7 +11,7 @@
 #include "cotilt/agent/rng.h"
 #include "cotilt/agent/sac_config.h"
 
-#include <Eigen/Core>
+#include "cotilt/agent/eigen.h"
 
 #include <cmath>
 #include <stdexcept>

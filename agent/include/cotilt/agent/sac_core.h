@@ -1,0 +1,129 @@
+#pragma once
+// The SAC update itself, templated on the scalar: SacAgent runs SacCore<float>;
+// the gradient tests run SacCore<double> on the same code with finite
+// differences. No replay buffer, no RNG: a step gets a batch that already
+// holds the transitions and the policy noise.
+
+#include "cotilt/agent/adam.h"
+#include "cotilt/agent/mlp.h"
+#include "cotilt/agent/parallel_pair.h"
+#include "cotilt/agent/sac_config.h"
+#include "cotilt/agent/tanh_gaussian.h"
+
+#include "cotilt/agent/eigen.h"
+
+#include <cmath>
+
+namespace cotilt::agent {
+
+// One column per transition. noise / noiseNext: the ε of the policy samples at
+// s and at s'.
+template <typename Scalar>
+struct SacBatch {
+    using Mat = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+    Mat obs, action, nextObs, reward, notDone, noise, noiseNext;
+
+    void resize(int obsDim, int actDim, int batch) {
+        obs.resize(obsDim, batch);
+        nextObs.resize(obsDim, batch);
+        action.resize(actDim, batch);
+        reward.resize(1, batch);
+        notDone.resize(1, batch);
+        noise.resize(actDim, batch);
+        noiseNext.resize(actDim, batch);
+    }
+    int size() const { return static_cast<int>(obs.cols()); }
+};
+
+template <typename Scalar>
+struct SacLosses {
+    Scalar critic = 0;    // Σ_k mean((Q_k(s, a) − y)²)
+    Scalar value = 0;     // ValueNetwork: mean((V(s) − (min_k Q_k(s, ã) − α log π(ã|s)))²)
+    Scalar actor = 0;     // mean(α log π(ã|s) − Q(s, ã)), Q = min_k Q_k (TwinQ) or Q1
+    Scalar alpha = 0;     // α used by this step
+    Scalar alphaLoss = 0; // −log α · mean(log π(ã|s) + target entropy)
+    Scalar entropy = 0;   // −mean(log π(ã|s))
+};
+
+template <typename Scalar>
+class SacCore {
+public:
+    using Mat = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+    using Vec = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+    using Net = Mlp<Scalar>;
+
+    // Networks initialised from rng (actor, then the critics, then V); targets
+    // start as copies.
+    SacCore(const SacConfig& config, Rng& rng);
+
+    // One update on the batch (batch size = config's): critic step (and V step),
+    // actor step, α step (if learnAlpha), target update. With applySteps false
+    // nothing changes: the losses and gradients at the current parameters are
+    // left in the gradient accessors (the actor's gradient then is with respect
+    // to the current critics, not the stepped ones).
+    SacLosses<Scalar> step(const SacBatch<Scalar>& batch, bool applySteps, bool learnAlpha,
+                           ParallelPair& pair);
+
+    const SacConfig& config() const { return m_config; }
+    bool hasValueNetwork() const { return m_config.variant == SacVariant::ValueNetwork; }
+
+    Net& actor() { return m_actor; }
+    Net& critic(int k) { return m_q[k]; }
+    Net& criticTarget(int k) { return m_qTarget[k]; } // TwinQ only
+    Net& value() { return m_v; }                      // ValueNetwork only
+    Net& valueTarget() { return m_vTarget; }          // ValueNetwork only
+    const Net& actor() const { return m_actor; }
+    const Net& critic(int k) const { return m_q[k]; }
+    const Net& criticTarget(int k) const { return m_qTarget[k]; }
+    const Net& value() const { return m_v; }
+    const Net& valueTarget() const { return m_vTarget; }
+
+    const Vec& actorGrad() const { return m_gActor; }
+    const Vec& criticGrad(int k) const { return m_gQ[k]; }
+    const Vec& valueGrad() const { return m_gV; }
+    Scalar logAlphaGrad() const { return m_gLogAlpha; }
+
+    Adam<Scalar>& actorOptimizer() { return m_optActor; }
+    Adam<Scalar>& criticOptimizer(int k) { return m_optQ[k]; }
+    Adam<Scalar>& valueOptimizer() { return m_optV; }
+    Adam<Scalar>& alphaOptimizer() { return m_optAlpha; }
+    const Adam<Scalar>& actorOptimizer() const { return m_optActor; }
+    const Adam<Scalar>& criticOptimizer(int k) const { return m_optQ[k]; }
+    const Adam<Scalar>& valueOptimizer() const { return m_optV; }
+    const Adam<Scalar>& alphaOptimizer() const { return m_optAlpha; }
+
+    Scalar logAlpha() const { return m_logAlpha; }
+    void setLogAlpha(Scalar v) { m_logAlpha = v; }
+    Scalar alpha() const { return std::exp(m_logAlpha); }
+
+private:
+    void buildInputs(const SacBatch<Scalar>& b);
+    void polyak(Net& target, const Net& source) const;
+    SacLosses<Scalar> stepTwinQ(const SacBatch<Scalar>& b, bool apply, ParallelPair& pair);
+    SacLosses<Scalar> stepValue(const SacBatch<Scalar>& b, bool apply, ParallelPair& pair);
+    void actorStep(const SacBatch<Scalar>& b, const Mat& dLossDa, Scalar alpha, bool apply);
+    void alphaStep(SacLosses<Scalar>& losses, bool apply);
+
+    SacConfig m_config;
+    int m_obsDim, m_actDim, m_batch;
+    Scalar m_logStdMin, m_logStdMax;
+
+    Net m_actor, m_q[2], m_qTarget[2], m_v, m_vTarget;
+    Vec m_gActor, m_gQ[2], m_gV;
+    Adam<Scalar> m_optActor, m_optQ[2], m_optV, m_optAlpha;
+    Scalar m_logAlpha = 0, m_gLogAlpha = 0;
+
+    // Workspaces, all sized once: the policy at s' and at s, the target critics
+    // at (s', a'), the critics at (s, a) and at (s, ã), V at s and target V at s'.
+    typename Net::Workspace m_wsPiNext, m_wsPi, m_wsQT[2], m_wsQ[2], m_wsQPi[2], m_wsV, m_wsVT;
+    TanhGaussianSample<Scalar> m_sampleNext, m_samplePi;
+    Mat m_saNext, m_sa, m_sPi; // critic inputs [s'; a'], [s; a], [s; ã]
+    Mat m_target;              // 1 × B regression target
+    Mat m_dInput[2];           // dLoss/d[s; ã] through each critic
+    Mat m_dLossDa;             // actDim × B
+};
+
+extern template class SacCore<float>;
+extern template class SacCore<double>;
+
+} // namespace cotilt::agent

@@ -1,0 +1,66 @@
+#include "cotilt/agent/rng.h"
+
+#include <cmath>
+
+namespace cotilt::agent {
+
+namespace {
+
+std::uint64_t splitmix64(std::uint64_t& x) {
+    std::uint64_t z = (x += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+template <typename T>
+void fillNormalPairs(Rng& rng, T* out, std::size_t n) {
+    constexpr double twoPi = 6.283185307179586476925286766559;
+    for (std::size_t i = 0; i < n; i += 2) {
+        // 1 − u in (0, 1], so the log is finite.
+        const double r = std::sqrt(-2.0 * std::log(1.0 - rng.uniform01()));
+        const double phi = twoPi * rng.uniform01();
+        out[i] = static_cast<T>(r * std::cos(phi));
+        if (i + 1 < n)
+            out[i + 1] = static_cast<T>(r * std::sin(phi));
+    }
+}
+
+} // namespace
+
+void Rng::reseed(std::uint64_t seed) {
+    std::uint64_t x = seed;
+    for (auto& s : m_s)
+        s = splitmix64(x);
+}
+
+std::uint64_t Rng::below(std::uint64_t n) {
+    // Lemire's nearly divisionless method.
+    std::uint64_t x = nextU64();
+    __uint128_t m = static_cast<__uint128_t>(x) * n;
+    std::uint64_t low = static_cast<std::uint64_t>(m);
+    if (low < n) {
+        const std::uint64_t threshold = -n % n;
+        while (low < threshold) {
+            x = nextU64();
+            m = static_cast<__uint128_t>(x) * n;
+            low = static_cast<std::uint64_t>(m);
+        }
+    }
+    return static_cast<std::uint64_t>(m >> 64);
+}
+
+double Rng::normal() {
+    double v[1];
+    fillNormalPairs(*this, v, 1);
+    return v[0];
+}
+
+void Rng::fillNormal(float* out, std::size_t n) {
+    fillNormalPairs(*this, out, n);
+}
+void Rng::fillNormal(double* out, std::size_t n) {
+    fillNormalPairs(*this, out, n);
+}
+
+} // namespace cotilt::agent

@@ -1,0 +1,351 @@
+#include "cotilt/agent/sac_agent.h"
+
+#include "checkpoint_io.h"
+#include "cotilt/agent/observation_normalizer.h"
+#include "cotilt/agent/replay_buffer.h"
+#include "cotilt/agent/sac_core.h"
+#include "policy_act.h"
+
+#include <algorithm>
+#include <cstring>
+
+namespace cotilt::agent {
+
+namespace {
+
+constexpr char kMagic[8] = {'C', 'O', 'T', 'I', 'L', 'T', 'S', 'C'};
+constexpr std::size_t kHeaderBytes = sizeof(kMagic) + 4 + 8 + 8; // magic, version, length, checksum
+
+const SacConfig& validated(const SacConfig& c) {
+    c.validate();
+    return c;
+}
+
+std::string joinSizes(const std::vector<int>& v) {
+    std::string s;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+        if (i > 0)
+            s += ',';
+        s += std::to_string(v[i]);
+    }
+    return s;
+}
+
+} // namespace
+
+struct SacAgent::Impl {
+    SacConfig config;
+    Rng rng;
+    SacCore<float> core;
+    ReplayBuffer replay;
+    ObservationNormalizer normalizer;
+    PolicySnapshot::Normalizer normView;
+    ParallelPair pair;
+    SacBatch<float> batch;
+    std::vector<float> actScratch;
+    std::uint64_t updates = 0;
+    bool rewardSeen = false;
+
+    explicit Impl(const SacConfig& c)
+        : config(validated(c))
+        , rng(c.seed)
+        , core(c, rng)
+        , replay(c.obsDim, c.actDim, c.replayCapacity)
+        , normalizer(c.obsDim, c.obsClip)
+        , pair(c.threads == 2) {
+        batch.resize(c.obsDim, c.actDim, c.batchSize);
+        actScratch.resize(detail::policyScratchSize(core.actor()));
+        refreshNormView();
+    }
+
+    void refreshNormView() {
+        normView.enabled = config.normalizeObservations;
+        normView.clip = config.obsClip;
+        normView.mean = normalizer.meanF();
+        normView.invStd = normalizer.invStdF();
+    }
+
+    bool actsRandomly() const { return config.randomUntilFirstReward && !rewardSeen; }
+
+    void normalize(Eigen::MatrixXf& m) const {
+        Eigen::Map<const Eigen::VectorXf> mean(normalizer.meanF().data(), config.obsDim);
+        Eigen::Map<const Eigen::VectorXf> invStd(normalizer.invStdF().data(), config.obsDim);
+        m.colwise() -= mean;
+        m.array().colwise() *= invStd.array();
+        m = m.cwiseMax(-config.obsClip).cwiseMin(config.obsClip);
+    }
+
+    void sampleBatch() {
+        const int od = config.obsDim, ad = config.actDim;
+        for (int j = 0; j < config.batchSize; ++j) {
+            const std::size_t i = replay.sampleIndex(rng);
+            std::memcpy(batch.obs.col(j).data(), replay.obs(i), sizeof(float) * od);
+            std::memcpy(batch.nextObs.col(j).data(), replay.nextObs(i), sizeof(float) * od);
+            std::memcpy(batch.action.col(j).data(), replay.action(i), sizeof(float) * ad);
+            batch.reward(0, j) = replay.reward(i);
+            batch.notDone(0, j) = replay.done(i) ? 0.0f : 1.0f;
+        }
+        if (config.normalizeObservations) {
+            normalize(batch.obs);
+            normalize(batch.nextObs);
+        }
+        rng.fillNormal(batch.noiseNext.data(), std::size_t(batch.noiseNext.size()));
+        rng.fillNormal(batch.noise.data(), std::size_t(batch.noise.size()));
+    }
+
+    // The networks in checkpoint order, with their optimisers (nullptr: a target).
+    template <typename F>
+    void forEachNetwork(F&& f) {
+        f("actor", core.actor(), &core.actorOptimizer());
+        for (int k = 0; k < 2; ++k)
+            f(k ? "critic 2" : "critic 1", core.critic(k), &core.criticOptimizer(k));
+        if (core.hasValueNetwork()) {
+            f("value network", core.value(), &core.valueOptimizer());
+            f("target value network", core.valueTarget(), nullptr);
+        } else {
+            for (int k = 0; k < 2; ++k)
+                f(k ? "target critic 2" : "target critic 1", core.criticTarget(k), nullptr);
+        }
+    }
+
+    std::string serialize();
+    void deserialize(detail::ByteReader& r, const std::string& path);
+};
+
+SacAgent::SacAgent(const SacConfig& config)
+    : m_impl(std::make_unique<Impl>(config)) {}
+SacAgent::~SacAgent() = default;
+SacAgent::SacAgent(SacAgent&&) noexcept = default;
+SacAgent& SacAgent::operator=(SacAgent&&) noexcept = default;
+
+void SacAgent::act(const float* obs, float* action, bool deterministic) {
+    Impl& d = *m_impl;
+    if (d.actsRandomly()) {
+        randomAction(d.rng, action, d.config.actDim);
+        return;
+    }
+    detail::policyAct(d.core.actor(), d.normView, d.config.actDim, d.config.logStdMin,
+                      d.config.logStdMax, obs, action, deterministic, d.rng, d.actScratch.data());
+}
+
+void SacAgent::addTransition(const float* obs, const float* action, float reward,
+                             const float* nextObs, bool done) {
+    Impl& d = *m_impl;
+    d.replay.add(obs, action, reward, nextObs, done);
+    if (reward > d.config.firstRewardThreshold)
+        d.rewardSeen = true;
+    if (d.config.normalizeObservations) {
+        d.normalizer.update(obs);
+        d.refreshNormView();
+    }
+}
+
+UpdateMetrics SacAgent::update() {
+    Impl& d = *m_impl;
+    if (d.replay.size() == 0)
+        throw std::logic_error(
+            "SacAgent::update: the replay buffer is empty; add transitions first");
+    d.sampleBatch();
+    const SacLosses<float> l = d.core.step(d.batch, true, !d.actsRandomly(), d.pair);
+    ++d.updates;
+    return UpdateMetrics{l.critic + l.value, l.actor, l.alpha, l.alphaLoss, l.entropy};
+}
+
+std::shared_ptr<const PolicySnapshot> SacAgent::snapshot() const {
+    const Impl& d = *m_impl;
+    return std::make_shared<const PolicySnapshot>(d.core.actor(), d.normView, d.config.actDim,
+                                                  d.config.logStdMin, d.config.logStdMax,
+                                                  d.actsRandomly(), d.updates);
+}
+
+std::size_t SacAgent::replaySize() const {
+    return m_impl->replay.size();
+}
+std::uint64_t SacAgent::updateCount() const {
+    return m_impl->updates;
+}
+const SacConfig& SacAgent::config() const {
+    return m_impl->config;
+}
+float SacAgent::alpha() const {
+    return m_impl->core.alpha();
+}
+bool SacAgent::firstRewardSeen() const {
+    return m_impl->rewardSeen;
+}
+
+// ---- checkpoint ----------------------------------------------------------
+
+std::string SacAgent::Impl::serialize() {
+    detail::ByteWriter w;
+    // What must match to load: the shapes of everything stored.
+    w.put<std::int32_t>(config.obsDim);
+    w.put<std::int32_t>(config.actDim);
+    w.putArray(config.hidden.data(), config.hidden.size());
+    w.put<std::uint8_t>(std::uint8_t(config.activation));
+    w.put<std::uint8_t>(std::uint8_t(config.variant));
+    w.put<std::uint8_t>(config.normalizeObservations ? 1 : 0);
+    w.put<std::uint64_t>(config.replayCapacity);
+
+    w.put<std::uint64_t>(updates);
+    for (std::uint64_t s : rng.state())
+        w.put(s);
+    forEachNetwork([&](const char*, Mlp<float>& net, Adam<float>* opt) {
+        w.putArray(net.params().data(), std::size_t(net.paramCount()));
+        if (opt) {
+            w.put<std::uint64_t>(opt->steps());
+            w.putArray(opt->firstMoment().data(), std::size_t(opt->firstMoment().size()));
+            w.putArray(opt->secondMoment().data(), std::size_t(opt->secondMoment().size()));
+        }
+    });
+    w.put<float>(core.logAlpha());
+    const Adam<float>& a = core.alphaOptimizer();
+    w.put<std::uint64_t>(a.steps());
+    w.put<float>(a.firstMoment()(0));
+    w.put<float>(a.secondMoment()(0));
+    w.put<std::uint8_t>(rewardSeen ? 1 : 0);
+    w.put<std::uint64_t>(normalizer.count());
+    w.putArray(normalizer.mean().data(), normalizer.mean().size());
+    w.putArray(normalizer.sumSquares().data(), normalizer.sumSquares().size());
+    w.put<std::uint64_t>(replay.size());
+    w.put<std::uint64_t>(replay.nextIndex());
+    w.putArray(replay.obsData().data(), replay.obsData().size());
+    w.putArray(replay.actionData().data(), replay.actionData().size());
+    w.putArray(replay.rewardData().data(), replay.rewardData().size());
+    w.putArray(replay.nextObsData().data(), replay.nextObsData().size());
+    w.putArray(replay.doneData().data(), replay.doneData().size());
+    return std::move(w.bytes());
+}
+
+void SacAgent::Impl::deserialize(detail::ByteReader& r, const std::string& path) {
+    auto mismatch = [&](const std::string& field, const std::string& file,
+                        const std::string& mine) {
+        r.fail("made with " + field + " " + file + ", this agent has " + mine +
+               " (a checkpoint loads only into an agent of the same sizes)");
+    };
+    const auto obsDim = r.get<std::int32_t>("obsDim");
+    if (obsDim != config.obsDim)
+        mismatch("obsDim", std::to_string(obsDim), std::to_string(config.obsDim));
+    const auto actDim = r.get<std::int32_t>("actDim");
+    if (actDim != config.actDim)
+        mismatch("actDim", std::to_string(actDim), std::to_string(config.actDim));
+    const auto hidden = r.getArray<int>("hidden sizes");
+    if (hidden != config.hidden)
+        mismatch("hidden layer sizes", joinSizes(hidden), joinSizes(config.hidden));
+    const auto activation = r.get<std::uint8_t>("activation");
+    if (activation != std::uint8_t(config.activation))
+        mismatch("activation", activation ? "ReLU" : "tanh",
+                 config.activation == Activation::ReLU ? "ReLU" : "tanh");
+    const auto variant = r.get<std::uint8_t>("variant");
+    if (variant != std::uint8_t(config.variant))
+        mismatch("variant", variant ? "ValueNetwork" : "TwinQ",
+                 config.variant == SacVariant::ValueNetwork ? "ValueNetwork" : "TwinQ");
+    const auto norm = r.get<std::uint8_t>("normalizeObservations");
+    if ((norm != 0) != config.normalizeObservations)
+        mismatch("observation normalisation", norm ? "on" : "off",
+                 config.normalizeObservations ? "on" : "off");
+    const auto capacity = r.get<std::uint64_t>("replay capacity");
+    if (capacity != config.replayCapacity)
+        mismatch("replay capacity", std::to_string(capacity),
+                 std::to_string(config.replayCapacity));
+
+    updates = r.get<std::uint64_t>("update count");
+    Rng::State s;
+    for (auto& x : s)
+        x = r.get<std::uint64_t>("RNG state");
+    rng.setState(s);
+    forEachNetwork([&](const char* name, Mlp<float>& net, Adam<float>* opt) {
+        const std::size_t n = std::size_t(net.paramCount());
+        const auto params = r.getArray<float>(name, n);
+        std::copy(params.begin(), params.end(), net.params().data());
+        if (opt) {
+            opt->setSteps(r.get<std::uint64_t>(name));
+            const auto m = r.getArray<float>(name, n);
+            const auto v = r.getArray<float>(name, n);
+            std::copy(m.begin(), m.end(), opt->firstMoment().data());
+            std::copy(v.begin(), v.end(), opt->secondMoment().data());
+        }
+    });
+    core.setLogAlpha(r.get<float>("log alpha"));
+    Adam<float>& a = core.alphaOptimizer();
+    a.setSteps(r.get<std::uint64_t>("alpha optimiser"));
+    a.firstMoment()(0) = r.get<float>("alpha optimiser");
+    a.secondMoment()(0) = r.get<float>("alpha optimiser");
+    rewardSeen = r.get<std::uint8_t>("first-reward flag") != 0;
+    const auto count = r.get<std::uint64_t>("normaliser");
+    auto mean = r.getArray<double>("normaliser", std::size_t(config.obsDim));
+    auto m2 = r.getArray<double>("normaliser", std::size_t(config.obsDim));
+    normalizer.restore(count, std::move(mean), std::move(m2));
+    refreshNormView();
+    const auto size = r.get<std::uint64_t>("replay buffer");
+    const auto next = r.get<std::uint64_t>("replay buffer");
+    const std::size_t od = std::size_t(config.obsDim), ad = std::size_t(config.actDim);
+    if (size > config.replayCapacity)
+        r.fail("replay buffer holds " + std::to_string(size) +
+               " transitions, more than its capacity");
+    auto obs = r.getArray<float>("replay buffer observations", size * od);
+    auto act = r.getArray<float>("replay buffer actions", size * ad);
+    auto rew = r.getArray<float>("replay buffer rewards", size);
+    auto nobs = r.getArray<float>("replay buffer next observations", size * od);
+    auto done = r.getArray<std::uint8_t>("replay buffer done flags", size);
+    try {
+        replay.restore(size, next, std::move(obs), std::move(act), std::move(rew), std::move(nobs),
+                       std::move(done));
+    } catch (const std::invalid_argument& e) {
+        r.fail(e.what());
+    }
+    if (!r.atEnd())
+        r.fail("unexpected bytes after the replay buffer");
+    (void)path;
+}
+
+void SacAgent::saveCheckpoint(const std::string& path) const {
+    const std::string payload = m_impl->serialize();
+    detail::ByteWriter w;
+    for (char c : kMagic)
+        w.put(c);
+    w.put<std::uint32_t>(kCheckpointVersion);
+    w.put<std::uint64_t>(payload.size());
+    w.put<std::uint64_t>(detail::fnv1a64(payload.data(), payload.size()));
+    w.bytes() += payload;
+    detail::writeFileAtomically(path, w.bytes());
+}
+
+void SacAgent::loadCheckpoint(const std::string& path) {
+    const std::string file = detail::readFile(path);
+    const std::string where = "checkpoint " + path;
+    if (file.size() < sizeof(kMagic) || std::memcmp(file.data(), kMagic, sizeof(kMagic)) != 0) {
+        if (file.size() < sizeof(kMagic) && !file.empty() &&
+            std::memcmp(file.data(), kMagic, file.size()) == 0)
+            throw CheckpointError(where + ": truncated (" + std::to_string(file.size()) +
+                                  " bytes, shorter than the header)");
+        throw CheckpointError(where + ": not a cotilt agent checkpoint (no COTILTSC signature)");
+    }
+    detail::ByteReader header(file.data(), file.size(), where);
+    for (std::size_t i = 0; i < sizeof(kMagic); ++i)
+        header.get<char>("header");
+    const auto version = header.get<std::uint32_t>("header");
+    if (version != kCheckpointVersion)
+        throw CheckpointError(where + ": file format version " + std::to_string(version) +
+                              ", this build reads version " + std::to_string(kCheckpointVersion));
+    const auto length = header.get<std::uint64_t>("header");
+    const auto checksum = header.get<std::uint64_t>("header");
+    const std::size_t have = file.size() - kHeaderBytes;
+    if (have < length)
+        throw CheckpointError(where + ": truncated (" + std::to_string(have) + " of " +
+                              std::to_string(length) + " payload bytes)");
+    if (have > length)
+        throw CheckpointError(where + ": " + std::to_string(have - length) +
+                              " unexpected bytes after the payload");
+    const char* payload = file.data() + kHeaderBytes;
+    if (detail::fnv1a64(payload, length) != checksum)
+        throw CheckpointError(where + ": corrupt (checksum mismatch)");
+
+    // Into a fresh agent; this one is replaced only if everything loads.
+    auto fresh = std::make_unique<Impl>(m_impl->config);
+    detail::ByteReader r(payload, length, where);
+    fresh->deserialize(r, path);
+    m_impl = std::move(fresh);
+}
+
+} // namespace cotilt::agent

@@ -1,0 +1,86 @@
+#include "cotilt/agent/sac_config.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace cotilt::agent {
+
+SacConfig SacConfig::preset(std::string_view name) {
+    SacConfig c;
+    if (name == "paper") {
+        c.hidden = {32, 32};
+        c.activation = Activation::Tanh;
+        c.lr = 1e-3f;
+        c.batchSize = 128;
+        c.replayCapacity = 100000;
+        // The safeguards against α collapse before the first goal (DESIGN.md §1).
+        c.alphaLr = 3e-4f;
+        c.alphaMin = 0.01f;
+        c.randomUntilFirstReward = true;
+        c.firstRewardThreshold = 0.0f;
+        return c;
+    }
+    if (name == "sb3") {
+        c.hidden = {256, 256};
+        c.activation = Activation::ReLU;
+        c.lr = 3e-4f;
+        c.batchSize = 256;
+        c.replayCapacity = 1000000;
+        c.alphaLr = 3e-4f;
+        c.alphaMin = 0.0f;
+        c.randomUntilFirstReward = false;
+        return c;
+    }
+    throw std::invalid_argument("unknown SAC preset '" + std::string(name) +
+                                "' (known presets: paper, sb3)");
+}
+
+void SacConfig::validate() const {
+    auto fail = [](const std::string& field, const std::string& what) {
+        throw std::invalid_argument("SAC setting '" + field + "' " + what);
+    };
+    auto finitePositive = [&](const char* field, double v) {
+        if (!(std::isfinite(v) && v > 0))
+            fail(field, "must be a finite number > 0, got " + std::to_string(v));
+    };
+    if (obsDim <= 0)
+        fail("obsDim", "must be > 0, got " + std::to_string(obsDim));
+    if (actDim <= 0)
+        fail("actDim", "must be > 0, got " + std::to_string(actDim));
+    if (hidden.empty())
+        fail("hidden", "must list at least one hidden layer width");
+    for (int w : hidden)
+        if (w <= 0 || w > 65536)
+            fail("hidden", "widths must be in 1..65536, got " + std::to_string(w));
+    finitePositive("lr", lr);
+    finitePositive("alphaLr", alphaLr);
+    finitePositive("adamEps", adamEps);
+    finitePositive("initialAlpha", initialAlpha);
+    if (!(adamBeta1 >= 0 && adamBeta1 < 1))
+        fail("adamBeta1", "must be in [0, 1), got " + std::to_string(adamBeta1));
+    if (!(adamBeta2 >= 0 && adamBeta2 < 1))
+        fail("adamBeta2", "must be in [0, 1), got " + std::to_string(adamBeta2));
+    if (batchSize <= 0)
+        fail("batchSize", "must be > 0, got " + std::to_string(batchSize));
+    if (!(gamma >= 0 && gamma <= 1))
+        fail("gamma", "must be in [0, 1], got " + std::to_string(gamma));
+    if (!(tau > 0 && tau <= 1))
+        fail("tau", "must be in (0, 1], got " + std::to_string(tau));
+    if (replayCapacity == 0)
+        fail("replayCapacity", "must be > 0");
+    if (!(alphaMin >= 0 && std::isfinite(alphaMin)))
+        fail("alphaMin", "must be a finite number >= 0, got " + std::to_string(alphaMin));
+    if (targetEntropy && !std::isfinite(*targetEntropy))
+        fail("targetEntropy", "must be finite");
+    if (!std::isfinite(firstRewardThreshold))
+        fail("firstRewardThreshold", "must be finite");
+    if (!(obsClip > 0))
+        fail("obsClip", "must be > 0, got " + std::to_string(obsClip));
+    if (!(logStdMin < logStdMax) || !std::isfinite(logStdMin) || !std::isfinite(logStdMax))
+        fail("logStdMin/logStdMax", "must be finite with logStdMin < logStdMax");
+    if (threads != 1 && threads != 2)
+        fail("threads", "must be 1 or 2, got " + std::to_string(threads));
+}
+
+} // namespace cotilt::agent
