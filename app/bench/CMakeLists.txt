@@ -4,3 +4,7 @@ add_executable(cotilt-bench
 )
 target_include_directories(cotilt-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(cotilt-bench PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")
+
+# The learner's benchmarks (sac, learn-pendulum).
+target_sources(cotilt-bench PRIVATE bench_sac.cpp bench_learn_pendulum.cpp)
+target_link_libraries(cotilt-bench PRIVATE cotilt_agent)

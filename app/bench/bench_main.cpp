@@ -10,6 +10,8 @@
 
 namespace cotilt::bench {
 // Each subcommand is defined in its own bench_<name>.cpp and listed here.
+int benchSac(const Args& args);
+int benchLearnPendulum(const Args& args);
 } // namespace cotilt::bench
 
 namespace {
@@ -19,6 +21,9 @@ using cotilt::bench::Subcommand;
 const std::vector<Subcommand>& subcommands()
 {
     static const std::vector<Subcommand> all = {
+        {"sac", "SAC learner: updates/s, inference µs, matrix-product bound", cotilt::bench::benchSac},
+        {"learn-pendulum", "SAC learner on Pendulum: mean evaluation return",
+         cotilt::bench::benchLearnPendulum},
     };
     return all;
 }
