@@ -29,12 +29,12 @@ struct ResetOptions {
 // What one control period did besides moving the ball.
 struct StepResult {
     Observation observation;
-    bool goalReached = false;    // ball centre within the goal radius during the period
-    bool limitX = false;         // a command about x was zeroed at the tilt limit
-    bool limitY = false;         // likewise about y
-    int nonFiniteCommands = 0;   // NaN/inf commands seen this period (treated as zero)
-    bool fault = false;          // the world could not carry out the step (rig only)
-    std::string faultReason;     // what went wrong, for the experimenter
+    bool goalReached = false;  // ball centre within the goal radius during the period
+    bool limitX = false;       // a command about x was zeroed at the tilt limit
+    bool limitY = false;       // likewise about y
+    int nonFiniteCommands = 0; // NaN/inf commands seen this period (treated as zero)
+    bool fault = false;        // the world could not carry out the step (rig only)
+    std::string faultReason;   // what went wrong, for the experimenter
 };
 
 class Environment {

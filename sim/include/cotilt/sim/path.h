@@ -38,12 +38,14 @@ private:
 };
 
 // Gains of the scripted controller: a cascade per axis, waypoint -> desired
-// ball velocity -> desired acceleration -> desired tilt -> rate command.
+// ball velocity -> desired acceleration -> desired tilt -> rate command. The
+// defaults are deliberately gentle: the tray's tilt rate limit (a full reversal
+// takes ~1 s at 0.2 rad/s) makes stiffer gains orbit the goal.
 struct PathFollowerGains {
-    double positionGainPerS = 3.0; // desired speed per metre of error, 1/s
-    double maxSpeedMPerS = 0.25;   // cap on the desired speed
-    double velocityGainPerS = 4.0; // desired acceleration per m/s of speed error, 1/s
-    double tiltGainPerS = 10.0;    // rate asked per rad of tilt error, 1/s
+    double positionGainPerS = 2.0; // desired speed per metre of error, 1/s
+    double maxSpeedMPerS = 0.15;   // cap on the desired speed
+    double velocityGainPerS = 2.0; // desired acceleration per m/s of speed error, 1/s
+    double tiltGainPerS = 4.0;     // rate asked per rad of tilt error, 1/s
 };
 
 // The rate commands ([-1, 1] each) that steer the ball towards the target,

@@ -75,7 +75,8 @@ public:
     long long periodsStepped() const;
     long long substepsStepped() const;
     long long nonFiniteCommandsTotal() const;
-    long long limitHitsTotal() const; // commands zeroed at the tilt limit (per sub-step and axis)
+    long long
+    limitHitsTotal() const; // periods in which an axis's command was zeroed at the limit, per axis
 
     // FNV-1a over the exact bits of the ball state, tilts, rates, counters and
     // the random generator: equal hashes mean identical runs.
