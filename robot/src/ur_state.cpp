@@ -101,6 +101,12 @@ std::string safetyModeName(int mode) {
     }
 }
 
+bool isPlausibleUrMessageLength(std::int64_t lengthField) {
+    return lengthField >= static_cast<std::int64_t>(urMinMessageBytes) &&
+           lengthField <= static_cast<std::int64_t>(urMaxMessageBytes) &&
+           (lengthField - 4) % 8 == 0;
+}
+
 std::string checkUrMessageLength(std::int64_t lengthField) {
     if (lengthField < static_cast<std::int64_t>(urMinMessageBytes)) {
         return "UR state: length field " + std::to_string(lengthField) +

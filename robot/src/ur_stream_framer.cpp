@@ -28,11 +28,11 @@ void UrStreamFramer::extract() {
         if (!detail::readAt(view, 0, std::endian::big, length)) {
             break; // not even a length field yet
         }
-        if (std::string why = checkUrMessageLength(length); !why.empty()) {
+        if (!isPlausibleUrMessageLength(length)) {
             if (!m_inResync) {
                 m_inResync = true;
                 ++m_resyncCount;
-                m_lastError = std::move(why);
+                m_lastError = checkUrMessageLength(length);
             }
             ++m_start;
             ++m_discardedBytes;

@@ -2,3 +2,37 @@
 cotilt_add_test(NAME test_robot_ur_state SOURCES test_ur_state.cpp LIBS cotilt_robot TIMEOUT 60)
 cotilt_add_test(NAME test_robot_natnet SOURCES test_natnet.cpp LIBS cotilt_robot TIMEOUT 60)
 cotilt_add_test(NAME test_robot_safety_supervisor SOURCES test_safety_supervisor.cpp LIBS cotilt_robot TIMEOUT 60)
+
+# Fuzzing (acceptance point 2): the parsers are built a second time with
+# clang, libFuzzer, ASan and UBSan as an external project (the main build is
+# g++), then each target runs a short, seeded session here. The long run is
+# by hand: see fuzz/CMakeLists.txt.
+find_program(COTILT_CLANGXX NAMES clang++-14 clang++)
+if(COTILT_CLANGXX)
+  execute_process(COMMAND ${COTILT_CLANGXX} -print-file-name=libclang_rt.fuzzer-x86_64.a
+    OUTPUT_VARIABLE COTILT_LIBFUZZER OUTPUT_STRIP_TRAILING_WHITESPACE)
+endif()
+if(COTILT_CLANGXX AND EXISTS "${COTILT_LIBFUZZER}")
+  include(ExternalProject)
+  set(COTILT_FUZZ_DIR ${CMAKE_BINARY_DIR}/fuzz)
+  ExternalProject_Add(cotilt_fuzz
+    SOURCE_DIR ${CMAKE_SOURCE_DIR}/fuzz
+    BINARY_DIR ${COTILT_FUZZ_DIR}
+    CMAKE_ARGS -DCMAKE_CXX_COMPILER=${COTILT_CLANGXX} -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    BUILD_ALWAYS ON
+    INSTALL_COMMAND "")
+  foreach(case "ur_stream;ur;10000;8192" "natnet;natnet;30000;4096")
+    list(GET case 0 target)
+    list(GET case 1 seeds)
+    list(GET case 2 runs)
+    list(GET case 3 maxlen)
+    add_test(NAME test_robot_fuzz_${target}
+      COMMAND ${CMAKE_COMMAND} -DFUZZER=${COTILT_FUZZ_DIR}/fuzz_${target}
+        -DSEEDS=${COTILT_FUZZ_DIR}/corpus/${seeds} -DWORK=${COTILT_FUZZ_DIR}/work_${target}
+        -DRUNS=${runs} -DMAX_LEN=${maxlen} -P ${CMAKE_SOURCE_DIR}/fuzz/run_fuzz_target.cmake)
+    set_tests_properties(test_robot_fuzz_${target} PROPERTIES TIMEOUT 120)
+  endforeach()
+else()
+  message(WARNING "robot: clang++ or libFuzzer (libclang-rt-14-dev) not found; fuzz tests skipped. "
+                  "Install clang-14 and libclang-rt-14-dev (scripts/packages.txt lists them).")
+endif()

@@ -107,18 +107,29 @@ private slots:
             const int length = 10 + static_cast<int>(rng() % 70);
             auto command = [&](int k, int axis) -> double {
                 switch (kind) {
-                case 0: return 3.0 * unit(rng);
-                case 1: return (rng() % 3 == 0) ? nan : unit(rng);
-                case 2: return (rng() % 2 ? 1 : -1) * inf;
-                case 3: return (rng() % 2 ? 1 : -1) * 1e300;
-                case 4: return (k % 2 ? 1.0 : -1.0) * (axis ? 1e9 : 1.0); // flip every tick
-                case 5: return axis ? 1.0 : -1.0;                        // full toward the limits
-                case 6: return (k / 30) % 2 ? 1.0 : -1.0;                // bang-bang
-                case 7: return std::ldexp(unit(rng), static_cast<int>(rng() % 2000) - 1000);
-                case 8: return (rng() % 10 == 0) ? -inf : (rng() % 2 ? 1.0 : -1.0);
+                case 0:
+                    return 3.0 * unit(rng);
+                case 1:
+                    return (rng() % 3 == 0) ? nan : unit(rng);
+                case 2:
+                    return (rng() % 2 ? 1 : -1) * inf;
+                case 3:
+                    return (rng() % 2 ? 1 : -1) * 1e300;
+                case 4:
+                    return (k % 2 ? 1.0 : -1.0) * (axis ? 1e9 : 1.0); // flip every tick
+                case 5:
+                    return axis ? 1.0 : -1.0; // full toward the limits
+                case 6:
+                    return (k / 30) % 2 ? 1.0 : -1.0; // bang-bang
+                case 7:
+                    return std::ldexp(unit(rng), static_cast<int>(rng() % 2000) - 1000);
+                case 8:
+                    return (rng() % 10 == 0) ? -inf : (rng() % 2 ? 1.0 : -1.0);
                 default: {
-                    const double pool[] = {nan, inf, -inf, 1e308, -1e308, 0.0, 1.0, -1.0,
-                                           std::numeric_limits<double>::denorm_min()};
+                    const double pool[] = {
+                        nan,   inf,    -inf,
+                        1e308, -1e308, 0.0,
+                        1.0,   -1.0,   std::numeric_limits<double>::denorm_min()};
                     return pool[rng() % 9];
                 }
                 }

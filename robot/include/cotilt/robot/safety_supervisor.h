@@ -63,8 +63,8 @@ enum class SafetyEventType {
     EmergencyStop,
     EmergencyStopReleased,
     RobotFaultAcknowledged,
-    MotionResumed,    // every rule satisfied again (also the first time)
-    BadInput, // an input with a non-finite time or tilt was ignored
+    MotionResumed, // every rule satisfied again (also the first time)
+    BadInput,      // an input with a non-finite time or tilt was ignored
 };
 
 std::string safetyEventName(SafetyEventType type);
@@ -170,7 +170,7 @@ private:
     Axis m_y;
 
     std::uint32_t m_active = 0; // bit set of active conditions (for edge-triggered events)
-    bool m_wasHalted = true; // so the first moment motion is allowed is recorded
+    bool m_wasHalted = true;    // so the first moment motion is allowed is recorded
     std::vector<SafetyEvent> m_events;
 };
 

@@ -104,6 +104,9 @@ UrStateParse parseUrState(std::span<const std::uint8_t> data);
 // the loopback twin and the tests.
 std::vector<std::uint8_t> encodeUrState(const UrState& state, std::size_t lengthBytes);
 
+// True if a message could have this length field (cheap; no text).
+bool isPlausibleUrMessageLength(std::int64_t lengthField);
+
 // Checks a length field on its own: the framer uses it to resynchronise.
 // Returns an empty string when plausible, otherwise why not.
 std::string checkUrMessageLength(std::int64_t lengthField);
