@@ -1,0 +1,220 @@
+#include "cotilt/app/schema.h"
+
+#include "cotilt/app/study_database.h"
+
+#include <QSqlDatabase>
+#include <QSqlError>
+#include <QSqlQuery>
+#include <QVariant>
+
+#ifndef COTILT_VERSION
+#define COTILT_VERSION "unknown"
+#endif
+
+namespace cotilt::app {
+
+namespace {
+
+// The schema is only ever extended by appending a step; a shipped step is
+// never edited, so every file's history is one of these prefixes.
+std::vector<SchemaMigration> buildMigrations() {
+    std::vector<SchemaMigration> steps;
+    steps.push_back(SchemaMigration{
+        1,
+        QStringLiteral("the tables of DESIGN.md §4: meta, subjects, sessions, episodes, "
+                       "transitions, updates, events"),
+        {
+            QStringLiteral("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)"),
+            QStringLiteral("CREATE TABLE subjects ("
+                           " id INTEGER PRIMARY KEY,"
+                           " code TEXT NOT NULL UNIQUE COLLATE NOCASE,"
+                           " age INTEGER NOT NULL DEFAULT 0,"
+                           " sex TEXT NOT NULL DEFAULT '',"
+                           " handedness TEXT NOT NULL DEFAULT '',"
+                           " notes TEXT NOT NULL DEFAULT '',"
+                           " created TEXT NOT NULL,"
+                           " archived INTEGER NOT NULL DEFAULT 0)"),
+            QStringLiteral("CREATE TABLE sessions ("
+                           " id INTEGER PRIMARY KEY,"
+                           " subject_id INTEGER NOT NULL REFERENCES subjects(id),"
+                           " protocol_json TEXT NOT NULL,"
+                           " layout_json TEXT NOT NULL DEFAULT '',"
+                           " partner TEXT NOT NULL DEFAULT '',"
+                           " backend TEXT NOT NULL DEFAULT '',"
+                           " preset TEXT NOT NULL DEFAULT '',"
+                           " seed TEXT NOT NULL DEFAULT '0'," // decimal: SQLite integers are signed
+                           " started TEXT,"
+                           " ended TEXT,"
+                           " status TEXT NOT NULL)"),
+            QStringLiteral("CREATE INDEX sessions_subject ON sessions(subject_id)"),
+            QStringLiteral("CREATE TABLE episodes ("
+                           " id INTEGER PRIMARY KEY,"
+                           " session_id INTEGER NOT NULL REFERENCES sessions(id),"
+                           " attempt INTEGER NOT NULL,"
+                           " seq INTEGER NOT NULL,"
+                           " block INTEGER NOT NULL,"
+                           " phase TEXT NOT NULL,"
+                           " idx INTEGER NOT NULL,"
+                           " steps INTEGER NOT NULL,"
+                           " reached INTEGER NOT NULL,"
+                           " score INTEGER NOT NULL,"
+                           " episode_return REAL NOT NULL,"
+                           " status TEXT NOT NULL,"
+                           " partner TEXT NOT NULL DEFAULT '',"
+                           " agent_mode TEXT NOT NULL DEFAULT '',"
+                           " UNIQUE (session_id, attempt, seq))"),
+            QStringLiteral("CREATE INDEX episodes_block ON episodes(session_id, block, phase)"),
+            QStringLiteral(
+                "CREATE TABLE transitions ("
+                " session_id INTEGER NOT NULL REFERENCES sessions(id),"
+                " attempt INTEGER NOT NULL,"
+                " episode_seq INTEGER NOT NULL,"
+                " t INTEGER NOT NULL,"
+                " s_x REAL, s_y REAL, s_vx REAL, s_vy REAL, s_tilt_x REAL, s_tilt_y REAL,"
+                " agent_action REAL, human_command REAL, reward REAL,"
+                " next_x REAL, next_y REAL, next_vx REAL, next_vy REAL,"
+                " next_tilt_x REAL, next_tilt_y REAL,"
+                " done INTEGER NOT NULL,"
+                " PRIMARY KEY (session_id, attempt, episode_seq, t)) WITHOUT ROWID"),
+            QStringLiteral("CREATE TABLE updates ("
+                           " session_id INTEGER NOT NULL REFERENCES sessions(id),"
+                           " attempt INTEGER NOT NULL,"
+                           " block INTEGER NOT NULL,"
+                           " update_index INTEGER NOT NULL,"
+                           " critic_loss REAL, actor_loss REAL, alpha REAL, entropy REAL,"
+                           " PRIMARY KEY (session_id, attempt, update_index)) WITHOUT ROWID"),
+            QStringLiteral("CREATE TABLE events ("
+                           " id INTEGER PRIMARY KEY,"
+                           " session_id INTEGER NOT NULL REFERENCES sessions(id),"
+                           " attempt INTEGER NOT NULL,"
+                           " time TEXT,"
+                           " type TEXT NOT NULL,"
+                           " detail TEXT NOT NULL DEFAULT '',"
+                           " episode_seq INTEGER NOT NULL DEFAULT -1,"
+                           " UNIQUE (session_id, attempt, time, type, detail))"),
+        }});
+    steps.push_back(SchemaMigration{
+        2,
+        QStringLiteral("resume bookkeeping: sessions.last_completed_block and attempt, "
+                       "interrupted flags on episodes and updates, the checkpoints table"),
+        {
+            QStringLiteral("ALTER TABLE sessions ADD COLUMN last_completed_block INTEGER NOT NULL "
+                           "DEFAULT -1"),
+            QStringLiteral("ALTER TABLE sessions ADD COLUMN attempt INTEGER NOT NULL DEFAULT 0"),
+            QStringLiteral(
+                "ALTER TABLE episodes ADD COLUMN interrupted INTEGER NOT NULL DEFAULT 0"),
+            QStringLiteral("ALTER TABLE updates ADD COLUMN interrupted INTEGER NOT NULL DEFAULT 0"),
+            QStringLiteral("CREATE TABLE checkpoints ("
+                           " id INTEGER PRIMARY KEY,"
+                           " session_id INTEGER NOT NULL REFERENCES sessions(id),"
+                           " attempt INTEGER NOT NULL,"
+                           " block INTEGER NOT NULL,"
+                           " path TEXT NOT NULL,"
+                           " sha256 TEXT NOT NULL DEFAULT '',"
+                           " size_bytes INTEGER NOT NULL DEFAULT -1,"
+                           " created TEXT,"
+                           " interrupted INTEGER NOT NULL DEFAULT 0,"
+                           " UNIQUE (session_id, attempt, block))"),
+        }});
+    return steps;
+}
+
+[[noreturn]] void fail(const QString& path, const QString& what) {
+    throw StorageError((path + QStringLiteral(": ") + what).toStdString());
+}
+
+void run(QSqlDatabase& db, const QString& path, const QString& sql, const QString& context) {
+    QSqlQuery query(db);
+    if (!query.exec(sql)) {
+        fail(path, QStringLiteral("%1: %2 (SQL: %3)")
+                       .arg(context, query.lastError().text(), sql.left(120)));
+    }
+}
+
+} // namespace
+
+const std::vector<SchemaMigration>& schemaMigrations() {
+    static const std::vector<SchemaMigration> steps = buildMigrations();
+    return steps;
+}
+
+int latestSchemaVersion() {
+    return schemaMigrations().back().toVersion;
+}
+
+int readSchemaVersion(QSqlDatabase& db, const QString& path) {
+    QSqlQuery tables(db);
+    if (!tables.exec(QStringLiteral("SELECT name FROM sqlite_master WHERE type = 'table'"))) {
+        fail(path, QStringLiteral("cannot read the database (%1); is it an SQLite file?")
+                       .arg(tables.lastError().text()));
+    }
+    bool any = false;
+    bool hasMeta = false;
+    while (tables.next()) {
+        any = true;
+        if (tables.value(0).toString() == QLatin1String("meta"))
+            hasMeta = true;
+    }
+    if (!any)
+        return 0;
+    if (!hasMeta) {
+        fail(path, QStringLiteral("not a cotilt study database (it has tables but no 'meta' "
+                                  "table); choose another file"));
+    }
+    QSqlQuery version(db);
+    if (!version.exec(QStringLiteral("SELECT value FROM meta WHERE key = 'schema_version'")) ||
+        !version.next()) {
+        fail(path, QStringLiteral("not a cotilt study database (no schema_version in 'meta')"));
+    }
+    bool ok = false;
+    const int v = version.value(0).toString().toInt(&ok);
+    if (!ok || v < 1) {
+        fail(path, QStringLiteral("meta.schema_version is not a positive integer (got '%1')")
+                       .arg(version.value(0).toString()));
+    }
+    return v;
+}
+
+void migrateSchema(QSqlDatabase& db, const QString& path, int fromVersion, int toVersion) {
+    if (fromVersion == toVersion)
+        return;
+    run(db, path, QStringLiteral("BEGIN IMMEDIATE"), QStringLiteral("cannot start the migration"));
+    try {
+        for (const SchemaMigration& step : schemaMigrations()) {
+            if (step.toVersion <= fromVersion || step.toVersion > toVersion)
+                continue;
+            const QString context = QStringLiteral("migration to schema version %1 (%2) failed")
+                                        .arg(step.toVersion)
+                                        .arg(step.description);
+            for (const QString& sql : step.statements)
+                run(db, path, sql, context);
+        }
+        QSqlQuery meta(db);
+        meta.prepare(QStringLiteral("INSERT INTO meta (key, value) VALUES (?, ?) "
+                                    "ON CONFLICT(key) DO UPDATE SET value = excluded.value"));
+        const QList<QPair<QString, QString>> values = {
+            {QStringLiteral("schema_version"), QString::number(toVersion)},
+            {QStringLiteral("app_version"), QStringLiteral(COTILT_VERSION)},
+        };
+        for (const auto& [key, value] : values) {
+            meta.addBindValue(key);
+            meta.addBindValue(value);
+            if (!meta.exec())
+                fail(path,
+                     QStringLiteral("cannot write meta.%1: %2").arg(key, meta.lastError().text()));
+        }
+        if (fromVersion == 0) {
+            run(db, path,
+                QStringLiteral("INSERT OR IGNORE INTO meta (key, value) VALUES ('created', "
+                               "strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))"),
+                QStringLiteral("cannot write meta.created"));
+        }
+        run(db, path, QStringLiteral("COMMIT"), QStringLiteral("cannot commit the migration"));
+    } catch (...) {
+        QSqlQuery rollback(db);
+        rollback.exec(QStringLiteral("ROLLBACK"));
+        throw;
+    }
+}
+
+} // namespace cotilt::app
