@@ -1,6 +1,6 @@
 # robot/: the real rig's protocols and safety (QtCore + QtNetwork only).
 # The parsers, geometry, tele-operation and the safety supervisor are plain
-# C++ (cotilt_robot_core) so the fuzz targets build them with clang alone.
+# C++ (COTILT_ROBOT_CORE_SOURCES) so the fuzz targets build them with clang alone.
 set(COTILT_ROBOT_CORE_SOURCES
   src/ur_state.cpp
   src/ur_stream_framer.cpp
@@ -14,6 +14,10 @@ set(COTILT_ROBOT_CORE_SOURCES
 
 add_library(cotilt_robot STATIC
   ${COTILT_ROBOT_CORE_SOURCES}
+  include/cotilt/robot/ur_state_client.h
+  src/ur_state_client.cpp
+  include/cotilt/robot/ur_motion_client.h
+  src/ur_motion_client.cpp
 )
 target_include_directories(cotilt_robot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -36,3 +36,4 @@ else()
   message(WARNING "robot: clang++ or libFuzzer (libclang-rt-14-dev) not found; fuzz tests skipped. "
                   "Install clang-14 and libclang-rt-14-dev (scripts/packages.txt lists them).")
 endif()
+cotilt_add_test(NAME test_robot_ur_clients SOURCES test_ur_clients.cpp LIBS cotilt_robot TIMEOUT 60)
