@@ -254,8 +254,9 @@ StepResult TrayWorld::step(double rateCommandX, double rateCommandY) {
                 target = 0.0;
                 limited[a] = true;
             }
+            const double previousRate = s.rate[a];
             s.rate[a] += lagBlend * (target - s.rate[a]);
-            double next = s.tilt[a] + s.rate[a] * dt;
+            double next = s.tilt[a] + 0.5 * (previousRate + s.rate[a]) * dt;
             // The lagged rate may still carry the tray on; the limit is a hard stop.
             if (next > lim || next < -lim) {
                 next = std::clamp(next, -lim, lim);
@@ -273,10 +274,11 @@ StepResult TrayWorld::step(double rateCommandX, double rateCommandY) {
                 acc.x -= resistance * v.x / speed;
                 acc.y -= resistance * v.y / speed;
             } else {
-                // (Nearly) at rest: the tilt must overcome the rolling resistance to start it.
+                // Slow enough to stop within this sub-step: the ball stays at
+                // rest unless the tilt overcomes the rolling resistance.
                 const double pull = std::hypot(drive.x, drive.y);
-                s.ball->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
                 if (pull <= resistance) {
+                    s.ball->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
                     acc = {0.0, 0.0};
                 } else {
                     acc.x -= resistance * drive.x / pull;
