@@ -9,6 +9,8 @@ set(COTILT_APP_SOURCES
   src/schema.cpp
   src/study_database.cpp
   src/recorder.cpp
+  src/csv_export.cpp
+  src/statistics.cpp
 )
 set(COTILT_APP_HEADERS
   include/cotilt/app/records.h

@@ -1,1 +1,4 @@
 # Tests of app/ (QtTest, offscreen). One cotilt_add_test per suite; append yours.
+
+# Data: protocols, the study database, the recorder, CSV, statistics.
+cotilt_add_test(NAME test_protocol SOURCES test_protocol.cpp LIBS cotilt_app TIMEOUT 30)
