@@ -10,6 +10,7 @@ set(COTILT_ROBOT_CORE_SOURCES
   src/mocap_tray_calibration.cpp
   src/safety_supervisor.cpp
   src/teleoperation_controller.cpp
+  src/mocap_tracker.cpp
 )
 
 add_library(cotilt_robot STATIC
@@ -18,6 +19,9 @@ add_library(cotilt_robot STATIC
   src/ur_state_client.cpp
   include/cotilt/robot/ur_motion_client.h
   src/ur_motion_client.cpp
+  include/cotilt/robot/natnet_client.h
+  src/natnet_client.cpp
+  src/rig_calibration.cpp
 )
 target_include_directories(cotilt_robot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

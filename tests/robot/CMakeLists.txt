@@ -2,6 +2,8 @@
 cotilt_add_test(NAME test_robot_ur_state SOURCES test_ur_state.cpp LIBS cotilt_robot TIMEOUT 60)
 cotilt_add_test(NAME test_robot_natnet SOURCES test_natnet.cpp LIBS cotilt_robot TIMEOUT 60)
 cotilt_add_test(NAME test_robot_safety_supervisor SOURCES test_safety_supervisor.cpp LIBS cotilt_robot TIMEOUT 60)
+cotilt_add_test(NAME test_robot_ur_clients SOURCES test_ur_clients.cpp LIBS cotilt_robot TIMEOUT 60)
+cotilt_add_test(NAME test_robot_mocap SOURCES test_mocap.cpp LIBS cotilt_robot TIMEOUT 60)
 
 # Fuzzing (acceptance point 2): the parsers are built a second time with
 # clang, libFuzzer, ASan and UBSan as an external project (the main build is
@@ -36,4 +38,3 @@ else()
   message(WARNING "robot: clang++ or libFuzzer (libclang-rt-14-dev) not found; fuzz tests skipped. "
                   "Install clang-14 and libclang-rt-14-dev (scripts/packages.txt lists them).")
 endif()
-cotilt_add_test(NAME test_robot_ur_clients SOURCES test_ur_clients.cpp LIBS cotilt_robot TIMEOUT 60)

@@ -16,7 +16,7 @@ struct MocapTrayCalibration {
     Vec3 trayXAxis{1, 0, 0};   // tray +x in Motive world (need not be unit)
     Vec3 trayYAxis{0, 0, -1};  // tray +y; Motive is y-up, so the default tray plane is x–z
     // The ball: a one-marker rigid body (ballRigidBodyId ≥ 0) or a labeled marker.
-    std::int32_t ballRigidBodyId = -1;
+    std::int32_t ballRigidBodyId = 1;
     std::int32_t ballMarkerId = -1;
     std::int32_t handTrayRigidBodyId = 2;
     // The hand tray's orientation (qx qy qz qw, Motive world) when held level.

@@ -1,0 +1,87 @@
+#include "cotilt/robot/mocap_tracker.h"
+
+#include <cmath>
+
+namespace cotilt::robot {
+
+MocapTracker::MocapTracker(const MocapTrayCalibration& calibration)
+    : m_calibration(calibration) {}
+
+void MocapTracker::setCalibration(const MocapTrayCalibration& calibration) {
+    m_calibration = calibration;
+    reset();
+}
+
+void MocapTracker::setVelocitySmoothing(double alpha) {
+    if (std::isfinite(alpha) && alpha >= 0.0 && alpha < 1.0) {
+        m_smoothing = alpha;
+    }
+}
+
+void MocapTracker::reset() {
+    m_last = MocapSample{};
+    m_havePrevBall = false;
+}
+
+MocapSample MocapTracker::update(const NatNetFrame& frame, double receivedAtS,
+                                 const TrayTilt& trayTilt) {
+    MocapSample s = m_last;
+    s.timeS = receivedAtS;
+    s.frameNumber = frame.frameNumber;
+
+    // The ball: a one-marker rigid body or a labeled marker.
+    bool ballOk = false;
+    Vec3 ballWorld{0, 0, 0};
+    if (m_calibration.ballRigidBodyId >= 0) {
+        if (const auto* rb = frame.rigidBody(m_calibration.ballRigidBodyId);
+            rb && rb->trackingValid()) {
+            ballWorld = {rb->position.x, rb->position.y, rb->position.z};
+            ballOk = true;
+        }
+    } else if (m_calibration.ballMarkerId >= 0) {
+        if (const auto* m = frame.labeledMarker(m_calibration.ballMarkerId); m && !m->occluded()) {
+            ballWorld = {m->position.x, m->position.y, m->position.z};
+            ballOk = true;
+        }
+    }
+    ballOk = ballOk && std::isfinite(ballWorld[0]) && std::isfinite(ballWorld[1]) &&
+             std::isfinite(ballWorld[2]);
+    if (ballOk) {
+        const Vec3 p = m_calibration.pointInTray(ballWorld, trayTilt);
+        // Motive's own timestamp spaces frames exactly; fall back to arrival.
+        const double stamp = frame.timestampS > 0.0 ? frame.timestampS : receivedAtS;
+        if (m_havePrevBall && stamp > m_prevBallStampS) {
+            const double dt = stamp - m_prevBallStampS;
+            const double vx = (p[0] - m_last.ballX) / dt;
+            const double vy = (p[1] - m_last.ballY) / dt;
+            s.ballVx = m_smoothing * m_last.ballVx + (1.0 - m_smoothing) * vx;
+            s.ballVy = m_smoothing * m_last.ballVy + (1.0 - m_smoothing) * vy;
+        } else if (!m_havePrevBall) {
+            s.ballVx = s.ballVy = 0.0;
+        }
+        s.ballX = p[0];
+        s.ballY = p[1];
+        s.haveBall = true;
+        m_havePrevBall = true;
+        m_prevBallStampS = stamp;
+    }
+    s.ballTracked = ballOk;
+
+    bool handOk = false;
+    if (const auto* rb = frame.rigidBody(m_calibration.handTrayRigidBodyId);
+        rb && rb->trackingValid()) {
+        const std::array<double, 4> q{rb->orientation[0], rb->orientation[1], rb->orientation[2],
+                                      rb->orientation[3]};
+        const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+        if (std::isfinite(n) && n > 0.5 && n < 1.5) {
+            s.handTilt = m_calibration.handTilt(q);
+            s.haveHand = true;
+            handOk = true;
+        }
+    }
+    s.handTracked = handOk;
+    m_last = s;
+    return s;
+}
+
+} // namespace cotilt::robot
