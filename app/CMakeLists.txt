@@ -22,6 +22,26 @@ set(COTILT_APP_HEADERS
   include/cotilt/app/statistics.h
 )
 
+# The engine: partners, control loop, learner, experiment controller.
+list(APPEND COTILT_APP_SOURCES
+  src/simulated_person.cpp
+  src/random_partner.cpp
+  src/keyboard_partner.cpp
+  src/control_loop.cpp
+  src/learner_worker.cpp
+  src/experiment_controller.cpp
+)
+list(APPEND COTILT_APP_HEADERS
+  include/cotilt/app/partner.h
+  include/cotilt/app/simulated_person.h
+  include/cotilt/app/random_partner.h
+  include/cotilt/app/keyboard_partner.h
+  include/cotilt/app/policy_slot.h
+  include/cotilt/app/control_loop.h
+  include/cotilt/app/learner_worker.h
+  include/cotilt/app/experiment_controller.h
+)
+
 add_library(cotilt_app STATIC ${COTILT_APP_SOURCES} ${COTILT_APP_HEADERS})
 target_include_directories(cotilt_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cotilt_app
@@ -29,5 +49,13 @@ target_link_libraries(cotilt_app
 )
 # Written into each study database's meta table.
 target_compile_definitions(cotilt_app PRIVATE COTILT_VERSION="${PROJECT_VERSION}")
+
+# The engine drives the tray and the learner.
+target_link_libraries(cotilt_app PUBLIC cotilt_sim cotilt_agent)
+
+# cotilt-run: the headless study runner.
+add_executable(cotilt-run run/cotilt_run_main.cpp)
+target_link_libraries(cotilt-run PRIVATE cotilt_app)
+target_compile_definitions(cotilt-run PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")
 
 add_subdirectory(bench)

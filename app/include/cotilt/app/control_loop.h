@@ -1,0 +1,197 @@
+#pragma once
+// The control loop (DESIGN.md §3): owns the environment, steps it once per
+// control period with the agent's action (from the latest policy snapshot, or
+// random, or a second partner on the agent's axis) and the person's command,
+// scores episodes (§1) and reports everything as values through signals.
+//
+// It never waits on the learner, the recorder or a GUI: the policy comes from
+// a PolicySlot (an atomic pointer), and records leave through signals (queued
+// when the receivers live in other threads).
+//
+// Two ways to run it: call runSegment() from a test or a headless run (a
+// single-thread stepped mode: receivers in the same thread get direct calls),
+// or move it to its own QThread and invoke startSegment() (it then emits
+// segmentFinished()). With `realTime` set (a person in the loop) it steps once
+// per period of wall time on a precise timer and counts overruns; otherwise as
+// fast as the environment allows.
+
+#include "cotilt/agent/rng.h"
+#include "cotilt/app/partner.h"
+#include "cotilt/app/policy_slot.h"
+#include "cotilt/app/records.h"
+#include "cotilt/sim/environment.h"
+#include "cotilt/sim/layout.h"
+
+#include <QMetaType>
+#include <QObject>
+#include <QVector>
+
+#include <atomic>
+#include <condition_variable>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+namespace cotilt::app {
+
+// Who moves the agent's axis (x) in an episode.
+enum class AgentMode {
+    Random,     // uniform in [-1, 1] (block 0, the first training block)
+    Stochastic, // sampled from the current policy (training)
+    Mean,       // the policy's mean action (test and probe trials)
+    Partner,    // a second partner, the expert of the human–human condition
+};
+QString agentModeName(AgentMode mode); // "random", "stochastic", "mean", "expert"
+
+// How each episode's reset tilts the tray.
+enum class TiltStart {
+    Level, // both axes level
+    Cycle, // the layout's start tilts in turn (the lab code cycled 3 of them)
+};
+
+// Reward and score of DESIGN.md §1.
+constexpr float kStepReward = -1.0f; // every step that does not reach the goal
+constexpr float kGoalReward = 10.0f; // the step that reaches it
+// 201 − k if the goal was reached at step k (1-based), else 0.
+int episodeScore(bool reached, int stepsTaken);
+
+// Consecutive episodes of one block and phase.
+struct SegmentPlan {
+    int block = 0;
+    Phase phase = Phase::Train;
+    AgentMode agentMode = AgentMode::Random;
+    int episodes = 0;   // Test, Probe, HumanHuman: this many episodes
+    int stepBudget = 0; // Train: interaction steps; episodes until they are spent (last one cut)
+    int episodeStepCap = 200;
+    int firstIndex = 0;              // index of the first episode within its block and phase
+    std::shared_ptr<Partner> person; // the y axis (required)
+    std::shared_ptr<Partner> agentAxisPartner; // the x axis, AgentMode::Partner only
+    bool feedLearner = false;                  // emit learningTransitions() (training episodes)
+    quint64 rngSeed = 1;                       // random and sampled actions of this segment
+    // Non-zero with an environment factory: a fresh environment with this seed
+    // for the segment (so a block run again after a resume sees the same tray).
+    quint64 environmentSeed = 0;
+};
+
+struct SegmentResult {
+    int block = 0;
+    Phase phase = Phase::Train;
+    bool completed = false; // false: aborted, emergency stop or a fault
+    QString error;          // why it did not complete
+    int episodes = 0;       // finished (not aborted) episodes
+    int goals = 0;
+    int steps = 0;
+    QVector<int> scores; // per finished episode
+    qint64 overruns = 0; // real-time periods whose step finished after the next deadline
+};
+
+// What the tray looked like after a step: what the GUI draws (≤ snapshotMaxHz).
+struct TraySnapshot {
+    double ballX = 0, ballY = 0, ballVx = 0, ballVy = 0; // m, m/s
+    double tiltXRad = 0, tiltYRad = 0;
+    double commandX = 0, commandY = 0; // the rate commands just applied, [-1, 1]
+    int block = 0;
+    Phase phase = Phase::Train;
+    int episodeIndex = 0;
+    int episodeStep = 0;  // steps taken in the episode
+    int segmentStep = 0;  // steps taken in the segment
+    int segmentSteps = 0; // steps planned for the segment (budget, or episodes × cap)
+    bool goalReached = false;
+};
+
+struct ControlLoopConfig {
+    qint64 sessionId = 0;
+    int attempt = 0;
+    bool realTime = false; // one step per environment period of wall time
+    TiltStart tiltStart = TiltStart::Level;
+    std::vector<sim::Vec2> startTiltsRad; // TiltStart::Cycle (x = about x, y = about y)
+    int transitionBatchSteps = 50; // transitions leave at least this often (and at episode end)
+    double snapshotMaxHz = 60.0;
+    bool keepPeriodErrors = false; // keep each real-time start error (benchmarks)
+};
+
+// Real-time timing since construction.
+struct LoopTiming {
+    qint64 periods = 0;
+    qint64 overruns = 0;
+    std::vector<double> startErrorsUs; // |actual − scheduled| step start, µs (keepPeriodErrors)
+    std::vector<double> stepWorkUs;    // time inside one step, µs (keepPeriodErrors)
+};
+
+class ControlLoop : public QObject {
+    Q_OBJECT
+public:
+    ControlLoop(std::unique_ptr<sim::Environment> environment, std::shared_ptr<PolicySlot> policy,
+                ControlLoopConfig config, QObject* parent = nullptr);
+    ~ControlLoop() override;
+
+    // Between segments only (not while one runs).
+    void setEnvironment(std::unique_ptr<sim::Environment> environment);
+    using EnvironmentFactory = std::function<std::unique_ptr<sim::Environment>(quint64 seed)>;
+    void setEnvironmentFactory(EnvironmentFactory factory) { m_factory = std::move(factory); }
+    sim::Environment* environment() const { return m_env.get(); }
+    void setAttempt(int attempt) { m_config.attempt = attempt; }
+    void setSessionId(qint64 id) { m_config.sessionId = id; }
+    qint64 nextEpisodeSeq() const { return m_nextSeq; }
+    void setNextEpisodeSeq(qint64 seq) { m_nextSeq = seq; }
+    const ControlLoopConfig& config() const { return m_config; }
+
+    // Runs the segment in the calling thread until it is done or aborted.
+    SegmentResult runSegment(const SegmentPlan& plan);
+
+    // Any thread. Pause holds the episode in flight (the world is not stepped);
+    // abort ends the segment, marking the episode in flight aborted; an
+    // emergency stop also records an "e-stop" event.
+    void requestPause();
+    void requestResume();
+    void requestAbort();
+    void emergencyStop();
+    bool isPaused() const { return m_paused.load(); }
+    // Clears an abort, so the next segment can run (e.g. after a resume).
+    void clearAbort() { m_abort.store(false); }
+
+    LoopTiming timing() const; // copy; any thread
+
+public slots:
+    void startSegment(cotilt::app::SegmentPlan plan); // runSegment, then segmentFinished()
+
+signals:
+    void episodeStarted(cotilt::app::EpisodeRecord episode);
+    void episodeFinished(cotilt::app::EpisodeRecord episode);
+    void transitionsReady(QVector<cotilt::app::TransitionRecord> transitions); // every phase
+    void
+    learningTransitions(QVector<cotilt::app::TransitionRecord> transitions); // feedLearner only
+    void eventOccurred(cotilt::app::EventRecord event);
+    void traySnapshot(cotilt::app::TraySnapshot snapshot);
+    void segmentFinished(cotilt::app::SegmentResult result);
+
+private:
+    struct Episode;
+    void waitWhilePaused();
+    void flush(QVector<TransitionRecord>& pending, bool feedLearner);
+    void emitEvent(const QString& type, const QString& detail, qint64 episodeSeq);
+
+    std::unique_ptr<sim::Environment> m_env;
+    EnvironmentFactory m_factory;
+    std::shared_ptr<PolicySlot> m_policy;
+    ControlLoopConfig m_config;
+    agent::Rng m_rng;
+    qint64 m_nextSeq = 0;
+    int m_resetCount = 0; // for TiltStart::Cycle
+
+    std::atomic<bool> m_abort{false};
+    std::atomic<bool> m_estop{false};
+    std::atomic<bool> m_paused{false};
+    std::mutex m_pauseMutex; // guards nothing but the wait below
+    std::condition_variable m_pauseCv;
+
+    mutable std::mutex m_timingMutex; // guards m_timing
+    LoopTiming m_timing;
+};
+
+} // namespace cotilt::app
+
+Q_DECLARE_METATYPE(cotilt::app::SegmentPlan)
+Q_DECLARE_METATYPE(cotilt::app::SegmentResult)
+Q_DECLARE_METATYPE(cotilt::app::TraySnapshot)

@@ -1,0 +1,211 @@
+#pragma once
+// The session runner: protocol -> blocks -> phases -> episodes (DESIGN.md §1).
+//
+// Each block b runs, in order: its training interaction (b > 0; the agent acts
+// at random in blocks marked randomAgent, else samples its policy), its
+// learning (an offline burst, or for the Concurrent schedule updates during
+// the interaction), its test trials with the person (mean action; block 0:
+// random agent), its probe trials with a fixed simulated partner, and a
+// checkpoint: the agent's file (SacAgent::saveCheckpoint, atomic), the
+// engine's state beside it (the partner's experience), then the database's
+// "block b completed". After the last block, the human–human trials with the
+// expert partner on the agent's axis.
+//
+// Resume (resumeSession): the session's protocol, layout, partner, preset and
+// seed come from its database row; the database marks the interrupted
+// attempt's rows of the unfinished blocks (StudyDatabase::beginResume), the
+// agent and partner are loaded from the last completed block's checkpoint, and
+// the run continues with attempt + 1 at the interrupted block. Every block's
+// tray and action noise are seeded from (seed, block), so the block run again
+// starts as it did.
+//
+// Two modes. Synchronous (run()): loop, learner and recorder live in the
+// calling thread; deterministic; for tests and benchmarks. Threaded (start()):
+// the loop, the learner and the recorder get a thread each; the controller
+// stays in the caller's thread (the GUI's) and talks to them with queued
+// calls; its signals are for the GUI.
+
+#include "cotilt/agent/sac_config.h"
+#include "cotilt/app/control_loop.h"
+#include "cotilt/app/partner.h"
+#include "cotilt/app/protocol.h"
+#include "cotilt/app/records.h"
+#include "cotilt/app/simulated_person.h"
+#include "cotilt/app/statistics.h"
+#include "cotilt/sim/layout.h"
+
+#include <QElapsedTimer>
+#include <QObject>
+#include <QString>
+#include <QVector>
+
+#include <memory>
+#include <optional>
+#include <stdexcept>
+
+class QThread;
+
+namespace cotilt::app {
+
+class LearnerWorker;
+class Recorder;
+class StudyDatabase;
+
+// What a session needs. For a new session from cotilt-run or the GUI.
+struct SessionSetup {
+    Protocol protocol;
+    sim::Layout layout;
+    QString partnerSpec = "intermediate"; // PersonProfile::parse() spec, or "keyboard", "random"
+    // The person's partner; empty: built from partnerSpec (a SimulatedPerson or
+    // RandomPartner). The GUI passes its KeyboardPartner here.
+    std::shared_ptr<Partner> person;
+    QString preset = "paper";                  // agent::SacConfig::preset name
+    std::optional<agent::SacConfig> sacConfig; // overrides the preset (its seed is replaced)
+    quint64 seed = 1;
+    TiltStart tiltStart = TiltStart::Level;
+    // Where checkpoints go; empty: "<database>.checkpoints/session-<id>".
+    QString checkpointDir;
+    bool realTime = false; // forced on when the person is a person at this computer
+    QString backend = "sim";
+};
+
+// Where a session is, for the GUI's progress bar and cotilt-run's line.
+struct SessionProgress {
+    Phase phase = Phase::Train;
+    QString activity; // "train", "updates", "test", "probe", "human-human", "checkpoint"
+    int block = 0;
+    int blocks = 0; // in the protocol
+    int step = 0;   // steps taken in the current segment
+    int stepsPlanned = 0;
+    qint64 updates = 0;        // the agent's total update count
+    qint64 updatesPlanned = 0; // in the whole protocol
+    double etaSeconds = 0.0;   // for the rest of the session, from measured rates
+};
+
+struct SessionOutcome {
+    qint64 sessionId = 0;
+    int attempt = 0;
+    bool completed = false;
+    SessionStatus status = SessionStatus::Created;
+    QString message; // why not completed
+    std::vector<LearningCurvePoint> learningCurve;
+    double wallSeconds = 0.0;
+    qint64 overruns = 0;
+};
+
+// A setup that cannot run (a bad partner spec, a preset that does not exist, a
+// checkpoint that is missing...). The message says what and how to fix it.
+class SessionError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+class ExperimentController : public QObject {
+    Q_OBJECT
+public:
+    explicit ExperimentController(QString databasePath, QObject* parent = nullptr);
+    ~ExperimentController() override;
+
+    // Creates the session row for `subjectId` (which must exist) and prepares
+    // the run. Throws SessionError or StorageError (nothing then runs).
+    qint64 prepareSession(qint64 subjectId, const SessionSetup& setup);
+    // Prepares to continue an interrupted session (see above). Throws
+    // SessionError (not resumable: completed, no checkpoint, a missing file)
+    // or StorageError.
+    qint64 prepareResume(qint64 sessionId);
+
+    // Synchronous: runs the prepared session to its end in this thread.
+    SessionOutcome run();
+
+    const std::vector<LearningCurvePoint>& learningCurve() const { return m_curve; }
+    qint64 sessionId() const { return m_sessionId; }
+    int attempt() const { return m_attempt; }
+    bool isRunning() const { return m_running; }
+    // For tests: called after each finished segment (synchronous mode) with
+    // the number of segments finished so far.
+    void setSegmentHook(std::function<void(int)> hook) { m_segmentHook = std::move(hook); }
+
+public slots:
+    // Threaded: starts the prepared session (returns at once; sessionFinished() at the end).
+    void start();
+    void pause();
+    void resume();
+    // Ends the run after the episode in flight (marked aborted); the session
+    // stays resumable (status "interrupted").
+    void abort();
+    // Like abort, at once, with an "e-stop" event.
+    void emergencyStop();
+
+signals:
+    void progress(cotilt::app::SessionProgress progress);
+    void episodeFinished(cotilt::app::EpisodeRecord episode);
+    void learningCurveUpdated(std::vector<cotilt::app::LearningCurvePoint> curve);
+    void updateMetrics(QVector<cotilt::app::UpdateRecord> updates);
+    void traySnapshot(cotilt::app::TraySnapshot snapshot);
+    void sessionFinished(cotilt::app::SessionOutcome outcome);
+    void error(QString message);
+
+private:
+    struct Stage;
+    void buildStages(int fromBlock);
+    void buildObjects(const SessionSetup& setup, const SessionRecord& session);
+    void wire(bool threaded);
+    bool runStageSync(const Stage& stage);
+    void dispatchStage();
+    void stageDone(bool ok, const QString& message);
+    void segmentDone(const SegmentResult& result);
+    void checkpointWritten(int block, const QString& path);
+    void finish(bool completed, const QString& message);
+    void emitProgress(const QString& activity, int block, Phase phase, int step, int planned);
+    SegmentPlan planFor(const Stage& stage);
+    QString checkpointPath(int block) const;
+    void writeEngineState(int block);
+    void readEngineState(int block);
+    void onLearnerFailed(const QString& message);
+    double etaSeconds(int stepsLeftInSegment) const;
+
+    QString m_dbPath;
+    std::unique_ptr<StudyDatabase> m_db; // this thread's connection
+    SessionSetup m_setup;
+    SessionRecord m_session;
+    qint64 m_sessionId = 0;
+    int m_attempt = 0;
+    QString m_checkpointDir;
+
+    std::shared_ptr<PolicySlot> m_slot;
+    std::shared_ptr<Partner> m_person;
+    std::shared_ptr<Partner> m_expert;
+    ControlLoop* m_loop = nullptr; // owned here (sync) or by its thread (threaded)
+    LearnerWorker* m_learner = nullptr;
+    Recorder* m_recorder = nullptr;
+    QThread* m_loopThread = nullptr;
+    QThread* m_learnerThread = nullptr;
+    QThread* m_recorderThread = nullptr;
+    bool m_threaded = false;
+    bool m_running = false;
+    bool m_prepared = false;
+    bool m_stopRequested = false;
+    QString m_failure; // set by a failing component, ends the run
+
+    std::vector<Stage> m_stages;
+    std::size_t m_stage = 0;
+    std::vector<LearningCurvePoint> m_curve;
+    std::function<void(int)> m_segmentHook;
+    int m_segmentsDone = 0;
+    SessionOutcome m_outcome;
+
+    // Measured rates for the ETA.
+    QElapsedTimer m_wall;
+    double m_stepSeconds = 0.0;   // mean seconds per environment step
+    double m_updateSeconds = 0.0; // mean seconds per update
+    qint64 m_updatesDone = 0;     // agent update count as last reported
+    qint64 m_stepsLeft = 0;       // after the current segment
+    qint64 m_updatesLeft = 0;     // after the current burst
+    QElapsedTimer m_stageTimer;
+    qint64 m_overruns = 0;
+};
+
+} // namespace cotilt::app
+
+Q_DECLARE_METATYPE(cotilt::app::SessionProgress)
+Q_DECLARE_METATYPE(cotilt::app::SessionOutcome)

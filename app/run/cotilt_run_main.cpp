@@ -1,0 +1,440 @@
+// cotilt-run: runs whole protocols headless with simulated partners, writes
+// the study database and CSVs, prints progress (with an ETA) on stderr and a
+// summary table on stdout. Options and exit codes: README.md, "Running a study
+// headless", and `cotilt-run --help`.
+
+#include "cotilt/agent/sac_config.h"
+#include "cotilt/app/csv_export.h"
+#include "cotilt/app/experiment_controller.h"
+#include "cotilt/app/protocol.h"
+#include "cotilt/app/statistics.h"
+#include "cotilt/app/study_database.h"
+#include "cotilt/sim/layout.h"
+
+#include <QCoreApplication>
+#include <QDir>
+#include <QElapsedTimer>
+#include <QEventLoop>
+#include <QFileInfo>
+#include <QStandardPaths>
+#include <QTimer>
+
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <optional>
+#include <unistd.h>
+
+using namespace cotilt;
+using namespace cotilt::app;
+
+namespace {
+
+enum ExitCode {
+    kExitCompleted = 0,    // every session of the run completed
+    kExitNotCompleted = 1, // a session stopped on an error (resumable with --resume)
+    kExitBadArguments = 2,
+    kExitBadFiles = 3, // a protocol or layout that cannot be read or is invalid
+    kExitDatabase = 4, // the database cannot be created, opened or written
+    kExitCsv = 5,      // the CSV folder cannot be written
+    kExitSignal = 6,   // stopped by SIGINT/SIGTERM (resumable with --resume)
+};
+
+const char* kUsage =
+    "usage: cotilt-run [options]\n"
+    "Runs a protocol headless with simulated partners and records it.\n\n"
+    "  --protocol NAME|FILE  a shipped protocol (exp1, exp2, concurrent, smoke) or a JSON file "
+    "[exp1]\n"
+    "  --layout NAME|FILE    a shipped layout (paper, open, maze) or a JSON file [paper]\n"
+    "  --partner SPEC        novice | intermediate | expert | random, optionally with parameters,\n"
+    "                        e.g. intermediate:delay=2,noise=0.03 (keys: delay noise corr kp vmax\n"
+    "                        kv teleop skill learn) [intermediate; with --subjects N > 1: a\n"
+    "                        spread from novice to expert]\n"
+    "  --preset NAME         agent hyper-parameters: paper | sb3 [paper]\n"
+    "  --subjects N          a simulated study of N subjects [1]\n"
+    "  --seed S              seed of everything random; subject k (0-based) uses S + k [1]\n"
+    "  --db FILE             the study database [<data dir>/cotilt/study.sqlite]\n"
+    "  --csv-dir DIR         export every table as CSV there at the end\n"
+    "  --resume              continue the study in --db: resume its interrupted sessions from\n"
+    "                        their last completed block, then run the subjects still missing\n"
+    "  --help                this text\n\n"
+    "exit codes: 0 completed, 1 a session did not complete, 2 bad arguments, 3 bad protocol or\n"
+    "layout file, 4 database cannot be created/opened/written (or has a newer schema), 5 CSV\n"
+    "folder cannot be written, 6 stopped by a signal (resume with --resume)\n";
+
+std::atomic<int> g_signal{0};
+void onSignal(int sig) {
+    g_signal.store(sig);
+}
+
+struct Options {
+    QString protocol = "exp1";
+    QString layout = "paper";
+    QString partner = "intermediate";
+    bool partnerGiven = false;
+    QString preset = "paper";
+    int subjects = 1;
+    quint64 seed = 1;
+    QString db;
+    QString csvDir;
+    bool resume = false;
+};
+
+int fail(int code, const QString& message) {
+    std::fprintf(stderr, "cotilt-run: %s\n", qPrintable(message));
+    return code;
+}
+
+QString resourcesDir() {
+    const QByteArray env = qgetenv("COTILT_RESOURCES");
+    return env.isEmpty() ? QStringLiteral(COTILT_RESOURCES_DIR) : QString::fromLocal8Bit(env);
+}
+
+QString formatDuration(double s) {
+    if (!std::isfinite(s) || s < 0)
+        return QStringLiteral("?");
+    const qint64 t = static_cast<qint64>(std::llround(s));
+    if (t >= 3600)
+        return QStringLiteral("%1:%2:%3")
+            .arg(t / 3600)
+            .arg((t / 60) % 60, 2, 10, QChar('0'))
+            .arg(t % 60, 2, 10, QChar('0'));
+    return QStringLiteral("%1:%2").arg(t / 60).arg(t % 60, 2, 10, QChar('0'));
+}
+
+QString fmt(double v, int decimals = 1) {
+    return std::isfinite(v) ? QString::number(v, 'f', decimals) : QStringLiteral("—");
+}
+
+// Subject k's partner when the run simulates a study.
+QString subjectPartner(const Options& o, int k) {
+    if (o.partnerGiven || o.subjects <= 1)
+        return o.partner;
+    // Spread evenly from novice-ish to expert-ish: 0.1 .. 0.9.
+    const double level = 0.1 + 0.8 * k / std::max(o.subjects - 1, 1);
+    return QStringLiteral("level-%1").arg(level, 0, 'f', 2);
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    QCoreApplication app(argc, argv);
+    QCoreApplication::setApplicationName("cotilt");
+    Options o;
+    const QStringList args = app.arguments().mid(1);
+    for (int i = 0; i < args.size(); ++i) {
+        const QString& a = args[i];
+        auto value = [&](QString* out) -> bool {
+            if (i + 1 >= args.size() || args[i + 1].startsWith("--"))
+                return false;
+            *out = args[++i];
+            return true;
+        };
+        QString v;
+        if (a == "--help" || a == "-h") {
+            std::fputs(kUsage, stdout);
+            return kExitCompleted;
+        } else if (a == "--resume") {
+            o.resume = true;
+        } else if (a == "--protocol" || a == "--layout" || a == "--partner" || a == "--preset" ||
+                   a == "--db" || a == "--csv-dir" || a == "--subjects" || a == "--seed") {
+            if (!value(&v))
+                return fail(kExitBadArguments,
+                            QStringLiteral("%1 needs a value (see --help)").arg(a));
+            if (a == "--protocol")
+                o.protocol = v;
+            else if (a == "--layout")
+                o.layout = v;
+            else if (a == "--partner") {
+                o.partner = v;
+                o.partnerGiven = true;
+            } else if (a == "--preset")
+                o.preset = v;
+            else if (a == "--db")
+                o.db = v;
+            else if (a == "--csv-dir")
+                o.csvDir = v;
+            else if (a == "--subjects") {
+                bool ok = false;
+                o.subjects = v.toInt(&ok);
+                if (!ok || o.subjects < 1 || o.subjects > 1000)
+                    return fail(
+                        kExitBadArguments,
+                        QStringLiteral("--subjects '%1': give a whole number from 1 to 1000")
+                            .arg(v));
+            } else {
+                bool ok = false;
+                o.seed = v.toULongLong(&ok);
+                if (!ok)
+                    return fail(
+                        kExitBadArguments,
+                        QStringLiteral("--seed '%1': give a non-negative whole number").arg(v));
+            }
+        } else {
+            return fail(kExitBadArguments,
+                        QStringLiteral("unknown argument '%1' (see --help)").arg(a));
+        }
+    }
+
+    // Everything that can be wrong with the arguments and files is checked
+    // before the database is touched, so a bad run writes nothing.
+    QString why;
+    if (o.partner != "random" && !PersonProfile::parse(o.partner, &why))
+        return fail(kExitBadArguments, QStringLiteral("--partner: %1").arg(why));
+    try {
+        (void)agent::SacConfig::preset(o.preset.toStdString());
+    } catch (const std::exception& e) {
+        return fail(kExitBadArguments,
+                    QStringLiteral("--preset: %1 (known: paper, sb3)").arg(e.what()));
+    }
+    const QString resources = resourcesDir();
+    Protocol protocol;
+    sim::Layout layout;
+    try {
+        protocol = loadProtocol(o.protocol, resources);
+    } catch (const std::exception& e) {
+        return fail(kExitBadFiles, QStringLiteral("protocol: %1").arg(e.what()));
+    }
+    try {
+        layout = sim::resolveLayout(o.layout.toStdString(), resources.toStdString());
+    } catch (const std::exception& e) {
+        return fail(kExitBadFiles, QStringLiteral("layout: %1").arg(e.what()));
+    }
+    if (o.db.isEmpty()) {
+        const QString dir =
+            QStandardPaths::writableLocation(QStandardPaths::GenericDataLocation) + "/cotilt";
+        o.db = dir + "/study.sqlite";
+    }
+    o.db = QFileInfo(o.db).absoluteFilePath();
+
+    std::unique_ptr<StudyDatabase> db;
+    try {
+        db = std::make_unique<StudyDatabase>(o.db);
+    } catch (const std::exception& e) {
+        return fail(kExitDatabase, QString::fromUtf8(e.what()));
+    }
+
+    std::signal(SIGINT, onSignal);
+    std::signal(SIGTERM, onSignal);
+    const bool tty = isatty(fileno(stderr));
+
+    // Which sessions to run: (subject, resume session id or 0 for a new one).
+    struct Job {
+        qint64 subjectId = 0;
+        QString code;
+        qint64 resumeSessionId = 0;
+        int k = 0;
+    };
+    std::vector<Job> jobs;
+    std::vector<qint64> reportSessions;
+    try {
+        int k = 0;
+        int number = 1;
+        while (k < o.subjects) {
+            const QString code = QStringLiteral("S%1").arg(number++, 2, 10, QChar('0'));
+            auto subject = db->subjectByCode(code);
+            if (subject) {
+                const auto sessions = db->sessionsForSubject(subject->id);
+                if (!o.resume) {
+                    if (!sessions.isEmpty())
+                        continue; // a fresh run takes the next free codes
+                } else {
+                    bool done = false;
+                    qint64 resumable = 0;
+                    for (const SessionRecord& s : sessions) {
+                        if (s.status == SessionStatus::Completed) {
+                            done = true;
+                            reportSessions.push_back(s.id);
+                        } else if (s.status != SessionStatus::Aborted) {
+                            resumable = s.id;
+                        }
+                    }
+                    if (done) {
+                        ++k;
+                        continue;
+                    }
+                    jobs.push_back({subject->id, code, resumable, k});
+                    ++k;
+                    continue;
+                }
+            } else {
+                SubjectRecord r;
+                r.code = code;
+                r.notes = QStringLiteral("simulated: %1").arg(subjectPartner(o, k));
+                subject = db->addSubject(r);
+            }
+            jobs.push_back({subject->id, code, 0, k});
+            ++k;
+        }
+    } catch (const std::exception& e) {
+        return fail(kExitDatabase, QString::fromUtf8(e.what()));
+    }
+
+    int exitCode = kExitCompleted;
+    QElapsedTimer total;
+    total.start();
+    for (const Job& job : jobs) {
+        ExperimentController controller(o.db);
+        try {
+            if (job.resumeSessionId != 0) {
+                controller.prepareResume(job.resumeSessionId);
+                std::fprintf(stderr, "cotilt-run: %s: resuming session %lld (attempt %d)\n",
+                             qPrintable(job.code), static_cast<long long>(job.resumeSessionId),
+                             controller.attempt());
+            } else {
+                SessionSetup setup;
+                setup.protocol = protocol;
+                setup.layout = layout;
+                setup.partnerSpec = subjectPartner(o, job.k);
+                setup.preset = o.preset;
+                setup.seed = o.seed + static_cast<quint64>(job.k);
+                controller.prepareSession(job.subjectId, setup);
+            }
+        } catch (const StorageError& e) {
+            return fail(kExitDatabase, QString::fromUtf8(e.what()));
+        } catch (const std::exception& e) {
+            return fail(kExitNotCompleted, QString::fromUtf8(e.what()));
+        }
+
+        QEventLoop loop;
+        SessionOutcome outcome;
+        QElapsedTimer lastPrint;
+        lastPrint.start();
+        bool printedLine = false;
+        QObject::connect(
+            &controller, &ExperimentController::progress, &app, [&](const SessionProgress& p) {
+                if (lastPrint.elapsed() < (tty ? 250 : 5000))
+                    return;
+                lastPrint.restart();
+                QString what =
+                    p.activity == "updates"
+                        ? QStringLiteral("updates %1/%2").arg(p.updates).arg(p.updatesPlanned)
+                        : QStringLiteral("%1 step %2/%3, updates %4/%5")
+                              .arg(p.activity)
+                              .arg(p.step)
+                              .arg(p.stepsPlanned)
+                              .arg(p.updates)
+                              .arg(p.updatesPlanned);
+                const QString line = QStringLiteral("[%1 %2] block %3/%4 %5, ETA %6")
+                                         .arg(protocol.name, job.code)
+                                         .arg(p.block)
+                                         .arg(p.blocks - 1)
+                                         .arg(what, formatDuration(p.etaSeconds));
+                if (tty) {
+                    std::fprintf(stderr, "\r%-100s", qPrintable(line));
+                    printedLine = true;
+                } else {
+                    std::fprintf(stderr, "%s\n", qPrintable(line));
+                }
+            });
+        QObject::connect(&controller, &ExperimentController::error, &app, [&](const QString& m) {
+            std::fprintf(stderr, "%scotilt-run: %s: %s\n", printedLine ? "\n" : "",
+                         qPrintable(job.code), qPrintable(m));
+            printedLine = false;
+        });
+        QObject::connect(&controller, &ExperimentController::sessionFinished, &loop,
+                         [&](const SessionOutcome& out) {
+                             outcome = out;
+                             loop.quit();
+                         });
+        QTimer signalPoll;
+        QObject::connect(&signalPoll, &QTimer::timeout, &controller, [&] {
+            if (g_signal.load() != 0)
+                controller.abort();
+        });
+        signalPoll.start(100);
+        QTimer::singleShot(0, &controller, &ExperimentController::start);
+        loop.exec();
+        signalPoll.stop();
+        if (printedLine)
+            std::fprintf(stderr, "\n");
+        if (outcome.completed) {
+            std::fprintf(stderr, "cotilt-run: %s: session %lld completed in %s\n",
+                         qPrintable(job.code), static_cast<long long>(outcome.sessionId),
+                         qPrintable(formatDuration(outcome.wallSeconds)));
+            reportSessions.push_back(outcome.sessionId);
+        } else {
+            std::fprintf(
+                stderr,
+                "cotilt-run: %s: session %lld did not complete: %s (continue with --resume)\n",
+                qPrintable(job.code), static_cast<long long>(outcome.sessionId),
+                qPrintable(outcome.message));
+            exitCode = g_signal.load() ? kExitSignal : kExitNotCompleted;
+            break;
+        }
+    }
+
+    // Summary: the learning curve of a single subject; the comparison table of a study.
+    try {
+        db = std::make_unique<StudyDatabase>(o.db); // a fresh read after the recorder's commits
+        if (exitCode == kExitCompleted) {
+            std::printf("study %s: %zu session(s), protocol %s, wall time %s\n", qPrintable(o.db),
+                        reportSessions.size(), qPrintable(protocol.name),
+                        qPrintable(formatDuration(total.nsecsElapsed() * 1e-9)));
+            for (qint64 id : reportSessions) {
+                const auto s = db->session(id);
+                const Protocol sp = parseProtocol(s->protocolJson.toUtf8(), "session");
+                const auto curve = learningCurve(db->scoresByBlock(id, Phase::Test), sp);
+                if (curve.size() < 2 || reportSessions.size() > 1)
+                    continue;
+                std::printf("\nlearning curve (session %lld, partner %s)\n",
+                            static_cast<long long>(id), qPrintable(s->partner));
+                std::printf("%6s %8s %8s %8s %8s\n", "block", "steps", "mean", "std", "sem");
+                for (const auto& p : curve)
+                    std::printf("%6d %8d %8s %8s %8s\n", p.block, p.interactionSteps,
+                                qPrintable(fmt(p.test.mean)), qPrintable(fmt(p.test.std)),
+                                qPrintable(fmt(p.test.sem)));
+                const double first = curve.front().test.mean;
+                const double last = curve.back().test.mean;
+                std::printf("last block / block 0 = %s / %s = %s\n", qPrintable(fmt(last)),
+                            qPrintable(fmt(first)),
+                            first > 0 ? qPrintable(fmt(last / first, 2)) : "inf");
+            }
+            int comparable = 0;
+            int compared = 0;
+            bool header = false;
+            for (qint64 id : reportSessions) {
+                const SubjectComparison c = compareSession(*db, id);
+                if (c.humanHuman.n == 0)
+                    continue;
+                if (!header) {
+                    std::printf("\n%-8s %-12s %18s %18s %8s %7s %9s %6s\n", "subject", "partner",
+                                "human-agent", "human-human", "t", "df", "p", "goals1");
+                    header = true;
+                }
+                const auto s = db->session(id);
+                ++compared;
+                const bool same = !c.test.valid || !(c.test.p < 0.05);
+                comparable += same ? 1 : 0;
+                std::printf("%-8s %-12s %9s ± %6s %9s ± %6s %8s %7s %9s %6d %s\n",
+                            qPrintable(c.subjectCode), qPrintable(s->partner),
+                            qPrintable(fmt(c.humanAgent.mean)), qPrintable(fmt(c.humanAgent.sem)),
+                            qPrintable(fmt(c.humanHuman.mean)), qPrintable(fmt(c.humanHuman.sem)),
+                            qPrintable(fmt(c.test.t, 2)), qPrintable(fmt(c.test.df, 1)),
+                            qPrintable(fmt(c.test.p, 4)), c.firstBlockGoals,
+                            same ? "n.s." : "differ");
+            }
+            if (compared > 0)
+                std::printf("no significant difference (p >= 0.05): %d of %d subjects\n",
+                            comparable, compared);
+        }
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "cotilt-run: summary: %s\n", e.what());
+    }
+
+    if (!o.csvDir.isEmpty()) {
+        try {
+            const QStringList files = CsvExport(*db).exportAll(o.csvDir);
+            std::fprintf(stderr, "cotilt-run: wrote %lld CSV files to %s\n",
+                         static_cast<long long>(files.size()),
+                         qPrintable(QDir(o.csvDir).absolutePath()));
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "cotilt-run: CSV export: %s\n", e.what());
+            if (exitCode == kExitCompleted)
+                exitCode = kExitCsv;
+        }
+    }
+    std::fprintf(stderr, "cotilt-run: database: %s\n", qPrintable(o.db));
+    return exitCode;
+}

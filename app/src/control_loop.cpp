@@ -1,0 +1,365 @@
+#include "cotilt/app/control_loop.h"
+
+#include <QDateTime>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <thread>
+
+namespace cotilt::app {
+
+using Clock = std::chrono::steady_clock;
+
+QString agentModeName(AgentMode mode) {
+    switch (mode) {
+    case AgentMode::Random:
+        return QStringLiteral("random");
+    case AgentMode::Stochastic:
+        return QStringLiteral("stochastic");
+    case AgentMode::Mean:
+        return QStringLiteral("mean");
+    case AgentMode::Partner:
+        return QStringLiteral("expert");
+    }
+    return {};
+}
+
+int episodeScore(bool reached, int stepsTaken) {
+    return reached ? 201 - stepsTaken : 0;
+}
+
+namespace {
+
+std::array<float, 6> toFloats(const sim::Observation& o) {
+    const auto a = o.toArray();
+    std::array<float, 6> f{};
+    for (std::size_t i = 0; i < a.size(); ++i)
+        f[i] = static_cast<float>(a[i]);
+    return f;
+}
+
+} // namespace
+
+ControlLoop::ControlLoop(std::unique_ptr<sim::Environment> environment,
+                         std::shared_ptr<PolicySlot> policy, ControlLoopConfig config,
+                         QObject* parent)
+    : QObject(parent)
+    , m_env(std::move(environment))
+    , m_policy(std::move(policy))
+    , m_config(std::move(config)) {
+    registerRecordMetaTypes();
+    qRegisterMetaType<SegmentPlan>();
+    qRegisterMetaType<SegmentResult>();
+    qRegisterMetaType<TraySnapshot>();
+}
+
+ControlLoop::~ControlLoop() = default;
+
+void ControlLoop::setEnvironment(std::unique_ptr<sim::Environment> environment) {
+    m_env = std::move(environment);
+}
+
+void ControlLoop::requestPause() {
+    m_paused.store(true);
+}
+
+void ControlLoop::requestResume() {
+    {
+        std::lock_guard lock(m_pauseMutex);
+        m_paused.store(false);
+    }
+    m_pauseCv.notify_all();
+}
+
+void ControlLoop::requestAbort() {
+    {
+        std::lock_guard lock(m_pauseMutex);
+        m_abort.store(true);
+    }
+    m_pauseCv.notify_all();
+}
+
+void ControlLoop::emergencyStop() {
+    m_estop.store(true);
+    requestAbort();
+}
+
+LoopTiming ControlLoop::timing() const {
+    std::lock_guard lock(m_timingMutex);
+    return m_timing;
+}
+
+void ControlLoop::startSegment(cotilt::app::SegmentPlan plan) {
+    const SegmentResult result = runSegment(plan);
+    emit segmentFinished(result);
+}
+
+void ControlLoop::waitWhilePaused() {
+    std::unique_lock lock(m_pauseMutex);
+    m_pauseCv.wait(lock, [this] { return !m_paused.load() || m_abort.load(); });
+}
+
+void ControlLoop::emitEvent(const QString& type, const QString& detail, qint64 episodeSeq) {
+    EventRecord e;
+    e.sessionId = m_config.sessionId;
+    e.attempt = m_config.attempt;
+    e.time = QDateTime::currentDateTimeUtc();
+    e.type = type;
+    e.detail = detail;
+    e.episodeSeq = episodeSeq;
+    emit eventOccurred(e);
+}
+
+void ControlLoop::flush(QVector<TransitionRecord>& pending, bool feedLearner) {
+    if (pending.isEmpty())
+        return;
+    emit transitionsReady(pending);
+    if (feedLearner)
+        emit learningTransitions(pending);
+    pending.clear();
+}
+
+SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
+    SegmentResult result;
+    result.block = plan.block;
+    result.phase = plan.phase;
+    if (m_factory && plan.environmentSeed != 0) {
+        try {
+            m_env = m_factory(plan.environmentSeed);
+        } catch (const std::exception& e) {
+            result.error =
+                QStringLiteral("control loop: the tray could not be built: %1").arg(e.what());
+            return result;
+        }
+    }
+    if (!m_env || !plan.person) {
+        result.error = QStringLiteral("control loop: no environment or no partner for the y axis");
+        return result;
+    }
+    if (plan.agentMode == AgentMode::Partner && !plan.agentAxisPartner) {
+        result.error = QStringLiteral("control loop: agent mode 'expert' needs a partner for x");
+        return result;
+    }
+    m_rng.reseed(plan.rngSeed);
+
+    const bool budgeted = plan.phase == Phase::Train;
+    const int cap = std::max(plan.episodeStepCap, 1);
+    const int planned = budgeted ? plan.stepBudget : plan.episodes * cap;
+    const double periodS = m_env->periodSeconds();
+    const auto period =
+        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(periodS));
+    const auto snapshotEvery = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(1.0 / std::max(m_config.snapshotMaxHz, 1.0)));
+    auto lastSnapshot = Clock::now() - snapshotEvery;
+    const int batch = std::max(m_config.transitionBatchSteps, 1);
+
+    int segmentStep = 0;
+    int index = plan.firstIndex;
+    QVector<TransitionRecord> pending;
+    pending.reserve(batch);
+
+    auto segmentDone = [&] {
+        return budgeted ? segmentStep >= plan.stepBudget : result.episodes >= plan.episodes;
+    };
+
+    while (!segmentDone()) {
+        if (m_abort.load())
+            break;
+        // Reset.
+        sim::ResetOptions reset;
+        if (m_config.tiltStart == TiltStart::Cycle && !m_config.startTiltsRad.empty()) {
+            const auto& t = m_config.startTiltsRad[static_cast<std::size_t>(m_resetCount) %
+                                                   m_config.startTiltsRad.size()];
+            reset.tiltXRad = t.x;
+            reset.tiltYRad = t.y;
+        }
+        ++m_resetCount;
+        sim::Observation obs = m_env->reset(reset);
+
+        EpisodeRecord ep;
+        ep.sessionId = m_config.sessionId;
+        ep.attempt = m_config.attempt;
+        ep.seq = m_nextSeq++;
+        ep.block = plan.block;
+        ep.phase = plan.phase;
+        ep.index = index++;
+        ep.status = EpisodeStatus::Running;
+        ep.partner = plan.person->name();
+        ep.agentMode = agentModeName(plan.agentMode);
+        emit episodeStarted(ep);
+
+        plan.person->beginEpisode(obs);
+        if (plan.agentMode == AgentMode::Partner)
+            plan.agentAxisPartner->beginEpisode(obs);
+        // The policy is fixed for the episode's first step and swapped in
+        // between steps whenever the learner publishes a newer one.
+        bool aborted = false;
+        bool reached = false;
+        int t = 0;
+        const int episodeCap = budgeted ? std::min(cap, plan.stepBudget - segmentStep) : cap;
+        auto nextDeadline = Clock::now();
+        while (t < episodeCap) {
+            if (m_paused.load()) {
+                emitEvent(QStringLiteral("pause"), {}, ep.seq);
+                waitWhilePaused();
+                if (!m_abort.load())
+                    emitEvent(QStringLiteral("resume"), {}, ep.seq);
+                nextDeadline = Clock::now(); // a new schedule after a pause
+            }
+            if (m_abort.load()) {
+                aborted = true;
+                break;
+            }
+            if (m_config.realTime) {
+                // Sleep to just before the deadline, then spin the last bit: the
+                // scheduler's wake-up latency is what p99 is made of.
+                const auto now = Clock::now();
+                if (nextDeadline - now > std::chrono::microseconds(600))
+                    std::this_thread::sleep_until(nextDeadline - std::chrono::microseconds(500));
+                while (Clock::now() < nextDeadline) {
+                }
+            }
+            const auto stepStart = Clock::now();
+
+            float agentAction = 0.f;
+            const std::array<float, 6> state = toFloats(obs);
+            switch (plan.agentMode) {
+            case AgentMode::Random:
+                agent::randomAction(m_rng, &agentAction, 1);
+                break;
+            case AgentMode::Stochastic:
+            case AgentMode::Mean: {
+                const auto policy = m_policy ? m_policy->current() : nullptr;
+                if (policy)
+                    policy->act(state.data(), &agentAction, plan.agentMode == AgentMode::Mean,
+                                m_rng);
+                else
+                    agent::randomAction(m_rng, &agentAction, 1);
+                break;
+            }
+            case AgentMode::Partner:
+                agentAction = static_cast<float>(plan.agentAxisPartner->command(obs, t));
+                break;
+            }
+            const double human = std::clamp(plan.person->command(obs, t), -1.0, 1.0);
+            agentAction = std::clamp(agentAction, -1.f, 1.f);
+
+            const sim::StepResult step = m_env->step(agentAction, human);
+            ++t;
+            ++segmentStep;
+            ++result.steps;
+            if (step.fault) {
+                emitEvent(QStringLiteral("fault"), QString::fromStdString(step.faultReason),
+                          ep.seq);
+                result.error = QStringLiteral("the tray reported a fault: %1")
+                                   .arg(QString::fromStdString(step.faultReason));
+                m_abort.store(true);
+                aborted = true;
+                break;
+            }
+            reached = step.goalReached;
+            const float reward = reached ? kGoalReward : kStepReward;
+            ep.episodeReturn += reward;
+
+            TransitionRecord tr;
+            tr.sessionId = m_config.sessionId;
+            tr.attempt = m_config.attempt;
+            tr.episodeSeq = ep.seq;
+            tr.t = t - 1;
+            tr.state = state;
+            tr.agentAction = agentAction;
+            tr.humanCommand = static_cast<float>(human);
+            tr.reward = reward;
+            tr.nextState = toFloats(step.observation);
+            tr.done = reached; // a step cap is not terminal: the learner bootstraps through it
+            pending.push_back(tr);
+            obs = step.observation;
+
+            const bool last = reached || t >= episodeCap;
+            const auto now = Clock::now();
+            if (now - lastSnapshot >= snapshotEvery || last) {
+                lastSnapshot = now;
+                TraySnapshot s;
+                s.ballX = obs.ballX;
+                s.ballY = obs.ballY;
+                s.ballVx = obs.ballVx;
+                s.ballVy = obs.ballVy;
+                s.tiltXRad = obs.tiltX;
+                s.tiltYRad = obs.tiltY;
+                s.commandX = agentAction;
+                s.commandY = human;
+                s.block = plan.block;
+                s.phase = plan.phase;
+                s.episodeIndex = ep.index;
+                s.episodeStep = t;
+                s.segmentStep = segmentStep;
+                s.segmentSteps = planned;
+                s.goalReached = reached;
+                emit traySnapshot(s);
+            }
+            if (pending.size() >= batch)
+                flush(pending, plan.feedLearner);
+
+            if (m_config.realTime) {
+                const auto end = Clock::now();
+                nextDeadline += period;
+                std::lock_guard lock(m_timingMutex);
+                ++m_timing.periods;
+                if (m_config.keepPeriodErrors) {
+                    m_timing.startErrorsUs.push_back(
+                        std::abs(std::chrono::duration<double, std::micro>(stepStart -
+                                                                           (nextDeadline - period))
+                                     .count()));
+                    m_timing.stepWorkUs.push_back(
+                        std::chrono::duration<double, std::micro>(end - stepStart).count());
+                }
+                if (end > nextDeadline) {
+                    ++m_timing.overruns;
+                    ++result.overruns;
+                    const double lateMs =
+                        std::chrono::duration<double, std::milli>(end - nextDeadline).count();
+                    emitEvent(QStringLiteral("overrun"),
+                              QStringLiteral("step %1 finished %2 ms after the next period began")
+                                  .arg(t - 1)
+                                  .arg(lateMs, 0, 'f', 2),
+                              ep.seq);
+                    // Skip the periods already missed rather than rushing to catch up.
+                    while (nextDeadline < end)
+                        nextDeadline += period;
+                }
+            }
+            if (reached)
+                break;
+        }
+        flush(pending, plan.feedLearner && !aborted);
+        ep.steps = t;
+        ep.reached = reached;
+        ep.score = episodeScore(reached, t);
+        ep.status = aborted ? EpisodeStatus::Aborted : EpisodeStatus::Completed;
+        if (!aborted) {
+            plan.person->endEpisode(reached);
+            if (plan.agentMode == AgentMode::Partner)
+                plan.agentAxisPartner->endEpisode(reached);
+            ++result.episodes;
+            result.goals += reached ? 1 : 0;
+            result.scores.push_back(ep.score);
+        }
+        emit episodeFinished(ep);
+        if (aborted)
+            break;
+    }
+    if (m_estop.exchange(false)) {
+        emitEvent(QStringLiteral("e-stop"), QStringLiteral("emergency stop: the segment was ended"),
+                  -1);
+        if (result.error.isEmpty())
+            result.error = QStringLiteral("emergency stop");
+    }
+    result.completed = !m_abort.load() && segmentDone();
+    if (!result.completed && result.error.isEmpty())
+        result.error = QStringLiteral("aborted");
+    return result;
+}
+
+} // namespace cotilt::app

@@ -1,0 +1,365 @@
+// The control loop: scoring and rewards (DESIGN.md §1), the training step
+// budget, the policy swapped in between steps, real-time pacing and overruns,
+// abort, start tilts, and the expert on the agent's axis. Driven in the
+// single-thread stepped mode against a scripted world.
+
+#include "cotilt/agent/sac_agent.h"
+#include "cotilt/app/control_loop.h"
+#include "cotilt/app/partner.h"
+
+#include <QSignalSpy>
+#include <QtTest>
+
+#include <chrono>
+#include <functional>
+#include <thread>
+
+using namespace cotilt;
+using namespace cotilt::app;
+
+namespace {
+
+// A world whose ball reaches the goal on the `goalAtStep`-th step of each
+// episode (1-based; 0 = never). Observations count the steps.
+class ScriptedWorld : public sim::Environment {
+public:
+    int goalAtStep = 0;
+    double period = 0.2;
+    std::function<void(int)> onStep; // called with the total step count
+    std::vector<sim::ResetOptions> resets;
+    std::vector<std::pair<double, double>> commands;
+    int stepInEpisode = 0;
+    int totalSteps = 0;
+
+    sim::Observation reset(const sim::ResetOptions& options) override {
+        resets.push_back(options);
+        stepInEpisode = 0;
+        sim::Observation o;
+        o.tiltX = options.tiltXRad;
+        o.tiltY = options.tiltYRad;
+        return o;
+    }
+    sim::StepResult step(double x, double y) override {
+        commands.push_back({x, y});
+        ++stepInEpisode;
+        ++totalSteps;
+        sim::StepResult r;
+        r.observation.ballX = 0.001 * stepInEpisode;
+        r.observation.ballY = -0.001 * totalSteps;
+        r.goalReached = goalAtStep > 0 && stepInEpisode == goalAtStep;
+        if (onStep)
+            onStep(totalSteps);
+        return r;
+    }
+    double periodSeconds() const override { return period; }
+};
+
+class ConstantPartner : public Partner {
+public:
+    explicit ConstantPartner(double v, TrayAxis axis = TrayAxis::Y, QString name = "constant")
+        : m_v(v)
+        , m_axis(axis)
+        , m_name(std::move(name)) {}
+    QString name() const override { return m_name; }
+    TrayAxis axis() const override { return m_axis; }
+    double command(const sim::Observation&, int) override { return m_v; }
+    void endEpisode(bool) override { ++trials; }
+    int trials = 0;
+
+private:
+    double m_v;
+    TrayAxis m_axis;
+    QString m_name;
+};
+
+struct Rig {
+    ScriptedWorld* world;
+    std::shared_ptr<PolicySlot> slot = std::make_shared<PolicySlot>();
+    std::unique_ptr<ControlLoop> loop;
+    std::shared_ptr<ConstantPartner> person = std::make_shared<ConstantPartner>(0.5);
+
+    explicit Rig(ControlLoopConfig config = {}) {
+        auto w = std::make_unique<ScriptedWorld>();
+        world = w.get();
+        loop = std::make_unique<ControlLoop>(std::move(w), slot, config);
+    }
+    SegmentPlan plan(Phase phase, AgentMode mode) const {
+        SegmentPlan p;
+        p.block = 1;
+        p.phase = phase;
+        p.agentMode = mode;
+        p.person = person;
+        return p;
+    }
+};
+
+std::shared_ptr<const agent::PolicySnapshot> policyWithSeed(std::uint64_t seed) {
+    agent::SacConfig c = agent::SacConfig::preset("paper");
+    c.randomUntilFirstReward = false;
+    c.seed = seed;
+    return agent::SacAgent(c).snapshot();
+}
+
+} // namespace
+
+class TestControlLoop : public QObject {
+    Q_OBJECT
+private slots:
+    void scoresRewardsAndDoneFlags() {
+        Rig rig;
+        rig.world->goalAtStep = 37;
+        QSignalSpy episodes(rig.loop.get(), &ControlLoop::episodeFinished);
+        QSignalSpy transitions(rig.loop.get(), &ControlLoop::transitionsReady);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+        p.episodes = 2;
+        const SegmentResult r = rig.loop->runSegment(p);
+        QVERIFY(r.completed);
+        QCOMPARE(r.episodes, 2);
+        QCOMPARE(r.goals, 2);
+        QCOMPARE(r.scores, (QVector<int>{164, 164})); // 201 − 37
+        QCOMPARE(episodes.count(), 2);
+        const auto ep = episodes.at(0).at(0).value<EpisodeRecord>();
+        QCOMPARE(ep.steps, 37);
+        QVERIFY(ep.reached);
+        QCOMPARE(ep.score, 164);
+        QCOMPARE(ep.status, EpisodeStatus::Completed);
+        QCOMPARE(ep.episodeReturn, -36.0 + 10.0);
+        QCOMPARE(ep.agentMode, QString("random"));
+        QCOMPARE(ep.partner, QString("constant"));
+        QVector<TransitionRecord> all;
+        for (const auto& call : transitions)
+            all += call.at(0).value<QVector<TransitionRecord>>();
+        QCOMPARE(all.size(), 74);
+        for (int i = 0; i < 37; ++i) {
+            QCOMPARE(all[i].t, i);
+            QCOMPARE(all[i].reward, i == 36 ? 10.f : -1.f);
+            QCOMPARE(all[i].done, i == 36);
+            QCOMPARE(all[i].humanCommand, 0.5f);
+            QVERIFY(all[i].agentAction >= -1.f && all[i].agentAction <= 1.f);
+        }
+        QCOMPARE(rig.person->trials, 2);
+        // Episodes of a segment are numbered on.
+        QCOMPARE(episodes.at(1).at(0).value<EpisodeRecord>().seq, ep.seq + 1);
+        QCOMPARE(episodes.at(1).at(0).value<EpisodeRecord>().index, 1);
+    }
+
+    void missedGoalScoresZeroAfterTheCap() {
+        Rig rig;
+        rig.world->goalAtStep = 0;
+        QSignalSpy transitions(rig.loop.get(), &ControlLoop::transitionsReady);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+        p.episodes = 1;
+        const SegmentResult r = rig.loop->runSegment(p);
+        QCOMPARE(r.scores, QVector<int>{0});
+        QCOMPARE(r.steps, 200);
+        QVector<TransitionRecord> all;
+        for (const auto& call : transitions)
+            all += call.at(0).value<QVector<TransitionRecord>>();
+        QCOMPARE(all.size(), 200);
+        QVERIFY(!all.back().done); // a time limit is not a terminal state
+        // Reaching on the very first step scores 200.
+        rig.world->goalAtStep = 1;
+        QCOMPARE(rig.loop->runSegment(p).scores, QVector<int>{200});
+        QCOMPARE(episodeScore(true, 200), 1);
+    }
+
+    void trainingSpendsExactlyTheStepBudget() {
+        Rig rig;
+        rig.world->goalAtStep = 150;
+        QSignalSpy learn(rig.loop.get(), &ControlLoop::learningTransitions);
+        QSignalSpy episodes(rig.loop.get(), &ControlLoop::episodeFinished);
+        SegmentPlan p = rig.plan(Phase::Train, AgentMode::Random);
+        p.stepBudget = 500;
+        p.feedLearner = true;
+        const SegmentResult r = rig.loop->runSegment(p);
+        QVERIFY(r.completed);
+        QCOMPARE(r.steps, 500);
+        QCOMPARE(rig.world->totalSteps, 500);
+        QCOMPARE(r.episodes, 4); // 150 + 150 + 150 + 50 (cut by the budget)
+        QCOMPARE(r.goals, 3);
+        QCOMPARE(episodes.at(3).at(0).value<EpisodeRecord>().steps, 50);
+        QVERIFY(!episodes.at(3).at(0).value<EpisodeRecord>().reached);
+        int fed = 0;
+        for (const auto& call : learn)
+            fed += call.at(0).value<QVector<TransitionRecord>>().size();
+        QCOMPARE(fed, 500);
+    }
+
+    void testPhaseDoesNotFeedTheLearner() {
+        Rig rig;
+        rig.world->goalAtStep = 10;
+        QSignalSpy learn(rig.loop.get(), &ControlLoop::learningTransitions);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Mean);
+        p.episodes = 3;
+        rig.loop->runSegment(p);
+        QCOMPARE(learn.count(), 0);
+    }
+
+    void newPolicyIsSwappedInBetweenSteps() {
+        Rig rig;
+        const auto a = policyWithSeed(1);
+        const auto b = policyWithSeed(2);
+        rig.slot->publish(a);
+        rig.world->onStep = [&](int total) {
+            if (total == 5)
+                rig.slot->publish(b); // as the learner would, from its thread
+        };
+        QSignalSpy transitions(rig.loop.get(), &ControlLoop::transitionsReady);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Mean);
+        p.episodes = 1;
+        p.episodeStepCap = 10;
+        rig.loop->runSegment(p);
+        QVector<TransitionRecord> all;
+        for (const auto& call : transitions)
+            all += call.at(0).value<QVector<TransitionRecord>>();
+        QCOMPARE(all.size(), 10);
+        agent::Rng unused(0);
+        for (int i = 0; i < 10; ++i) {
+            float expectA = 0, expectB = 0;
+            a->act(all[i].state.data(), &expectA, true, unused);
+            b->act(all[i].state.data(), &expectB, true, unused);
+            QVERIFY(expectA != expectB);
+            QCOMPARE(all[i].agentAction, i < 5 ? expectA : expectB);
+        }
+    }
+
+    void expertHoldsTheAgentsAxisInHumanHumanTrials() {
+        Rig rig;
+        rig.world->goalAtStep = 4;
+        auto expert = std::make_shared<ConstantPartner>(-0.25, TrayAxis::X, "expert");
+        SegmentPlan p = rig.plan(Phase::HumanHuman, AgentMode::Partner);
+        p.episodes = 2;
+        p.agentAxisPartner = expert;
+        QSignalSpy episodes(rig.loop.get(), &ControlLoop::episodeFinished);
+        QVERIFY(rig.loop->runSegment(p).completed);
+        for (const auto& c : rig.world->commands) {
+            QCOMPARE(c.first, -0.25);
+            QCOMPARE(c.second, 0.5);
+        }
+        QCOMPARE(episodes.at(0).at(0).value<EpisodeRecord>().agentMode, QString("expert"));
+        QCOMPARE(expert->trials, 2);
+        // Without the expert the plan is refused, not run.
+        p.agentAxisPartner.reset();
+        QVERIFY(!rig.loop->runSegment(p).completed);
+    }
+
+    void startTiltsCycle() {
+        ControlLoopConfig c;
+        c.tiltStart = TiltStart::Cycle;
+        c.startTiltsRad = {{0.1, 0.0}, {0.0, -0.1}, {-0.1, 0.1}};
+        Rig rig(c);
+        rig.world->goalAtStep = 2;
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+        p.episodes = 4;
+        rig.loop->runSegment(p);
+        QCOMPARE(rig.world->resets.size(), std::size_t(4));
+        QCOMPARE(rig.world->resets[0].tiltXRad, 0.1);
+        QCOMPARE(rig.world->resets[1].tiltYRad, -0.1);
+        QCOMPARE(rig.world->resets[2].tiltXRad, -0.1);
+        QCOMPARE(rig.world->resets[3].tiltXRad, 0.1);
+    }
+
+    void abortEndsTheSegmentAndMarksTheEpisode() {
+        Rig rig;
+        rig.world->onStep = [&](int total) {
+            if (total == 3)
+                rig.loop->requestAbort();
+        };
+        QSignalSpy episodes(rig.loop.get(), &ControlLoop::episodeFinished);
+        QSignalSpy transitions(rig.loop.get(), &ControlLoop::transitionsReady);
+        SegmentPlan p = rig.plan(Phase::Train, AgentMode::Random);
+        p.stepBudget = 100;
+        const SegmentResult r = rig.loop->runSegment(p);
+        QVERIFY(!r.completed);
+        QCOMPARE(rig.world->totalSteps, 3);
+        QCOMPARE(episodes.count(), 1);
+        QCOMPARE(episodes.at(0).at(0).value<EpisodeRecord>().status, EpisodeStatus::Aborted);
+        QCOMPARE(rig.person->trials, 0); // an aborted episode is no practice
+        int recorded = 0;
+        for (const auto& call : transitions)
+            recorded += call.at(0).value<QVector<TransitionRecord>>().size();
+        QCOMPARE(recorded, 3); // what was stepped is still recorded
+        // After clearAbort the loop runs again.
+        rig.world->onStep = nullptr;
+        rig.loop->clearAbort();
+        p.stepBudget = 5;
+        QVERIFY(rig.loop->runSegment(p).completed);
+    }
+
+    void emergencyStopIsRecorded() {
+        Rig rig;
+        rig.world->onStep = [&](int total) {
+            if (total == 2)
+                rig.loop->emergencyStop();
+        };
+        QSignalSpy events(rig.loop.get(), &ControlLoop::eventOccurred);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+        p.episodes = 1;
+        const SegmentResult r = rig.loop->runSegment(p);
+        QVERIFY(!r.completed);
+        bool estop = false;
+        for (const auto& e : events)
+            estop |= e.at(0).value<EventRecord>().type == "e-stop";
+        QVERIFY(estop);
+    }
+
+    void realTimeKeepsThePeriodAndCountsOverruns() {
+        ControlLoopConfig c;
+        c.realTime = true;
+        c.keepPeriodErrors = true;
+        Rig rig(c);
+        rig.world->period = 0.02;
+        rig.world->onStep = [](int total) {
+            if (total == 6) // one step takes longer than a period
+                std::this_thread::sleep_for(std::chrono::milliseconds(35));
+        };
+        QSignalSpy events(rig.loop.get(), &ControlLoop::eventOccurred);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+        p.episodes = 1;
+        p.episodeStepCap = 15;
+        const auto start = std::chrono::steady_clock::now();
+        const SegmentResult r = rig.loop->runSegment(p);
+        const double wall =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        QVERIFY(r.completed);
+        QCOMPARE(r.overruns, 1);
+        // 15 steps at 20 ms with one missed period: at least 15 periods of wall time.
+        QVERIFY2(wall >= 0.28, qPrintable(QString::number(wall)));
+        int overrunEvents = 0;
+        for (const auto& e : events)
+            overrunEvents += e.at(0).value<EventRecord>().type == "overrun";
+        QCOMPARE(overrunEvents, 1);
+        const LoopTiming t = rig.loop->timing();
+        QCOMPARE(t.periods, 15);
+        QCOMPARE(t.overruns, 1);
+        QCOMPARE(t.startErrorsUs.size(), std::size_t(15));
+    }
+
+    void pausedLoopHoldsTheEpisode() {
+        Rig rig;
+        rig.world->onStep = [&](int total) {
+            if (total == 4) {
+                rig.loop->requestPause();
+                // The GUI resumes later, from its thread.
+                std::thread([&] {
+                    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+                    rig.loop->requestResume();
+                }).detach();
+            }
+        };
+        QSignalSpy events(rig.loop.get(), &ControlLoop::eventOccurred);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+        p.episodes = 1;
+        p.episodeStepCap = 8;
+        const SegmentResult r = rig.loop->runSegment(p);
+        QVERIFY(r.completed);
+        QCOMPARE(r.steps, 8);
+        QStringList types;
+        for (const auto& e : events)
+            types << e.at(0).value<EventRecord>().type;
+        QCOMPARE(types, (QStringList{"pause", "resume"}));
+    }
+};
+
+QTEST_GUILESS_MAIN(TestControlLoop)
+#include "test_control_loop.moc"
