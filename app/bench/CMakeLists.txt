@@ -8,3 +8,7 @@ target_compile_definitions(cotilt-bench PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SO
 # The learner's benchmarks (sac, learn-pendulum).
 target_sources(cotilt-bench PRIVATE bench_sac.cpp bench_learn_pendulum.cpp)
 target_link_libraries(cotilt-bench PRIVATE cotilt_agent)
+
+# The tray's benchmark and layout check (sim).
+target_sources(cotilt-bench PRIVATE bench_sim.cpp)
+target_link_libraries(cotilt-bench PRIVATE cotilt_sim)

@@ -12,6 +12,7 @@ namespace cotilt::bench {
 // Each subcommand is defined in its own bench_<name>.cpp and listed here.
 int benchSac(const Args& args);
 int benchLearnPendulum(const Args& args);
+int benchSim(const Args& args);
 } // namespace cotilt::bench
 
 namespace {
@@ -24,6 +25,8 @@ const std::vector<Subcommand>& subcommands()
         {"sac", "SAC learner: updates/s, inference µs, matrix-product bound", cotilt::bench::benchSac},
         {"learn-pendulum", "SAC learner on Pendulum: mean evaluation return",
          cotilt::bench::benchLearnPendulum},
+        {"sim", "Box2D tray: control periods simulated per second; --mode check tests a layout",
+         cotilt::bench::benchSim},
     };
     return all;
 }
