@@ -22,6 +22,8 @@ add_library(cotilt_robot STATIC
   include/cotilt/robot/natnet_client.h
   src/natnet_client.cpp
   src/rig_calibration.cpp
+  include/cotilt/robot/rig_controller.h
+  src/rig_controller.cpp
 )
 target_include_directories(cotilt_robot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -100,6 +100,8 @@ std::string safetyEventName(SafetyEventType type) {
         return "motion_resumed";
     case SafetyEventType::BadInput:
         return "bad_input";
+    case SafetyEventType::ConnectionLost:
+        return "connection_lost";
     }
     return "unknown";
 }

@@ -63,8 +63,9 @@ enum class SafetyEventType {
     EmergencyStop,
     EmergencyStopReleased,
     RobotFaultAcknowledged,
-    MotionResumed, // every rule satisfied again (also the first time)
-    BadInput,      // an input with a non-finite time or tilt was ignored
+    MotionResumed,  // every rule satisfied again (also the first time)
+    BadInput,       // an input with a non-finite time or tilt was ignored
+    ConnectionLost, // a link to the robot or the mocap system went down (RigController)
 };
 
 std::string safetyEventName(SafetyEventType type);

@@ -1,0 +1,113 @@
+#pragma once
+// The rig's motion loop: every tick (8 ms by default) it takes the newest
+// robot state and mocap frame, derives the tray tilt, the ball and the
+// person's tele-operated command, asks the SafetySupervisor for the rates and
+// sends speedl (or stopl on a hard stop) to the arm. It lives on the hardware
+// I/O thread; the engine's control loop talks to it through the thread-safe
+// calls below (setAgentAction, snapshot, takeEvents, emergencyStop).
+
+#include "cotilt/robot/mocap_tracker.h"
+#include "cotilt/robot/natnet_client.h"
+#include "cotilt/robot/rig_calibration.h"
+#include "cotilt/robot/safety_supervisor.h"
+#include "cotilt/robot/teleoperation_controller.h"
+#include "cotilt/robot/ur_motion_client.h"
+#include "cotilt/robot/ur_state_client.h"
+
+#include <QMutex>
+#include <QObject>
+#include <QTimer>
+
+#include <functional>
+
+namespace cotilt::robot {
+
+struct RigSettings {
+    QString robotHost = QStringLiteral("127.0.0.1");
+    quint16 statePort = UrStateClient::defaultPort;
+    quint16 motionPort = UrMotionClient::defaultPort;
+    bool useMocap = true;
+    NatNetClientSettings mocap;
+    // true: the person's command is the tele-operated hand tray (mocap);
+    // false: the engine supplies it with setPersonCommand (keyboard, gamepad).
+    bool personFromMocap = true;
+    RigCalibration calibration;
+    SafetyConfig safety;
+    TeleoperationConfig teleoperation;
+    int tickMs = 8; // motion tick; 0 = no timer (the caller calls tick())
+};
+
+// What the engine reads each control period.
+struct RigSnapshot {
+    double timeS = 0.0;
+    TrayTilt tilt;     // measured, from the arm
+    MocapSample mocap; // ball (tray frame) and hand tray
+    double personCommand = 0.0;
+    SafetyOutput safety; // the last tick's decision
+    bool robotConnected = false;
+    bool motionConnected = false;
+    bool haveRobotState = false;
+};
+
+class RigController : public QObject {
+    Q_OBJECT
+
+public:
+    using Clock = std::function<double()>;
+
+    explicit RigController(QObject* parent = nullptr);
+    ~RigController() override;
+
+    void setClock(Clock clock); // before start(); shared with the clients
+    bool start(const RigSettings& settings, QString* error = nullptr);
+    // Sends stopl, stops the timer and closes the links.
+    void stop();
+
+    // Thread-safe.
+    void setAgentAction(double action);    // [-1, 1], the x axis
+    void setPersonCommand(double command); // [-1, 1], y axis, when not from mocap
+    void emergencyStop(const QString& reason);
+    void releaseEmergencyStop();
+    bool acknowledgeRobotFault(QString* why = nullptr);
+    RigSnapshot snapshot() const;
+    std::vector<SafetyEvent> takeEvents();
+
+    // One motion tick (the timer calls it; tests may call it directly).
+    void tick();
+
+    UrStateClient& stateClient() { return m_state; }
+    UrMotionClient& motionClient() { return m_motion; }
+    NatNetClient& natnetClient() { return m_natnet; }
+
+signals:
+    // Each intervention as it happens, emitted without internal locks held.
+    void safetyEvent(const QString& type, double timeS, const QString& detail);
+
+private:
+    void recordLocked(const SafetyEvent& e);
+    void signalEvents();
+    void tickLocked();
+    void emergencyStopLocked(const QString& reason);
+    void sendForOutputLocked(const SafetyOutput& out);
+
+    Clock m_clock;
+    RigSettings m_settings;
+    UrStateClient m_state;
+    UrMotionClient m_motion;
+    NatNetClient m_natnet;
+    QTimer m_timer;
+
+    mutable QMutex m_mutex; // guards everything below
+    SafetySupervisor m_supervisor;
+    TeleoperationController m_teleop;
+    MocapTracker m_tracker;
+    RigSnapshot m_snapshot;
+    std::array<double, 6> m_toolVector{};
+    quint64 m_lastMocapSequence = 0;
+    double m_lastHandTimeS = 0.0;
+    bool m_stopSent = false;
+    std::vector<SafetyEvent> m_events;   // for takeEvents()
+    std::vector<SafetyEvent> m_toSignal; // emitted once the lock is released
+};
+
+} // namespace cotilt::robot

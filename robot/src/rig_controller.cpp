@@ -1,0 +1,250 @@
+#include "cotilt/robot/rig_controller.h"
+
+#include <QElapsedTimer>
+#include <QMutexLocker>
+#include <QThread>
+
+#include <memory>
+
+namespace cotilt::robot {
+
+RigController::RigController(QObject* parent)
+    : QObject(parent) {
+    auto timer = std::make_shared<QElapsedTimer>();
+    timer->start();
+    m_clock = [timer] { return static_cast<double>(timer->nsecsElapsed()) * 1e-9; };
+    m_timer.setTimerType(Qt::PreciseTimer);
+    connect(&m_timer, &QTimer::timeout, this, &RigController::tick);
+    auto lost = [this](const QString& reason) {
+        {
+            QMutexLocker lock(&m_mutex);
+            recordLocked({SafetyEventType::ConnectionLost, m_clock(), reason.toStdString()});
+        }
+        signalEvents();
+    };
+    connect(&m_state, &UrStateClient::connectionLost, this, lost);
+    connect(&m_motion, &UrMotionClient::connectionLost, this, lost);
+    connect(&m_state, &UrStateClient::streamStalled, this, [this](double silentS) {
+        // The supervisor stops on its own timeout; this says why in words.
+        {
+            QMutexLocker lock(&m_mutex);
+            recordLocked(
+                {SafetyEventType::RobotStateStale, m_clock(),
+                 "UR state stream silent for " + std::to_string(silentS) + " s while connected"});
+        }
+        signalEvents();
+    });
+}
+
+RigController::~RigController() {
+    stop();
+}
+
+void RigController::setClock(Clock clock) {
+    if (!clock) {
+        return;
+    }
+    m_clock = clock;
+    m_state.setClock(clock);
+    m_natnet.setClock(clock);
+}
+
+bool RigController::start(const RigSettings& settings, QString* error) {
+    stop();
+    if (const std::string why = settings.safety.validate(); !why.empty()) {
+        if (error) {
+            *error = QStringLiteral("rig: safety settings rejected: %1")
+                         .arg(QString::fromStdString(why));
+        }
+        return false;
+    }
+    if (const std::string why = settings.teleoperation.validate(); !why.empty()) {
+        if (error) {
+            *error = QStringLiteral("rig: tele-operation settings rejected: %1")
+                         .arg(QString::fromStdString(why));
+        }
+        return false;
+    }
+    m_settings = settings;
+    {
+        QMutexLocker lock(&m_mutex);
+        SafetyConfig safety = settings.safety;
+        safety.requireMocap = settings.useMocap;
+        m_supervisor = SafetySupervisor(safety);
+        m_teleop = TeleoperationController(settings.teleoperation);
+        m_tracker = MocapTracker(settings.calibration.mocap);
+        m_snapshot = RigSnapshot{};
+        m_lastMocapSequence = 0;
+        m_stopSent = false;
+    }
+    m_motion.setCalibration(settings.calibration.robot);
+    m_motion.setAccelerationRadPerS2(settings.safety.maxAccelRadPerS2);
+    m_motion.setCommandHoldS(settings.safety.commandHoldS);
+    m_state.setStallTimeoutMs(static_cast<int>(settings.safety.robotStateTimeoutS * 1000.0));
+    if (settings.useMocap && !m_natnet.start(settings.mocap, error)) {
+        return false;
+    }
+    m_state.connectToRobot(settings.robotHost, settings.statePort);
+    m_motion.connectToRobot(settings.robotHost, settings.motionPort);
+    if (settings.tickMs > 0) {
+        m_timer.start(settings.tickMs);
+    }
+    return true;
+}
+
+void RigController::stop() {
+    m_timer.stop();
+    if (m_motion.isConnected()) {
+        m_motion.sendStop();
+    }
+    m_motion.disconnectFromRobot();
+    m_state.disconnectFromRobot();
+    m_natnet.stop();
+}
+
+void RigController::setAgentAction(double action) {
+    QMutexLocker lock(&m_mutex);
+    m_supervisor.setAgentCommand(action, m_clock());
+}
+
+void RigController::setPersonCommand(double command) {
+    QMutexLocker lock(&m_mutex);
+    if (!m_settings.personFromMocap) {
+        m_supervisor.setPersonCommand(command, m_clock());
+    }
+}
+
+void RigController::emergencyStop(const QString& reason) {
+    emergencyStopLocked(reason);
+    signalEvents();
+}
+
+void RigController::emergencyStopLocked(const QString& reason) {
+    QMutexLocker lock(&m_mutex);
+    const double now = m_clock();
+    m_supervisor.emergencyStop(now, reason.toStdString());
+    // Stop at once, not at the next tick. Sockets belong to this object's
+    // thread: from another thread the stop is queued to it.
+    if (thread() == QThread::currentThread()) {
+        m_motion.sendStop();
+        m_stopSent = true;
+    } else {
+        QMetaObject::invokeMethod(
+            this, [this] { m_motion.sendStop(); }, Qt::QueuedConnection);
+    }
+    for (auto& e : m_supervisor.takeEvents()) {
+        recordLocked(e);
+    }
+}
+
+void RigController::releaseEmergencyStop() {
+    QMutexLocker lock(&m_mutex);
+    m_supervisor.releaseEmergencyStop(m_clock());
+}
+
+bool RigController::acknowledgeRobotFault(QString* why) {
+    QMutexLocker lock(&m_mutex);
+    std::string reason;
+    const bool ok = m_supervisor.acknowledgeRobotFault(m_clock(), &reason);
+    if (!ok && why) {
+        *why = QString::fromStdString(reason);
+    }
+    return ok;
+}
+
+RigSnapshot RigController::snapshot() const {
+    QMutexLocker lock(&m_mutex);
+    return m_snapshot;
+}
+
+std::vector<SafetyEvent> RigController::takeEvents() {
+    QMutexLocker lock(&m_mutex);
+    std::vector<SafetyEvent> out;
+    out.swap(m_events);
+    return out;
+}
+
+void RigController::recordLocked(const SafetyEvent& e) {
+    constexpr std::size_t kMaxEvents = 10000;
+    if (m_events.size() >= kMaxEvents) {
+        m_events.erase(m_events.begin());
+    }
+    m_events.push_back(e);
+    m_toSignal.push_back(e);
+}
+
+void RigController::signalEvents() {
+    std::vector<SafetyEvent> pending;
+    {
+        QMutexLocker lock(&m_mutex);
+        pending.swap(m_toSignal);
+    }
+    // Emitted without the lock held, so a slot may call back into this object.
+    for (const SafetyEvent& e : pending) {
+        emit safetyEvent(QString::fromStdString(safetyEventName(e.type)), e.timeS,
+                         QString::fromStdString(e.detail));
+    }
+}
+
+void RigController::tick() {
+    tickLocked();
+    signalEvents();
+}
+
+void RigController::tickLocked() {
+    QMutexLocker lock(&m_mutex);
+    const double now = m_clock();
+    RigSnapshot& snap = m_snapshot;
+    snap.timeS = now;
+
+    if (const auto s = m_state.latest()) {
+        m_toolVector = s->state.toolVectorActual;
+        snap.tilt = m_settings.calibration.robot.tiltFromToolVector(m_toolVector);
+        snap.haveRobotState = true;
+        m_supervisor.setRobotState(s->receivedAtS, s->state.robotMode, s->state.safetyMode,
+                                   snap.tilt);
+    }
+    if (m_settings.useMocap) {
+        if (const auto f = m_natnet.latest(); f && f->sequence != m_lastMocapSequence) {
+            m_lastMocapSequence = f->sequence;
+            snap.mocap = m_tracker.update(f->frame, f->receivedAtS, snap.tilt);
+            m_supervisor.setMocapFrame(f->receivedAtS, snap.mocap.ballTracked,
+                                       !m_settings.personFromMocap || snap.mocap.handTracked);
+            if (snap.mocap.handTracked) {
+                m_teleop.addHandSample(f->receivedAtS, snap.mocap.handTilt.yRad);
+                m_lastHandTimeS = f->receivedAtS;
+            }
+        }
+    }
+    if (m_settings.personFromMocap) {
+        const TeleoperationCommand c = m_teleop.command(now, snap.tilt.yRad);
+        if (c.valid) {
+            snap.personCommand = c.command;
+            // As fresh as the hand sample it came from.
+            m_supervisor.setPersonCommand(c.command, m_lastHandTimeS);
+        }
+    }
+    snap.safety = m_supervisor.update(now);
+    snap.robotConnected = m_state.isConnected();
+    snap.motionConnected = m_motion.isConnected();
+    for (auto& e : m_supervisor.takeEvents()) {
+        recordLocked(e);
+    }
+    sendForOutputLocked(snap.safety);
+}
+
+void RigController::sendForOutputLocked(const SafetyOutput& out) {
+    if (!m_motion.isConnected()) {
+        return; // the arm's dead-man timer stops it; the loss was reported
+    }
+    if (out.hardStop) {
+        if (!m_stopSent) {
+            m_stopSent = m_motion.sendStop();
+        }
+        return;
+    }
+    m_stopSent = false;
+    m_motion.sendTiltRates(out.rateXRadPerS, out.rateYRadPerS, m_toolVector);
+}
+
+} // namespace cotilt::robot
