@@ -32,20 +32,38 @@ MocapSample MocapTracker::update(const NatNetFrame& frame, double receivedAtS,
     // The ball: a one-marker rigid body or a labeled marker.
     bool ballOk = false;
     Vec3 ballWorld{0, 0, 0};
+    s.ballProblem.clear();
+    s.handProblem.clear();
     if (m_calibration.ballRigidBodyId >= 0) {
-        if (const auto* rb = frame.rigidBody(m_calibration.ballRigidBodyId);
-            rb && rb->trackingValid()) {
+        const auto* rb = frame.rigidBody(m_calibration.ballRigidBodyId);
+        if (!rb) {
+            s.ballProblem = "ball rigid body " + std::to_string(m_calibration.ballRigidBodyId) +
+                            " is not in the frame";
+        } else if (!rb->trackingValid()) {
+            s.ballProblem = "ball rigid body " + std::to_string(rb->id) + " is not tracked";
+        } else {
             ballWorld = {rb->position.x, rb->position.y, rb->position.z};
             ballOk = true;
         }
     } else if (m_calibration.ballMarkerId >= 0) {
-        if (const auto* m = frame.labeledMarker(m_calibration.ballMarkerId); m && !m->occluded()) {
+        const auto* m = frame.labeledMarker(m_calibration.ballMarkerId);
+        if (!m) {
+            s.ballProblem = "ball marker " + std::to_string(m_calibration.ballMarkerId) +
+                            " is not in the frame";
+        } else if (m->occluded()) {
+            s.ballProblem = "ball marker " + std::to_string(m->id) + " is occluded";
+        } else {
             ballWorld = {m->position.x, m->position.y, m->position.z};
             ballOk = true;
         }
+    } else {
+        s.ballProblem = "the calibration names no ball (ballRigidBodyId or ballMarkerId)";
     }
-    ballOk = ballOk && std::isfinite(ballWorld[0]) && std::isfinite(ballWorld[1]) &&
-             std::isfinite(ballWorld[2]);
+    if (ballOk && !(std::isfinite(ballWorld[0]) && std::isfinite(ballWorld[1]) &&
+                    std::isfinite(ballWorld[2]))) {
+        s.ballProblem = "ball position is not finite";
+        ballOk = false;
+    }
     if (ballOk) {
         const Vec3 p = m_calibration.pointInTray(ballWorld, trayTilt);
         // Motive's own timestamp spaces frames exactly; fall back to arrival.
@@ -68,8 +86,13 @@ MocapSample MocapTracker::update(const NatNetFrame& frame, double receivedAtS,
     s.ballTracked = ballOk;
 
     bool handOk = false;
-    if (const auto* rb = frame.rigidBody(m_calibration.handTrayRigidBodyId);
-        rb && rb->trackingValid()) {
+    const auto* rb = frame.rigidBody(m_calibration.handTrayRigidBodyId);
+    if (!rb) {
+        s.handProblem = "hand tray rigid body " +
+                        std::to_string(m_calibration.handTrayRigidBodyId) + " is not in the frame";
+    } else if (!rb->trackingValid()) {
+        s.handProblem = "hand tray rigid body " + std::to_string(rb->id) + " is not tracked";
+    } else {
         const std::array<double, 4> q{rb->orientation[0], rb->orientation[1], rb->orientation[2],
                                       rb->orientation[3]};
         const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
@@ -77,6 +100,9 @@ MocapSample MocapTracker::update(const NatNetFrame& frame, double receivedAtS,
             s.handTilt = m_calibration.handTilt(q);
             s.haveHand = true;
             handOk = true;
+        } else {
+            s.handProblem =
+                "hand tray orientation is not a unit quaternion (norm " + std::to_string(n) + ")";
         }
     }
     s.handTracked = handOk;

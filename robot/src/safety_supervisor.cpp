@@ -15,6 +15,7 @@ enum ConditionBit : std::uint32_t {
     kRobotStale = 1u << 1,
     kRobotNotRunning = 1u << 2,
     kRobotFault = 1u << 3,
+    kTiltImplausible = 1u << 11,
     kAgentStale = 1u << 4,
     kPersonStale = 1u << 5,
     kMocapStale = 1u << 6,
@@ -43,6 +44,9 @@ std::string SafetyConfig::validate() const {
     }
     if (!std::isfinite(tiltMarginRad) || tiltMarginRad < 0.0 || tiltMarginRad >= tiltLimitRad) {
         return "tiltMarginRad must be at least 0 and smaller than tiltLimitRad";
+    }
+    if (!std::isfinite(implausibleTiltRad) || implausibleTiltRad <= tiltLimitRad) {
+        return "implausibleTiltRad must be larger than tiltLimitRad";
     }
     if (!positive(maxRateRadPerS)) {
         return "maxRateRadPerS must be positive";
@@ -100,6 +104,8 @@ std::string safetyEventName(SafetyEventType type) {
         return "motion_resumed";
     case SafetyEventType::BadInput:
         return "bad_input";
+    case SafetyEventType::TiltImplausible:
+        return "tilt_implausible";
     case SafetyEventType::ConnectionLost:
         return "connection_lost";
     }
@@ -183,6 +189,9 @@ void SafetySupervisor::setRobotState(double timeS, int robotMode, int safetyMode
     m_safetyMode = safetyMode;
     m_x.tilt = measured.xRad;
     m_y.tilt = measured.yRad;
+    m_measuredTilt = measured;
+    m_tiltImplausible = std::abs(measured.xRad) > m_config.implausibleTiltRad ||
+                        std::abs(measured.yRad) > m_config.implausibleTiltRad;
     m_anchorTimeS = timeS;
 }
 
@@ -339,6 +348,13 @@ SafetyOutput SafetySupervisor::update(double nowS) {
                            "; motion stays stopped until the fault is acknowledged");
     });
 
+    condition(kTiltImplausible, m_tiltImplausible, SafetyEventType::TiltImplausible, nowS, [&] {
+        return "measured tilt (" + radians(m_measuredTilt.xRad) + ", " +
+               radians(m_measuredTilt.yRad) + ") is beyond " +
+               radians(m_config.implausibleTiltRad) +
+               ": the tray calibration or the tool pose is wrong; not moving";
+    });
+
     // Ramp-to-zero rules.
     const bool agentStale = !m_agent.received || nowS - m_agent.timeS > m_config.agentTimeoutS;
     const bool personStale =
@@ -375,7 +391,8 @@ SafetyOutput SafetySupervisor::update(double nowS) {
                            seconds(m_config.mocapDropoutGraceS) + "; halted, episode flagged");
     });
 
-    out.hardStop = m_estopLatched || robotStale || notRunning || m_robotFaultLatched || badClock;
+    out.hardStop = m_estopLatched || robotStale || notRunning || m_robotFaultLatched || badClock ||
+                   m_tiltImplausible;
     const bool softHalt = agentStale || personStale || mocapStale || dropoutStop;
     out.halted = out.hardStop || softHalt;
     if (m_estopLatched) {
@@ -386,6 +403,8 @@ SafetyOutput SafetySupervisor::update(double nowS) {
         out.haltReason = "robot " + m_robotFaultDetail;
     } else if (robotStale) {
         out.haltReason = "robot state stale";
+    } else if (m_tiltImplausible) {
+        out.haltReason = "measured tilt implausible (check the calibration)";
     } else if (notRunning) {
         out.haltReason = "robot mode " + robotModeName(m_robotMode);
     } else if (agentStale) {

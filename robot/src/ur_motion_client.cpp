@@ -63,7 +63,16 @@ void UrMotionClient::connectToRobot(const QString& host, quint16 port) {
 void UrMotionClient::disconnectFromRobot() {
     if (m_socket) {
         m_socket->disconnect(this);
-        m_socket->abort();
+        // A stopl written just before must reach the robot: close gracefully.
+        if (m_socket->state() == QAbstractSocket::ConnectedState) {
+            m_socket->flush();
+            if (m_socket->bytesToWrite() > 0) {
+                m_socket->waitForBytesWritten(100);
+            }
+            m_socket->disconnectFromHost();
+        } else {
+            m_socket->abort();
+        }
         m_socket->deleteLater();
         m_socket = nullptr;
     }

@@ -202,6 +202,19 @@ private slots:
         s = tracker.update(frameWithBall(13, 9.f, 9.f, 9.f, false), 0.11);
         QVERIFY(!s.ballTracked);
         QVERIFY(std::abs(s.ballX - 0.112) < 1e-6);
+        QCOMPARE(s.ballProblem, std::string("ball rigid body 1 is not tracked"));
+        QVERIFY(s.handProblem.empty());
+
+        // A corrupt hand quaternion and a missing ball are named, not used.
+        NatNetFrame bad = frameWithBall(14, 0.f, 0.f, 0.f);
+        bad.rigidBodies.erase(bad.rigidBodies.begin());
+        bad.rigidBodies[0].orientation = {0.f, 0.f, 0.f, 0.f};
+        const TrayTilt lastGoodHand = s.handTilt;
+        s = tracker.update(bad, 0.12);
+        QVERIFY(!s.ballTracked && !s.handTracked);
+        QCOMPARE(s.ballProblem, std::string("ball rigid body 1 is not in the frame"));
+        QVERIFY2(s.handProblem.find("unit quaternion") != std::string::npos, s.handProblem.c_str());
+        QCOMPARE(s.handTilt.yRad, lastGoodHand.yRad); // last good value held
 
         // A tilted robot tray: the ball is expressed in the tilted frame.
         const TrayTilt tilt{0.05, -0.02};

@@ -248,6 +248,15 @@ private slots:
         QCOMPARE(f.rig.snapshot().safety.haltReason, std::string("mocap dropout"));
     }
 
+    void stopSendsStoplBeforeClosing() {
+        FakeRig f;
+        QVERIFY(f.startUp());
+        f.rig.setAgentAction(1.0);
+        f.settle();
+        f.rig.stop();
+        QCOMPARE(f.readLine(), QByteArray("stopl(4.000000)"));
+    }
+
     void connectionDropIsReportedAndStops() {
         FakeRig f;
         QVERIFY(f.startUp());

@@ -385,6 +385,26 @@ private slots:
         QVERIFY(std::abs(rig.out.rateXRadPerS - 4.0 * 0.012) < 1e-12);
     }
 
+    void refusesToMoveOnAnImplausibleTilt() {
+        SafetySupervisor sup;
+        sup.setRobotState(0.0, kRunning, kNormal, TrayTilt{3.1, 0.0}); // tray upside down
+        sup.setMocapFrame(0.0, true, true);
+        sup.setAgentCommand(-1.0, 0.0); // "back toward level" would swing the arm half a turn
+        sup.setPersonCommand(0.0, 0.0);
+        sup.update(0.0);
+        const SafetyOutput out = sup.update(0.008);
+        QVERIFY(out.hardStop);
+        QCOMPARE(out.rateXRadPerS, 0.0);
+        const auto events = sup.takeEvents();
+        QVERIFY(hasEvent(events, SafetyEventType::TiltImplausible));
+        bool named = false;
+        for (const auto& e : events) {
+            named |= e.type == SafetyEventType::TiltImplausible &&
+                     e.detail.find("calibration") != std::string::npos;
+        }
+        QVERIFY(named);
+    }
+
     void rejectsABadConfiguration() {
         SafetyConfig bad;
         bad.tiltMarginRad = 0.2; // wider than the limit

@@ -7,6 +7,8 @@
 #include "cotilt/robot/mocap_tray_calibration.h"
 #include "cotilt/robot/natnet.h"
 
+#include <string>
+
 namespace cotilt::robot {
 
 struct MocapSample {
@@ -21,6 +23,8 @@ struct MocapSample {
     TrayTilt handTilt;        // rad, about the robot tray's axes
     bool haveBall = false;    // a good ball position was ever seen
     bool haveHand = false;
+    std::string ballProblem; // why the ball is not tracked in this frame (empty when it is)
+    std::string handProblem; // likewise for the hand tray
 };
 
 class MocapTracker {

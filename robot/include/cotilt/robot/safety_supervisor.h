@@ -30,8 +30,11 @@
 namespace cotilt::robot {
 
 struct SafetyConfig {
-    double tiltLimitRad = 0.1;       // |θx|, |θy| limit (DESIGN.md §1)
-    double tiltMarginRad = 0.005;    // commands brake this far inside the limit
+    double tiltLimitRad = 0.1;    // |θx|, |θy| limit (DESIGN.md §1)
+    double tiltMarginRad = 0.005; // commands brake this far inside the limit
+    // A measured tilt beyond this cannot be the tray near level: the
+    // calibration or the tool pose is wrong, so nothing moves (hard stop).
+    double implausibleTiltRad = 0.35;
     double maxRateRadPerS = 0.3;     // full-scale command and the rate clamp
     double maxAccelRadPerS2 = 4.0;   // ramp: a full reversal takes 0.15 s
     double lowPassTimeConstantS = 0; // first-order smoothing of the target; 0 = off
@@ -63,9 +66,10 @@ enum class SafetyEventType {
     EmergencyStop,
     EmergencyStopReleased,
     RobotFaultAcknowledged,
-    MotionResumed,  // every rule satisfied again (also the first time)
-    BadInput,       // an input with a non-finite time or tilt was ignored
-    ConnectionLost, // a link to the robot or the mocap system went down (RigController)
+    MotionResumed,   // every rule satisfied again (also the first time)
+    BadInput,        // an input with a non-finite time or tilt was ignored
+    TiltImplausible, // measured tilt beyond implausibleTiltRad: check the calibration
+    ConnectionLost,  // a link to the robot or the mocap system went down (RigController)
 };
 
 std::string safetyEventName(SafetyEventType type);
@@ -154,6 +158,8 @@ private:
     int m_robotMode = 0;
     int m_safetyMode = 0;
     bool m_robotFaultLatched = false;
+    bool m_tiltImplausible = false;
+    TrayTilt m_measuredTilt;
     std::string m_robotFaultDetail;
 
     bool m_haveMocap = false;
