@@ -206,7 +206,11 @@ private slots:
         QVERIFY(s.handProblem.empty());
 
         // A corrupt hand quaternion and a missing ball are named, not used.
-        NatNetFrame bad = frameWithBall(14, 0.f, 0.f, 0.f);
+        NatNetFrame good = frameWithBall(14, 1.1f, 0.8f, 1.95f);
+        good.rigidBodies[1].orientation = {0.f, 0.f, static_cast<float>(-std::sin(0.025)),
+                                           static_cast<float>(std::cos(0.025))};
+        s = tracker.update(good, 0.115);
+        NatNetFrame bad = frameWithBall(15, 0.f, 0.f, 0.f);
         bad.rigidBodies.erase(bad.rigidBodies.begin());
         bad.rigidBodies[0].orientation = {0.f, 0.f, 0.f, 0.f};
         const TrayTilt lastGoodHand = s.handTilt;
@@ -215,6 +219,7 @@ private slots:
         QCOMPARE(s.ballProblem, std::string("ball rigid body 1 is not in the frame"));
         QVERIFY2(s.handProblem.find("unit quaternion") != std::string::npos, s.handProblem.c_str());
         QCOMPARE(s.handTilt.yRad, lastGoodHand.yRad); // last good value held
+        QVERIFY(std::abs(lastGoodHand.yRad - 0.05) < 1e-6);
 
         // A tilted robot tray: the ball is expressed in the tilted frame.
         const TrayTilt tilt{0.05, -0.02};
