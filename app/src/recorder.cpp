@@ -12,7 +12,11 @@ Recorder::Recorder(const QString& databasePath, QObject* parent)
     registerRecordMetaTypes();
 }
 
-Recorder::~Recorder() = default;
+// A recorder destroyed without flushAndStop() still tries to keep its rows.
+Recorder::~Recorder() {
+    if (!m_stopped && !m_pending.isEmpty())
+        flush();
+}
 
 void Recorder::setCommitIntervalMs(int ms) {
     m_commitIntervalMs = qMax(1, ms);

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <map>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 namespace cotilt::app {
@@ -34,7 +35,7 @@ QString uniqueConnectionName() {
 
 QVariant timeValue(const QDateTime& time) {
     if (!time.isValid())
-        return QVariant(QMetaType::fromType<QString>());
+        return QVariant(); // NULL
     return time.toUTC().toString(Qt::ISODateWithMs);
 }
 
@@ -52,6 +53,8 @@ QString prepareLocation(const QString& path) {
     if (info.exists()) {
         if (info.isDir())
             fail(path, QStringLiteral("is a folder, not a study database file"));
+        if (!info.isFile())
+            fail(path, QStringLiteral("is not a regular file (a device or a socket?)"));
         if (::access(QFile::encodeName(path).constData(), R_OK | W_OK) != 0) {
             fail(path, QStringLiteral("cannot write the study database: %1")
                            .arg(QString::fromLocal8Bit(std::strerror(errno))));
@@ -87,6 +90,17 @@ QString prepareLocation(const QString& path) {
                                 QString::fromLocal8Bit(ec.message().c_str())));
         }
     }
+    // Create the (empty) file here rather than in SQLite, whose error for a
+    // refused create is only "unable to open database file".
+    const int fd = ::open(QFile::encodeName(path).constData(), O_RDWR | O_CREAT | O_EXCL, 0644);
+    if (fd < 0) {
+        const QString reason = QString::fromLocal8Bit(std::strerror(errno));
+        if (!firstMissing.isEmpty()) {
+            std::filesystem::remove_all(QFile::encodeName(firstMissing).constData(), ec);
+        }
+        fail(path, QStringLiteral("cannot create the study database: %1").arg(reason));
+    }
+    ::close(fd);
     return firstMissing;
 }
 
@@ -234,8 +248,13 @@ struct StudyDatabase::Impl {
         q.setForwardOnly(true);
         if (!q.prepare(sql))
             fail(QStringLiteral("%1 (SQL: %2)").arg(q.lastError().text(), sql.left(120)));
-        for (const QVariant& v : values)
-            q.addBindValue(v);
+        for (const QVariant& v : values) {
+            // QtSql binds a null QString as NULL; a record's unset text is "".
+            if (v.typeId() == QMetaType::QString && v.toString().isNull())
+                q.addBindValue(QStringLiteral(""));
+            else
+                q.addBindValue(v);
+        }
         if (!q.exec())
             fail(QStringLiteral("%1 (SQL: %2)").arg(q.lastError().text(), sql.left(120)));
         return q;
@@ -357,11 +376,16 @@ StudyDatabase::StudyDatabase(const QString& path)
     try {
         if (!d->db.open())
             fail(path, QStringLiteral("cannot open: %1").arg(d->db.lastError().text()));
-        QSqlQuery wal = d->exec(QStringLiteral("PRAGMA journal_mode = WAL"));
-        if (!wal.next() ||
-            wal.value(0).toString().compare(QLatin1String("wal"), Qt::CaseInsensitive)) {
-            fail(path, QStringLiteral("cannot switch to WAL journal mode (the folder must allow "
-                                      "shared-memory files; network file systems do not)"));
+        {
+            QSqlQuery wal = d->exec(QStringLiteral("PRAGMA journal_mode = WAL"));
+            const bool isWal = wal.next() && wal.value(0).toString().compare(
+                                                 QLatin1String("wal"), Qt::CaseInsensitive) == 0;
+            wal.finish(); // an open statement would block the migration's COMMIT
+            if (!isWal) {
+                fail(path, QStringLiteral("cannot switch to WAL journal mode (the folder must "
+                                          "allow shared-memory files; network file systems do "
+                                          "not)"));
+            }
         }
         // FULL: each commit is fsync'ed, so a power cut loses nothing already
         // committed (NORMAL in WAL mode survives a crashed process but may lose
