@@ -4,3 +4,7 @@
 cotilt_add_test(NAME test_protocol SOURCES test_protocol.cpp LIBS cotilt_app TIMEOUT 30)
 cotilt_add_test(NAME test_storage SOURCES test_storage.cpp LIBS cotilt_app TIMEOUT 30)
 cotilt_add_test(NAME test_recorder SOURCES test_recorder.cpp LIBS cotilt_app TIMEOUT 30)
+
+# The engine: partners, control loop, experiment runner, resume, cotilt-run.
+cotilt_add_test(NAME test_partners SOURCES test_partners.cpp LIBS cotilt_app TIMEOUT 60)
+cotilt_add_test(NAME test_control_loop SOURCES test_control_loop.cpp LIBS cotilt_app TIMEOUT 60)
