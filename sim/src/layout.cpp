@@ -133,7 +133,11 @@ public:
     Vec2 toVec2(const json& j, const std::string& fieldName) const {
         if (!j.is_array() || j.size() != 2)
             throw LayoutError(m_file, fieldName,
-                              "must be [x, y], two numbers (got " + typeName(j) + ")");
+                              "must be [x, y], two numbers (got " +
+                                  (j.is_array() ? std::to_string(j.size()) +
+                                                      (j.size() == 1 ? " value" : " values")
+                                                : typeName(j)) +
+                                  ")");
         return {toNumber(j[0], fieldName + "[0]"), toNumber(j[1], fieldName + "[1]")};
     }
 
