@@ -11,6 +11,7 @@ set(COTILT_ROBOT_CORE_SOURCES
   src/safety_supervisor.cpp
   src/teleoperation_controller.cpp
   src/mocap_tracker.cpp
+  src/ur_controller_simulator.cpp
 )
 
 add_library(cotilt_robot STATIC

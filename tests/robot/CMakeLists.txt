@@ -4,6 +4,7 @@ cotilt_add_test(NAME test_robot_natnet SOURCES test_natnet.cpp LIBS cotilt_robot
 cotilt_add_test(NAME test_robot_safety_supervisor SOURCES test_safety_supervisor.cpp LIBS cotilt_robot TIMEOUT 60)
 cotilt_add_test(NAME test_robot_ur_clients SOURCES test_ur_clients.cpp LIBS cotilt_robot TIMEOUT 60)
 cotilt_add_test(NAME test_robot_mocap SOURCES test_mocap.cpp LIBS cotilt_robot TIMEOUT 60)
+cotilt_add_test(NAME test_robot_ur_controller_simulator SOURCES test_ur_controller_simulator.cpp LIBS cotilt_robot TIMEOUT 60)
 cotilt_add_test(NAME test_robot_rig_controller SOURCES test_rig_controller.cpp LIBS cotilt_robot TIMEOUT 60)
 
 # Fuzzing (acceptance point 2): the parsers are built a second time with
