@@ -1,13 +1,45 @@
 # ui/: every widget of the GUI (cotilt). Talks to app/ only.
 find_package(OpenGL REQUIRED COMPONENTS OpenGL)
+find_package(Qt6 REQUIRED COMPONENTS Svg)
+find_package(SDL2 REQUIRED CONFIG)
 
 add_library(cotilt_ui STATIC
   src/tray_geometry.h
   src/tray_geometry.cpp
   src/tray_renderer.h
   src/tray_renderer.cpp
+  src/tray_view.h
+  src/tray_view.cpp
+  src/subject_manager.h
+  src/subject_manager.cpp
+  src/session_host.h
+  src/session_host.cpp
+  src/gamepad_input.h
+  src/gamepad_input.cpp
+  src/session_panel.h
+  src/session_panel.cpp
+  src/plots_panel.h
+  src/plots_panel.cpp
+  src/comparison_chart.h
+  src/comparison_chart.cpp
+  src/results_view.h
+  src/results_view.cpp
+  src/participant_window.h
+  src/participant_window.cpp
+  src/main_window.h
+  src/main_window.cpp
 )
 target_include_directories(cotilt_ui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # The renderer calls GL entry points directly (so it also draws into an OSMesa
 # context in tests); OpenGL::OpenGL is glvnd's libOpenGL.
-target_link_libraries(cotilt_ui PUBLIC cotilt_sim Qt6::Gui OpenGL::OpenGL)
+target_link_libraries(cotilt_ui
+  PUBLIC cotilt_app Qt6::Widgets Qt6::Charts Qt6::OpenGLWidgets Qt6::Svg OpenGL::OpenGL
+  PRIVATE SDL2::SDL2)
+
+add_executable(cotilt src/main.cpp)
+target_link_libraries(cotilt PRIVATE cotilt_ui)
+target_compile_definitions(cotilt PRIVATE
+  COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources"
+  COTILT_VERSION="${PROJECT_VERSION}")
+install(TARGETS cotilt RUNTIME DESTINATION bin)
+install(FILES ${CMAKE_SOURCE_DIR}/resources/cotilt.desktop DESTINATION share/applications OPTIONAL)

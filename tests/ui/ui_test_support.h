@@ -1,0 +1,106 @@
+#pragma once
+// Shared by the GUI suites: a main window on a fresh study in a temporary
+// folder, a subject, a short protocol file, and answering the message boxes an
+// experimenter would answer.
+
+#include "main_window.h"
+#include "session_host.h"
+#include "session_panel.h"
+#include "subject_manager.h"
+
+#include "cotilt/app/records.h"
+#include "cotilt/app/study_database.h"
+
+#include <QApplication>
+#include <QFile>
+#include <QLineEdit>
+#include <QMessageBox>
+#include <QPushButton>
+#include <QSpinBox>
+#include <QStandardPaths>
+#include <QTemporaryDir>
+#include <QTimer>
+#include <QtTest>
+
+#include <functional>
+#include <memory>
+
+namespace cotilt::ui::test {
+
+// Call first in initTestCase: settings and data go to test locations.
+inline void prepareApplication() {
+    QStandardPaths::setTestModeEnabled(true);
+    QCoreApplication::setOrganizationName("cotilt-tests");
+    QCoreApplication::setApplicationName("cotilt-ui-tests");
+    app::registerRecordMetaTypes();
+}
+
+// Types a subject into the form and clicks "Add subject", as a person would.
+inline void addSubjectThroughForm(SubjectManager* subjects, const QString& code, int age) {
+    subjects->newButton()->click();
+    QTest::keyClicks(subjects->codeEdit(), code);
+    subjects->ageEdit()->setValue(age);
+    subjects->handednessEdit()->setCurrentIndex(1);
+    QTest::mouseClick(subjects->addButton(), Qt::LeftButton);
+}
+
+// A protocol file in `dir`: block 0 with `testTrials0` tests, then blocks of
+// `steps` random steps and `updates` updates each, `hh` human–human trials.
+inline QString writeProtocol(const QString& dir, const QString& name, int blocks, int steps,
+                             int updates, int testTrials, int hh) {
+    QString json = QStringLiteral(R"({"name": "%1", "description": "GUI test protocol",
+        "schedule": "offline", "episodeStepCap": 200, "blocks": [
+        {"interactionSteps": 0, "offlineUpdates": 0, "testTrials": %2, "probeTrials": 0, "randomAgent": true})")
+                       .arg(name)
+                       .arg(testTrials);
+    for (int b = 1; b <= blocks; ++b)
+        json += QStringLiteral(R"(, {"interactionSteps": %1, "offlineUpdates": %2, "testTrials": %3,
+            "probeTrials": 0, "randomAgent": %4})")
+                    .arg(steps)
+                    .arg(updates)
+                    .arg(testTrials)
+                    .arg(b == 1 ? "true" : "false");
+    json += QStringLiteral(R"(], "humanHumanTrials": %1, "probePartner": "intermediate"})").arg(hh);
+    const QString path = dir + "/" + name + ".json";
+    QFile f(path);
+    if (!f.open(QIODevice::WriteOnly))
+        qFatal("cannot write %s", qPrintable(path));
+    f.write(json.toUtf8());
+    return path;
+}
+
+// Clicks `button` of the next modal message box when it appears (within 5 s).
+inline void answerNextMessageBox(QMessageBox::StandardButton button, bool* answered = nullptr) {
+    auto* timer = new QTimer;
+    auto* tries = new int(0);
+    QObject::connect(timer, &QTimer::timeout, [timer, tries, button, answered] {
+        auto* box = qobject_cast<QMessageBox*>(QApplication::activeModalWidget());
+        if (box && box->button(button)) {
+            if (answered)
+                *answered = true;
+            box->button(button)->click();
+        } else if (++*tries < 500) {
+            return;
+        }
+        timer->stop();
+        timer->deleteLater();
+        delete tries;
+    });
+    timer->start(10);
+}
+
+// Picks the entries of the session panel and clicks Start.
+inline void startFromPanel(SessionPanel* panel, const QString& subjectCode, const QString& protocol,
+                           const QString& partner, const QString& preset, int seed) {
+    QVERIFY(panel->selectSubjectCode(subjectCode));
+    if (!SessionPanel::selectData(panel->protocolBox(), protocol))
+        panel->protocolBox()->addItem(QFileInfo(protocol).baseName(), protocol);
+    QVERIFY(SessionPanel::selectData(panel->protocolBox(), protocol));
+    QVERIFY(SessionPanel::selectData(panel->partnerBox(), partner));
+    QVERIFY(SessionPanel::selectData(panel->presetBox(), preset));
+    panel->seedBox()->setValue(seed);
+    QVERIFY(panel->startButton()->isEnabled());
+    QTest::mouseClick(panel->startButton(), Qt::LeftButton);
+}
+
+} // namespace cotilt::ui::test

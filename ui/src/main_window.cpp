@@ -1,0 +1,486 @@
+#include "main_window.h"
+
+#include "participant_window.h"
+#include "plots_panel.h"
+#include "results_view.h"
+#include "session_host.h"
+#include "session_panel.h"
+#include "subject_manager.h"
+#include "tray_view.h"
+
+#include "cotilt/app/study_database.h"
+
+#include <QAction>
+#include <QApplication>
+#include <QCloseEvent>
+#include <QDir>
+#include <QDockWidget>
+#include <QFileDialog>
+#include <QFileInfo>
+#include <QGuiApplication>
+#include <QLabel>
+#include <QMenuBar>
+#include <QMessageBox>
+#include <QOffscreenSurface>
+#include <QOpenGLContext>
+#include <QPushButton>
+#include <QSettings>
+#include <QStandardPaths>
+#include <QStatusBar>
+#include <QTabWidget>
+
+namespace cotilt::ui {
+
+namespace {
+
+QLabel* noGlNotice(const QString& why) {
+    auto* label = new QLabel(QObject::tr("The tray view needs OpenGL: %1\nThe session runs and is "
+                                         "recorded as usual; start cotilt on a display (or under "
+                                         "xvfb-run) to see the tray.")
+                                 .arg(why));
+    label->setAlignment(Qt::AlignCenter);
+    label->setWordWrap(true);
+    label->setMinimumSize(240, 240);
+    return label;
+}
+
+} // namespace
+
+bool MainWindow::openGlWidgetsAvailable(QString* why) {
+    const QString platform = QGuiApplication::platformName();
+    for (const char* none : {"offscreen", "minimal", "vnc", "minimalegl"}) {
+        if (platform == QLatin1String(none)) {
+            if (why)
+                *why = tr("the '%1' Qt platform has no OpenGL widgets").arg(platform);
+            return false;
+        }
+    }
+    QOpenGLContext probe;
+    if (!probe.create()) {
+        if (why)
+            *why = tr("no OpenGL context could be created on the '%1' platform").arg(platform);
+        return false;
+    }
+    return true;
+}
+
+MainWindow::MainWindow(const QString& resourcesDir, QWidget* parent)
+    : QMainWindow(parent)
+    , m_resourcesDir(resourcesDir) {
+    setObjectName("cotiltMainWindow");
+    setWindowIcon(QIcon::fromTheme("applications-science"));
+    setDockOptions(AnimatedDocks | AllowTabbedDocks | AllowNestedDocks);
+    m_host = new SessionHost(resourcesDir, this);
+
+    QString noGl;
+    if (openGlWidgetsAvailable(&noGl)) {
+        m_tray = new TrayView(TrayView::Mode::Experimenter);
+        try {
+            m_tray->setLayout(sim::loadShippedLayout("paper", resourcesDir.toStdString()));
+        } catch (const std::exception&) {
+            // Shown once a session starts with its own layout.
+        }
+        setCentralWidget(m_tray);
+    } else {
+        setCentralWidget(noGlNotice(noGl));
+    }
+
+    buildDocks();
+    buildMenus();
+    buildStatusBar();
+    wire();
+    m_defaultState = saveState();
+    restoreSettings();
+    updateTitle();
+}
+
+MainWindow::~MainWindow() {
+    if (m_host->isActive())
+        m_host->stopAndWait(30000);
+    delete m_participant;
+}
+
+void MainWindow::buildDocks() {
+    m_sessionPanel = new SessionPanel(m_resourcesDir);
+    m_subjects = new SubjectManager;
+    m_plots = new PlotsPanel;
+    m_results = new ResultsView;
+
+    auto dock = [this](QWidget* w, const QString& title, const QString& name) {
+        auto* d = new QDockWidget(title, this);
+        d->setObjectName(name);
+        d->setWidget(w);
+        d->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable |
+                       QDockWidget::DockWidgetClosable);
+        return d;
+    };
+    m_sessionDock = dock(m_sessionPanel, tr("Session"), "sessionDock");
+    m_subjectsDock = dock(m_subjects, tr("Subjects"), "subjectsDock");
+    m_plotsDock = dock(m_plots, tr("Live plots"), "plotsDock");
+    m_resultsDock = dock(m_results, tr("Results"), "resultsDock");
+
+    addDockWidget(Qt::LeftDockWidgetArea, m_sessionDock);
+    addDockWidget(Qt::LeftDockWidgetArea, m_subjectsDock);
+    tabifyDockWidget(m_sessionDock, m_subjectsDock);
+    addDockWidget(Qt::BottomDockWidgetArea, m_plotsDock);
+    addDockWidget(Qt::BottomDockWidgetArea, m_resultsDock);
+    tabifyDockWidget(m_plotsDock, m_resultsDock);
+    setTabPosition(Qt::LeftDockWidgetArea, QTabWidget::North);
+    setTabPosition(Qt::BottomDockWidgetArea, QTabWidget::North);
+    // The bottom docks run under the tray only; the left column is full height.
+    setCorner(Qt::BottomLeftCorner, Qt::LeftDockWidgetArea);
+    m_sessionDock->raise();
+    m_plotsDock->raise();
+    resizeDocks({m_sessionDock}, {400}, Qt::Horizontal);
+    resizeDocks({m_plotsDock}, {340}, Qt::Vertical);
+}
+
+void MainWindow::buildMenus() {
+    QMenu* file = menuBar()->addMenu(tr("&File"));
+    QAction* newStudy = file->addAction(tr("&New study…"), this, &MainWindow::newStudyDialog);
+    newStudy->setShortcut(QKeySequence::New);
+    QAction* open = file->addAction(tr("&Open study…"), this, &MainWindow::openStudyDialog);
+    open->setShortcut(QKeySequence::Open);
+    m_recentMenu = file->addMenu(tr("Open &recent"));
+    file->addSeparator();
+    m_exportCsvAction =
+        file->addAction(tr("&Export CSV tables…"), m_results, &ResultsView::chooseAndExportCsv);
+    m_exportCsvAction->setShortcut(tr("Ctrl+E"));
+    m_exportChartAction = file->addAction(tr("Export results &chart (PNG/SVG)…"), m_results,
+                                          &ResultsView::chooseAndExportChart);
+    file->addSeparator();
+    QAction* quit = file->addAction(tr("&Quit"), this, &QWidget::close);
+    quit->setShortcut(QKeySequence::Quit);
+
+    QMenu* session = menuBar()->addMenu(tr("&Session"));
+    session->addAction(tr("&Start"), m_sessionPanel->startButton(), &QPushButton::click);
+    session->addAction(tr("&Pause"), m_host, &SessionHost::pause);
+    session->addAction(tr("&Resume"), m_host, &SessionHost::resume);
+    session->addAction(tr("&Abort"), m_host, &SessionHost::abort);
+    QAction* estop = session->addAction(tr("&Emergency stop"), m_host, &SessionHost::emergencyStop);
+    estop->setShortcut(tr("Ctrl+Space"));
+    estop->setToolTip(tr("Space also stops while a session runs"));
+
+    QMenu* view = menuBar()->addMenu(tr("&View"));
+    for (QDockWidget* d : {m_sessionDock, m_subjectsDock, m_plotsDock, m_resultsDock})
+        view->addAction(d->toggleViewAction());
+    view->addSeparator();
+    m_participantAction = view->addAction(tr("&Participant view"));
+    m_participantAction->setCheckable(true);
+    m_participantAction->setShortcut(tr("Ctrl+P"));
+    QString noGl;
+    if (!openGlWidgetsAvailable(&noGl)) {
+        m_participantAction->setEnabled(false);
+        m_participantAction->setToolTip(tr("Needs OpenGL: %1").arg(noGl));
+    }
+    connect(m_participantAction, &QAction::toggled, this, &MainWindow::setParticipantViewVisible);
+    view->addAction(tr("Reset &layout"), this, &MainWindow::resetLayout);
+
+    QMenu* help = menuBar()->addMenu(tr("&Help"));
+    help->addAction(tr("&About cotilt"), this, [this] {
+        QMessageBox::about(this, tr("About cotilt"),
+                           tr("<b>cotilt</b> %1<br>Human–robot collaborative learning on a tilting "
+                              "tray: a person tilts one axis, a Soft Actor-Critic agent learns to "
+                              "tilt the other (after Tjomsland, Shafti &amp; Faisal, 2019).")
+                               .arg(QCoreApplication::applicationVersion()));
+    });
+}
+
+void MainWindow::buildStatusBar() {
+    m_studyStatus = new QLabel(tr("No study open"));
+    m_backendStatus = new QLabel(tr("Simulated tray: idle"));
+    m_periodStatus = new QLabel(tr("Loop period error: —"));
+    m_periodStatus->setToolTip(
+        tr("Real-time sessions (a person in the loop): the largest "
+           "deviation of a step from its 200 ms schedule in the last second"));
+    m_fpsStatus = new QLabel(m_tray ? tr("Tray view: — fps") : tr("Tray view: off (no OpenGL)"));
+    statusBar()->addWidget(m_studyStatus, 1);
+    statusBar()->addPermanentWidget(m_backendStatus);
+    statusBar()->addPermanentWidget(m_periodStatus);
+    statusBar()->addPermanentWidget(m_fpsStatus);
+}
+
+void MainWindow::wire() {
+    SessionHost* host = m_host;
+    SessionPanel* panel = m_sessionPanel;
+
+    // The experimenter's commands.
+    connect(panel, &SessionPanel::startRequested, this,
+            [this, host, panel](const SessionRequest& r) {
+                QString why;
+                if (!host->start(r, &why))
+                    panel->showMessage(why, true);
+                else if (r.partner == QLatin1String("keyboard"))
+                    panel->showMessage(
+                        tr("Keyboard partner: hold ← or → to tilt the tray about y. Space "
+                           "stops at once."),
+                        false);
+                (void)this;
+            });
+    connect(panel, &SessionPanel::resumeSessionRequested, this, [host, panel](qint64 id) {
+        QString why;
+        if (!host->resumeSession(id, &why))
+            panel->showMessage(why, true);
+    });
+    connect(panel, &SessionPanel::pauseRequested, host, &SessionHost::pause);
+    connect(panel, &SessionPanel::resumeRequested, host, &SessionHost::resume);
+    connect(panel, &SessionPanel::abortRequested, host, &SessionHost::abort);
+    connect(panel, &SessionPanel::emergencyStopRequested, host, &SessionHost::emergencyStop);
+    connect(m_subjects, &SubjectManager::subjectsChanged, panel, &SessionPanel::reloadSubjects);
+
+    // What the session reports.
+    connect(host, &SessionHost::stateChanged, panel, &SessionPanel::setHostState);
+    connect(host, &SessionHost::stateChanged, this, [this, host](SessionHost::State s) {
+        const QString backend = tr("Simulated tray");
+        switch (s) {
+        case SessionHost::State::Idle:
+            m_backendStatus->setText(tr("%1: idle").arg(backend));
+            break;
+        case SessionHost::State::Running:
+            m_backendStatus->setText(tr("%1: running session %2%3")
+                                         .arg(backend)
+                                         .arg(host->sessionId())
+                                         .arg(host->realTime() ? tr(" (real time)") : QString()));
+            break;
+        case SessionHost::State::Paused:
+            m_backendStatus->setText(tr("%1: paused").arg(backend));
+            break;
+        case SessionHost::State::Stopping:
+            m_backendStatus->setText(tr("%1: stopping").arg(backend));
+            break;
+        }
+        if (!host->realTime())
+            m_periodStatus->setText(tr("Loop period error: — (not real time)"));
+    });
+    connect(host, &SessionHost::sessionStarted, this,
+            [this, panel](qint64 id, const sim::Layout& layout, const app::Protocol& protocol,
+                          bool resumed) {
+                if (m_tray)
+                    m_tray->setLayout(layout);
+                if (m_participant)
+                    m_participant->trayView()->setLayout(layout);
+                m_plots->reset(protocol.totalInteractionSteps());
+                panel->sessionStarted(id, layout, protocol, resumed);
+                m_sessionDock->raise();
+                m_plotsDock->raise();
+            });
+    connect(host, &SessionHost::progress, panel, &SessionPanel::showProgress);
+    connect(host, &SessionHost::episodeFinished, m_plots, &PlotsPanel::addEpisode);
+    connect(host, &SessionHost::learningCurveUpdated, m_plots, &PlotsPanel::setLearningCurve);
+    connect(host, &SessionHost::updateMetrics, m_plots, &PlotsPanel::addUpdates);
+    connect(host, &SessionHost::periodError, m_plots, &PlotsPanel::addPeriodError);
+    connect(host, &SessionHost::periodError, this, [this](double, double ms) {
+        m_periodStatus->setText(tr("Loop period error: %1 ms").arg(ms, 0, 'f', 1));
+    });
+    if (m_tray) {
+        connect(host, &SessionHost::traySnapshot, m_tray, &TrayView::showSnapshot);
+        connect(m_tray, &TrayView::framesPerSecondChanged, this, [this](double fps) {
+            m_fpsStatus->setText(tr("Tray view: %1 fps").arg(fps, 0, 'f', 0));
+        });
+        connect(m_tray, &TrayView::renderFailed, this, [this](const QString& why) {
+            m_fpsStatus->setText(tr("Tray view: failed"));
+            m_fpsStatus->setToolTip(why);
+        });
+    }
+    connect(host, &SessionHost::sessionFinished, this, [this, panel](const app::SessionOutcome& o) {
+        panel->sessionFinished(o);
+        m_results->reload();
+        if (m_participant)
+            m_participant->sessionEnded();
+        statusBar()->showMessage(
+            o.completed
+                ? tr("Session %1 completed.").arg(o.sessionId)
+                : tr("Session %1 stopped: %2. It can be resumed.").arg(o.sessionId).arg(o.message),
+            15000);
+    });
+    connect(host, &SessionHost::error, panel,
+            [panel](const QString& m) { panel->showMessage(m, true); });
+    connect(host, &SessionHost::emergencyStopped, this, [this](qint64 id) {
+        statusBar()->showMessage(
+            tr("EMERGENCY STOP: session %1 is stopping; the stop is recorded.").arg(id), 30000);
+    });
+}
+
+void MainWindow::setParticipantViewVisible(bool visible) {
+    if (visible && !m_participant) {
+        m_participant = new ParticipantWindow;
+        if (m_tray)
+            m_participant->trayView()->setLayout(m_tray->trayLayout());
+        connect(m_host, &SessionHost::traySnapshot, m_participant,
+                &ParticipantWindow::showSnapshot);
+        connect(m_host, &SessionHost::episodeFinished, m_participant,
+                &ParticipantWindow::showEpisode);
+    }
+    if (!m_participant)
+        return;
+    if (visible)
+        m_participant->present();
+    else
+        m_participant->hide();
+    if (m_participantAction->isChecked() != visible)
+        m_participantAction->setChecked(visible);
+}
+
+void MainWindow::resetLayout() {
+    restoreState(m_defaultState);
+}
+
+bool MainWindow::openStudy(const QString& path, bool create, QString* error) {
+    auto fail = [&](const QString& why) {
+        if (error)
+            *error = why;
+        return false;
+    };
+    if (m_host->isActive())
+        return fail(tr("A session is running: stop it before opening another study."));
+    const QFileInfo info(path);
+    if (create && info.exists())
+        return fail(tr("%1 already exists. Open it with File ▸ Open study, or choose a new file "
+                       "name.")
+                        .arg(QDir::toNativeSeparators(path)));
+    if (!create && !info.exists())
+        return fail(tr("%1 does not exist. Create a study with File ▸ New study, or pick another "
+                       "file.")
+                        .arg(QDir::toNativeSeparators(path)));
+    std::unique_ptr<app::StudyDatabase> db;
+    try {
+        db = std::make_unique<app::StudyDatabase>(info.absoluteFilePath());
+    } catch (const std::exception& e) {
+        return fail(tr("The study could not be opened: %1").arg(e.what()));
+    }
+    // The views let go of the old connection before it closes.
+    m_subjects->setDatabase(nullptr);
+    m_sessionPanel->setDatabase(nullptr);
+    m_results->setDatabase(nullptr);
+    m_db = std::move(db);
+    m_host->setStudyPath(m_db->path());
+    m_subjects->setDatabase(m_db.get());
+    m_sessionPanel->setDatabase(m_db.get());
+    m_results->setDatabase(m_db.get());
+    rememberStudy(m_db->path());
+    updateTitle();
+    m_studyStatus->setText(tr("Study: %1").arg(QDir::toNativeSeparators(m_db->path())));
+    if (m_sessionPanel->hasInterruptedSessions()) {
+        m_sessionDock->raise();
+        statusBar()->showMessage(tr("This study has interrupted sessions: resume one from the "
+                                    "Session panel."),
+                                 15000);
+    } else if (m_subjects->visibleSubjectCount() == 0) {
+        m_subjectsDock->raise();
+    }
+    return true;
+}
+
+void MainWindow::newStudyDialog() {
+    QString dir = QStandardPaths::writableLocation(QStandardPaths::AppDataLocation);
+    QDir().mkpath(dir);
+    const QString path = QFileDialog::getSaveFileName(
+        this, tr("New study"), dir + "/study.cotilt.db", tr("cotilt study (*.db)"), nullptr,
+        QFileDialog::DontConfirmOverwrite);
+    if (path.isEmpty())
+        return;
+    QString why;
+    if (!openStudy(path, true, &why))
+        QMessageBox::warning(this, tr("New study"), why);
+}
+
+void MainWindow::openStudyDialog() {
+    const QStringList recent = recentStudies();
+    const QString dir = recent.isEmpty()
+                            ? QStandardPaths::writableLocation(QStandardPaths::AppDataLocation)
+                            : QFileInfo(recent.first()).absolutePath();
+    const QString path = QFileDialog::getOpenFileName(this, tr("Open study"), dir,
+                                                      tr("cotilt study (*.db);;All files (*)"));
+    if (path.isEmpty())
+        return;
+    QString why;
+    if (!openStudy(path, false, &why))
+        QMessageBox::warning(this, tr("Open study"), why);
+}
+
+QStringList MainWindow::recentStudies() const {
+    return QSettings().value("recentStudies").toStringList();
+}
+
+void MainWindow::rememberStudy(const QString& path) {
+    QStringList list = recentStudies();
+    list.removeAll(path);
+    list.prepend(path);
+    while (list.size() > kMaxRecentStudies)
+        list.removeLast();
+    QSettings().setValue("recentStudies", list);
+    rebuildRecentMenu();
+}
+
+void MainWindow::rebuildRecentMenu() {
+    m_recentMenu->clear();
+    const QStringList list = recentStudies();
+    for (const QString& path : list) {
+        QAction* a = m_recentMenu->addAction(QDir::toNativeSeparators(path));
+        a->setEnabled(QFileInfo::exists(path));
+        if (!a->isEnabled())
+            a->setToolTip(tr("The file is no longer there"));
+        connect(a, &QAction::triggered, this, [this, path] {
+            QString why;
+            if (!openStudy(path, false, &why))
+                QMessageBox::warning(this, tr("Open study"), why);
+        });
+    }
+    if (list.isEmpty())
+        m_recentMenu->addAction(tr("(none yet)"))->setEnabled(false);
+    else {
+        m_recentMenu->addSeparator();
+        m_recentMenu->addAction(tr("Clear list"), this, [this] {
+            QSettings().remove("recentStudies");
+            rebuildRecentMenu();
+        });
+    }
+}
+
+void MainWindow::updateTitle() {
+    setWindowTitle(m_db ? tr("%1 — cotilt").arg(QFileInfo(m_db->path()).fileName()) : tr("cotilt"));
+}
+
+void MainWindow::restoreSettings() {
+    QSettings s;
+    if (!restoreGeometry(s.value("mainWindow/geometry").toByteArray()))
+        resize(1280, 960);
+    restoreState(s.value("mainWindow/state").toByteArray());
+    rebuildRecentMenu();
+}
+
+void MainWindow::saveSettings() {
+    QSettings s;
+    s.setValue("mainWindow/geometry", saveGeometry());
+    s.setValue("mainWindow/state", saveState());
+}
+
+void MainWindow::closeEvent(QCloseEvent* event) {
+    if (m_host->isActive()) {
+        const auto answer = QMessageBox::question(
+            this, tr("A session is running"),
+            tr("Session %1 is still running.\n\nClosing stops it: the episode in flight is marked "
+               "aborted, everything recorded so far is saved, and the session can be resumed "
+               "later from its last completed block.\n\nStop the session and close cotilt?")
+                .arg(m_host->sessionId()),
+            QMessageBox::Yes | QMessageBox::No, QMessageBox::No);
+        if (answer != QMessageBox::Yes) {
+            event->ignore();
+            return;
+        }
+        statusBar()->showMessage(tr("Stopping the session and saving…"));
+        if (!m_host->stopAndWait(30000)) {
+            QMessageBox::warning(this, tr("The session did not stop"),
+                                 tr("The session did not stop within 30 s; cotilt stays open. Try "
+                                    "the emergency stop, then close again."));
+            event->ignore();
+            return;
+        }
+    }
+    saveSettings();
+    if (m_participant)
+        m_participant->close();
+    event->accept();
+}
+
+} // namespace cotilt::ui

@@ -1,0 +1,396 @@
+#include "session_panel.h"
+
+#include "cotilt/app/study_database.h"
+#include "cotilt/sim/layout.h"
+
+#include <QComboBox>
+#include <QFormLayout>
+#include <QGridLayout>
+#include <QGroupBox>
+#include <QHBoxLayout>
+#include <QLabel>
+#include <QProgressBar>
+#include <QPushButton>
+#include <QSpinBox>
+#include <QStandardItemModel>
+#include <QVBoxLayout>
+
+#include <algorithm>
+#include <cmath>
+
+namespace cotilt::ui {
+
+SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
+    : QWidget(parent)
+    , m_resourcesDir(resourcesDir) {
+    m_subject = new QComboBox;
+    m_subject->setPlaceholderText(tr("add a subject first"));
+    m_protocol = new QComboBox;
+    for (const QString& name : app::shippedProtocolNames(resourcesDir)) {
+        QString tip;
+        try {
+            tip = app::loadProtocol(name, resourcesDir).description;
+        } catch (const std::exception& e) {
+            tip = QString::fromUtf8(e.what());
+        }
+        m_protocol->addItem(name, name);
+        m_protocol->setItemData(m_protocol->count() - 1, tip, Qt::ToolTipRole);
+    }
+    selectData(m_protocol, "exp2");
+    m_layout = new QComboBox;
+    for (const std::string& name : sim::shippedLayoutNames(resourcesDir.toStdString())) {
+        const QString n = QString::fromStdString(name);
+        m_layout->addItem(n, n);
+    }
+    selectData(m_layout, "paper");
+
+    m_backend = new QComboBox;
+    m_backend->addItem(tr("Simulated tray (Box2D)"), "sim");
+    m_backend->addItem(tr("Rig (UR arm + OptiTrack)"), "rig");
+    const QString rigReason = tr("The rig is not available yet: this build's robot/ module has no "
+                                 "backend for the engine. Use the simulated tray.");
+    if (auto* model = qobject_cast<QStandardItemModel*>(m_backend->model())) {
+        QStandardItem* rig = model->item(1);
+        rig->setEnabled(false);
+        rig->setToolTip(rigReason);
+    }
+    m_backendNote = new QLabel(tr("Rig: not available in this build (robot/ has no backend yet)."));
+    m_backendNote->setToolTip(rigReason);
+    m_backendNote->setWordWrap(true);
+    m_backendNote->setStyleSheet("color: palette(mid);");
+
+    m_partner = new QComboBox;
+    m_partner->addItem(tr("Simulated person: novice"), "novice");
+    m_partner->addItem(tr("Simulated person: intermediate"), "intermediate");
+    m_partner->addItem(tr("Simulated person: expert"), "expert");
+    m_partner->addItem(tr("Person at the keyboard (← → keys)"), "keyboard");
+    m_partner->addItem(tr("Person with a gamepad (left stick)"), "gamepad");
+    selectData(m_partner, "intermediate");
+    m_partner->setToolTip(tr("Who tilts the person's axis (about y). A person here makes the "
+                             "loop run in real time (200 ms per step)."));
+    m_preset = new QComboBox;
+    m_preset->addItem(tr("paper (2×32 tanh, SAC as in the paper)"), "paper");
+    m_preset->addItem(tr("sb3 (2×256 ReLU, Stable-Baselines3)"), "sb3");
+    m_seed = new QSpinBox;
+    m_seed->setRange(1, 2'000'000'000);
+    m_seed->setValue(1);
+    m_seed->setToolTip(tr("Drives the tray, the agent and the simulated partner: the same seed "
+                          "repeats a session exactly."));
+
+    auto* form = new QFormLayout;
+    form->setFieldGrowthPolicy(QFormLayout::AllNonFixedFieldsGrow);
+    form->addRow(tr("Subject"), m_subject);
+    form->addRow(tr("Protocol"), m_protocol);
+    form->addRow(tr("Layout"), m_layout);
+    auto* backendBox = new QVBoxLayout;
+    backendBox->setSpacing(1);
+    backendBox->addWidget(m_backend);
+    backendBox->addWidget(m_backendNote);
+    form->addRow(tr("Backend"), backendBox);
+    form->addRow(tr("Partner input"), m_partner);
+    form->addRow(tr("Agent preset"), m_preset);
+    form->addRow(tr("Seed"), m_seed);
+    m_setupGroup = new QGroupBox(tr("Setup"));
+    m_setupGroup->setLayout(form);
+
+    m_start = new QPushButton(tr("Start"));
+    m_pause = new QPushButton(tr("Pause"));
+    m_resume = new QPushButton(tr("Resume"));
+    m_abort = new QPushButton(tr("Abort"));
+    m_abort->setToolTip(tr("End the session after the episode in flight; it can be resumed later "
+                           "from its last completed block."));
+    m_estop = new QPushButton(tr("EMERGENCY STOP  (Space)"));
+    m_estop->setObjectName("emergencyStop");
+    m_estop->setMinimumHeight(56);
+    m_estop->setStyleSheet(
+        "QPushButton#emergencyStop { background: #c9302c; color: white; font-weight: bold; "
+        "font-size: 15px; border: 2px solid #8b1e1b; border-radius: 6px; }"
+        "QPushButton#emergencyStop:pressed { background: #8b1e1b; }"
+        "QPushButton#emergencyStop:disabled { background: #d9a3a1; border-color: #c08582; }");
+    m_estop->setToolTip(tr("Stops the tray at once and records an e-stop event (Space works "
+                           "anywhere in the window while a session runs)."));
+    m_estop->setFocusPolicy(Qt::NoFocus);
+
+    m_phaseLabel = new QLabel(tr("No session running."));
+    m_phaseLabel->setWordWrap(true);
+    QFont bold = m_phaseLabel->font();
+    bold.setBold(true);
+    m_phaseLabel->setFont(bold);
+    m_sessionBar = new QProgressBar;
+    m_sessionBar->setRange(0, 1000);
+    m_sessionBar->setValue(0);
+    m_sessionBar->setFormat(tr("session"));
+    m_burstBar = new QProgressBar;
+    m_burstBar->setRange(0, 1);
+    m_burstBar->setValue(0);
+    m_burstBar->setFormat(tr("no update burst"));
+    m_message = new QLabel;
+    m_message->setWordWrap(true);
+    m_message->setTextInteractionFlags(Qt::TextSelectableByMouse);
+    m_message->hide();
+
+    auto* buttons = new QGridLayout;
+    buttons->addWidget(m_start, 0, 0);
+    buttons->addWidget(m_pause, 0, 1);
+    buttons->addWidget(m_resume, 0, 2);
+    buttons->addWidget(m_abort, 0, 3);
+    buttons->addWidget(m_estop, 1, 0, 1, 4);
+    auto* run = new QGroupBox(tr("Run"));
+    auto* runLayout = new QVBoxLayout(run);
+    runLayout->addLayout(buttons);
+    runLayout->addWidget(m_phaseLabel);
+    auto* bars = new QFormLayout;
+    bars->addRow(tr("Session"), m_sessionBar);
+    bars->addRow(tr("Updates"), m_burstBar);
+    runLayout->addLayout(bars);
+    runLayout->addWidget(m_message);
+
+    m_interrupted = new QComboBox;
+    m_resumeSession = new QPushButton(tr("Resume session"));
+    m_interruptedGroup = new QGroupBox(tr("Interrupted sessions"));
+    auto* il = new QVBoxLayout(m_interruptedGroup);
+    auto* ilText = new QLabel(tr("These sessions stopped before their end. Resuming continues from "
+                                 "the last completed block; nothing recorded is lost."));
+    ilText->setWordWrap(true);
+    il->addWidget(ilText);
+    auto* ilRow = new QHBoxLayout;
+    ilRow->addWidget(m_interrupted, 1);
+    ilRow->addWidget(m_resumeSession);
+    il->addLayout(ilRow);
+    m_interruptedGroup->hide();
+
+    auto* layout = new QVBoxLayout(this);
+    layout->addWidget(m_setupGroup);
+    layout->addWidget(run);
+    layout->addWidget(m_interruptedGroup);
+    layout->addStretch();
+
+    connect(m_start, &QPushButton::clicked, this, [this] {
+        showMessage({}, false);
+        emit startRequested(request());
+    });
+    connect(m_pause, &QPushButton::clicked, this, &SessionPanel::pauseRequested);
+    connect(m_resume, &QPushButton::clicked, this, &SessionPanel::resumeRequested);
+    connect(m_abort, &QPushButton::clicked, this, &SessionPanel::abortRequested);
+    connect(m_estop, &QPushButton::pressed, this, &SessionPanel::emergencyStopRequested);
+    connect(m_resumeSession, &QPushButton::clicked, this, [this] {
+        const qint64 id = m_interrupted->currentData().toLongLong();
+        if (id > 0)
+            emit resumeSessionRequested(id);
+    });
+    setHostState(SessionHost::State::Idle);
+}
+
+bool SessionPanel::selectData(QComboBox* box, const QString& value) {
+    const int i = box->findData(value);
+    if (i < 0)
+        return false;
+    box->setCurrentIndex(i);
+    return true;
+}
+
+bool SessionPanel::selectSubjectCode(const QString& code) {
+    const int i = m_subject->findText(code);
+    if (i < 0)
+        return false;
+    m_subject->setCurrentIndex(i);
+    return true;
+}
+
+void SessionPanel::setDatabase(app::StudyDatabase* db) {
+    m_db = db;
+    reloadSubjects();
+    reloadInterruptedSessions();
+    setHostState(m_state);
+}
+
+SessionRequest SessionPanel::request() const {
+    SessionRequest r;
+    r.subjectId = m_subject->currentData().toLongLong();
+    r.protocol = m_protocol->currentData().toString();
+    r.layout = m_layout->currentData().toString();
+    r.backend = m_backend->currentData().toString();
+    r.partner = m_partner->currentData().toString();
+    r.preset = m_preset->currentData().toString();
+    r.seed = static_cast<quint64>(m_seed->value());
+    return r;
+}
+
+void SessionPanel::reloadSubjects() {
+    const qint64 keep = m_subject->currentData().toLongLong();
+    m_subject->clear();
+    if (!m_db)
+        return;
+    try {
+        for (const app::SubjectRecord& s : m_db->subjects(false))
+            m_subject->addItem(s.code, s.id);
+    } catch (const std::exception& e) {
+        showMessage(tr("Could not read the subjects: %1").arg(e.what()), true);
+    }
+    const int i = m_subject->findData(keep);
+    if (i >= 0)
+        m_subject->setCurrentIndex(i);
+}
+
+void SessionPanel::reloadInterruptedSessions() {
+    m_interrupted->clear();
+    if (m_db) {
+        try {
+            for (const app::SessionRecord& s : m_db->findInterruptedSessions()) {
+                if (m_state != SessionHost::State::Idle && s.id == m_sessionId)
+                    continue; // the one running now
+                const auto subject = m_db->subject(s.subjectId);
+                QString protocol = tr("protocol");
+                try {
+                    protocol = app::parseProtocol(s.protocolJson.toUtf8(), "session").name;
+                } catch (const std::exception&) {
+                }
+                const QString after = s.lastCompletedBlock >= 0
+                                          ? tr("after block %1").arg(s.lastCompletedBlock)
+                                          : tr("before block 0 ended");
+                m_interrupted->addItem(
+                    tr("#%1  %2 · %3 · %4 %5 · %6")
+                        .arg(s.id)
+                        .arg(subject ? subject->code : tr("?"), protocol,
+                             app::sessionStatusName(s.status), after,
+                             s.started.toLocalTime().toString("yyyy-MM-dd HH:mm")),
+                    s.id);
+            }
+        } catch (const std::exception& e) {
+            showMessage(tr("Could not read the sessions: %1").arg(e.what()), true);
+        }
+    }
+    m_interruptedGroup->setVisible(m_interrupted->count() > 0);
+    m_resumeSession->setEnabled(m_state == SessionHost::State::Idle && m_interrupted->count() > 0);
+}
+
+bool SessionPanel::hasInterruptedSessions() const {
+    return m_interrupted->count() > 0;
+}
+
+void SessionPanel::setHostState(SessionHost::State state) {
+    m_state = state;
+    const bool idle = state == SessionHost::State::Idle;
+    m_setupGroup->setEnabled(idle && m_db);
+    m_start->setEnabled(idle && m_db);
+    m_pause->setEnabled(state == SessionHost::State::Running);
+    m_resume->setEnabled(state == SessionHost::State::Paused);
+    m_abort->setEnabled(state == SessionHost::State::Running ||
+                        state == SessionHost::State::Paused);
+    m_estop->setEnabled(!idle);
+    m_resumeSession->setEnabled(idle && m_interrupted->count() > 0);
+    if (state == SessionHost::State::Paused)
+        m_phaseLabel->setText(tr("Paused: the tray holds still. Resume to go on."));
+    if (state == SessionHost::State::Stopping)
+        m_phaseLabel->setText(tr("Stopping: ending the episode in flight and saving…"));
+}
+
+void SessionPanel::sessionStarted(qint64 sessionId, const sim::Layout&,
+                                  const app::Protocol& protocol, bool resumed) {
+    m_sessionId = sessionId;
+    m_running = protocol;
+    m_burstBlock = -1;
+    m_sessionClock.start();
+    m_sessionBar->setValue(0);
+    m_sessionBar->setFormat(tr("starting…"));
+    m_burstBar->setRange(0, 1);
+    m_burstBar->setValue(0);
+    m_burstBar->setFormat(tr("no update burst"));
+    m_phaseLabel->setText(resumed ? tr("Session %1 resumed.").arg(sessionId)
+                                  : tr("Session %1 started.").arg(sessionId));
+    reloadInterruptedSessions();
+}
+
+QString SessionPanel::formatDuration(double seconds) {
+    if (!std::isfinite(seconds) || seconds < 0)
+        return tr("unknown");
+    const qint64 s = std::llround(seconds);
+    if (s >= 3600)
+        return QString::asprintf("%lld:%02lld:%02lld", s / 3600, (s / 60) % 60, s % 60);
+    return QString::asprintf("%lld:%02lld", s / 60, s % 60);
+}
+
+void SessionPanel::showProgress(const app::SessionProgress& p) {
+    if (m_state == SessionHost::State::Paused || m_state == SessionHost::State::Stopping)
+        return;
+    const QString activity = p.activity;
+    QString where;
+    if (activity == QLatin1String("updates")) {
+        where = tr("Block %1 of %2 · learning (update burst)").arg(p.block).arg(p.blocks - 1);
+    } else if (activity == QLatin1String("checkpoint")) {
+        where = tr("Block %1 of %2 · saving a checkpoint").arg(p.block).arg(p.blocks - 1);
+    } else {
+        const QString phase = app::phaseName(p.phase);
+        where = tr("Block %1 of %2 · %3 · step %4 of %5")
+                    .arg(p.block)
+                    .arg(p.blocks - 1)
+                    .arg(phase)
+                    .arg(p.step)
+                    .arg(p.stepsPlanned);
+    }
+    m_phaseLabel->setText(where);
+
+    // The whole session: time spent against time spent plus the ETA (the
+    // engine measures its step and update rates).
+    const double elapsed = m_sessionClock.isValid() ? m_sessionClock.nsecsElapsed() * 1e-9 : 0.0;
+    const double eta = std::isfinite(p.etaSeconds) ? std::max(p.etaSeconds, 0.0) : 0.0;
+    const double done = elapsed + eta > 0 ? elapsed / (elapsed + eta) : 0.0;
+    m_sessionBar->setValue(static_cast<int>(std::clamp(done, 0.0, 1.0) * 1000));
+    m_sessionBar->setFormat(tr("%p% · about %1 left").arg(formatDuration(p.etaSeconds)));
+
+    if (activity == QLatin1String("updates") && p.block >= 0 &&
+        p.block < static_cast<int>(m_running.blocks.size())) {
+        qint64 before = 0;
+        for (int b = 0; b < p.block; ++b)
+            before += m_running.blocks[static_cast<std::size_t>(b)].offlineUpdates;
+        const qint64 total = m_running.blocks[static_cast<std::size_t>(p.block)].offlineUpdates;
+        const qint64 doneUpdates = std::clamp<qint64>(p.updates - before, 0, total);
+        if (m_burstBlock != p.block) {
+            m_burstBlock = p.block;
+            m_burstStartUpdates = doneUpdates;
+            m_burstClock.start();
+        }
+        m_burstBar->setRange(0, static_cast<int>(std::max<qint64>(total, 1)));
+        m_burstBar->setValue(static_cast<int>(doneUpdates));
+        const double elapsed = m_burstClock.nsecsElapsed() * 1e-9;
+        const qint64 measured = doneUpdates - m_burstStartUpdates;
+        const QString left = measured > 0 && elapsed > 0
+                                 ? formatDuration((total - doneUpdates) * elapsed / measured)
+                                 : tr("measuring");
+        m_burstBar->setFormat(
+            tr("%1 / %2 updates · %3 left")
+                .arg(QLocale().toString(doneUpdates), QLocale().toString(total), left));
+    } else if (m_burstBlock >= 0) {
+        m_burstBlock = -1;
+        m_burstBar->setValue(m_burstBar->maximum());
+        m_burstBar->setFormat(tr("burst done"));
+    }
+}
+
+void SessionPanel::sessionFinished(const app::SessionOutcome& outcome) {
+    m_burstBlock = -1;
+    m_burstBar->setRange(0, 1);
+    m_burstBar->setValue(0);
+    m_burstBar->setFormat(tr("no update burst"));
+    if (outcome.completed) {
+        m_sessionBar->setValue(m_sessionBar->maximum());
+        m_sessionBar->setFormat(tr("completed in %1").arg(formatDuration(outcome.wallSeconds)));
+        m_phaseLabel->setText(tr("Session %1 completed.").arg(outcome.sessionId));
+        showMessage({}, false);
+    } else {
+        m_sessionBar->setFormat(tr("stopped"));
+        m_phaseLabel->setText(tr("Session %1 stopped (%2). It can be resumed from its last "
+                                 "completed block.")
+                                  .arg(outcome.sessionId)
+                                  .arg(outcome.message));
+    }
+    reloadInterruptedSessions();
+}
+
+void SessionPanel::showMessage(const QString& text, bool isError) {
+    m_message->setText(text);
+    m_message->setStyleSheet(isError ? "color: #d9534f;" : QString());
+    m_message->setVisible(!text.isEmpty());
+}
+
+} // namespace cotilt::ui

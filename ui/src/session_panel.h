@@ -1,0 +1,117 @@
+#pragma once
+// Setting up and running a session: subject, protocol, layout, backend,
+// partner input, agent preset and seed; Start, Pause, Resume, Abort and the
+// emergency stop; where the session is (phase, block, step), the session's
+// progress with its ETA, and during an update burst a bar with the time left
+// (what the subject waits for). Offers to resume an interrupted session.
+
+#include "session_host.h"
+
+#include "cotilt/app/protocol.h"
+
+#include <QElapsedTimer>
+#include <QWidget>
+
+class QComboBox;
+class QGroupBox;
+class QLabel;
+class QProgressBar;
+class QPushButton;
+class QSpinBox;
+
+namespace cotilt::app {
+class StudyDatabase;
+}
+
+namespace cotilt::ui {
+
+class SessionPanel : public QWidget {
+    Q_OBJECT
+public:
+    explicit SessionPanel(const QString& resourcesDir, QWidget* parent = nullptr);
+
+    void setDatabase(app::StudyDatabase* db);
+    SessionRequest request() const;
+
+    QComboBox* subjectBox() const { return m_subject; }
+    QComboBox* protocolBox() const { return m_protocol; }
+    QComboBox* layoutBox() const { return m_layout; }
+    QComboBox* backendBox() const { return m_backend; }
+    QComboBox* partnerBox() const { return m_partner; }
+    QComboBox* presetBox() const { return m_preset; }
+    QSpinBox* seedBox() const { return m_seed; }
+    QPushButton* startButton() const { return m_start; }
+    QPushButton* pauseButton() const { return m_pause; }
+    QPushButton* resumeButton() const { return m_resume; }
+    QPushButton* abortButton() const { return m_abort; }
+    QPushButton* emergencyStopButton() const { return m_estop; }
+    QProgressBar* sessionProgressBar() const { return m_sessionBar; }
+    QProgressBar* burstProgressBar() const { return m_burstBar; }
+    QLabel* phaseLabel() const { return m_phaseLabel; }
+    QLabel* messageLabel() const { return m_message; }
+    QGroupBox* interruptedGroup() const { return m_interruptedGroup; }
+    bool hasInterruptedSessions() const;
+    QComboBox* interruptedBox() const { return m_interrupted; }
+    QPushButton* resumeSessionButton() const { return m_resumeSession; }
+    // Selects the subject with this code in the subject box; false if absent.
+    bool selectSubjectCode(const QString& code);
+    // Selects the entry of a combo box whose data is `value`.
+    static bool selectData(QComboBox* box, const QString& value);
+
+public slots:
+    void reloadSubjects();
+    void reloadInterruptedSessions();
+    void setHostState(cotilt::ui::SessionHost::State state);
+    void sessionStarted(qint64 sessionId, const cotilt::sim::Layout& layout,
+                        const cotilt::app::Protocol& protocol, bool resumed);
+    void showProgress(const cotilt::app::SessionProgress& progress);
+    void sessionFinished(const cotilt::app::SessionOutcome& outcome);
+    void showMessage(const QString& text, bool isError);
+
+signals:
+    void startRequested(const cotilt::ui::SessionRequest& request);
+    void resumeSessionRequested(qint64 sessionId);
+    void pauseRequested();
+    void resumeRequested();
+    void abortRequested();
+    void emergencyStopRequested();
+
+private:
+    static QString formatDuration(double seconds);
+
+    QString m_resourcesDir;
+    app::StudyDatabase* m_db = nullptr;
+    SessionHost::State m_state = SessionHost::State::Idle;
+    app::Protocol m_running; // the protocol of the session in flight
+    qint64 m_sessionId = 0;
+
+    QComboBox* m_subject;
+    QComboBox* m_protocol;
+    QComboBox* m_layout;
+    QComboBox* m_backend;
+    QLabel* m_backendNote;
+    QComboBox* m_partner;
+    QComboBox* m_preset;
+    QSpinBox* m_seed;
+    QPushButton* m_start;
+    QPushButton* m_pause;
+    QPushButton* m_resume;
+    QPushButton* m_abort;
+    QPushButton* m_estop;
+    QLabel* m_phaseLabel;
+    QProgressBar* m_sessionBar;
+    QProgressBar* m_burstBar;
+    QLabel* m_message;
+    QGroupBox* m_setupGroup;
+    QGroupBox* m_interruptedGroup;
+    QComboBox* m_interrupted;
+    QPushButton* m_resumeSession;
+
+    // The update burst in flight: where it started, to time what is left.
+    int m_burstBlock = -1;
+    qint64 m_burstStartUpdates = 0;
+    QElapsedTimer m_burstClock;
+    QElapsedTimer m_sessionClock; // since the session (or its resume) started
+};
+
+} // namespace cotilt::ui

@@ -1,0 +1,177 @@
+#include "tray_view.h"
+
+#include <QOpenGLContext>
+#include <QPainter>
+#include <QSurfaceFormat>
+
+namespace cotilt::ui {
+
+TrayView::TrayView(Mode mode, QWidget* parent)
+    : QOpenGLWidget(parent)
+    , m_mode(mode) {
+    QSurfaceFormat format;
+    format.setVersion(3, 3);
+    format.setProfile(QSurfaceFormat::CoreProfile);
+    format.setSamples(4);
+    setFormat(format);
+    m_renderer.setShowGauges(mode == Mode::Experimenter);
+    setMinimumSize(minimumSizeHint());
+
+    m_redrawTimer.setInterval(16); // ~60 Hz at most
+    connect(&m_redrawTimer, &QTimer::timeout, this, [this] {
+        if (m_dirty && isVisible())
+            update();
+    });
+    m_redrawTimer.start();
+    m_fpsClock.start();
+}
+
+TrayView::~TrayView() {
+    releaseGl();
+}
+
+void TrayView::releaseGl() {
+    if (!m_renderer.isInitialized() || !context())
+        return;
+    makeCurrent();
+    m_renderer.release();
+    doneCurrent();
+}
+
+void TrayView::setLayout(const sim::Layout& layout) {
+    m_renderer.setLayout(layout);
+    clear();
+}
+
+void TrayView::setCaption(const QString& caption) {
+    if (caption == m_caption)
+        return;
+    m_caption = caption;
+    m_dirty = true;
+}
+
+void TrayView::clear() {
+    m_frame = TrayFrame{};
+    m_frame.ball = m_renderer.layout().start.centre;
+    m_trail.clear();
+    m_lastEpisodeKey = -1;
+    m_dirty = true;
+}
+
+void TrayView::showSnapshot(const app::TraySnapshot& s) {
+    const int key = (s.block * 8 + static_cast<int>(s.phase)) * 100000 + s.episodeIndex;
+    const bool newEpisode = key != m_lastEpisodeKey || s.episodeStep < m_lastEpisodeStep;
+    if (newEpisode)
+        m_trail.clear();
+    else
+        m_trail.push_back(m_frame.ball);
+    while (m_trail.size() > kTrailLength)
+        m_trail.pop_front();
+    m_lastEpisodeKey = key;
+    m_lastEpisodeStep = s.episodeStep;
+
+    m_frame.ball = {s.ballX, s.ballY};
+    m_frame.tiltXRad = s.tiltXRad;
+    m_frame.tiltYRad = s.tiltYRad;
+    m_frame.commandX = s.commandX;
+    m_frame.commandY = s.commandY;
+    m_frame.goalReached = s.goalReached;
+    m_dirty = true;
+}
+
+void TrayView::initializeGL() {
+    // A context can be replaced (the widget re-parented into another window):
+    // free our objects with the old one.
+    connect(context(), &QOpenGLContext::aboutToBeDestroyed, this, &TrayView::releaseGl,
+            Qt::UniqueConnection);
+    QString error;
+    if (!m_renderer.initialize(&error)) {
+        m_renderError = error;
+        emit renderFailed(error);
+    }
+}
+
+void TrayView::paintGL() {
+    const qreal dpr = devicePixelRatioF();
+    const QSize pixels(qRound(width() * dpr), qRound(height() * dpr));
+    m_frame.trail.assign(m_trail.begin(), m_trail.end());
+    m_renderer.render(m_frame, pixels);
+    m_dirty = false;
+
+    QPainter painter(this);
+    painter.setRenderHint(QPainter::Antialiasing);
+    painter.setRenderHint(QPainter::TextAntialiasing);
+    if (!m_renderError.isEmpty()) {
+        painter.setPen(Qt::white);
+        painter.drawText(rect().adjusted(12, 12, -12, -12), Qt::AlignCenter | Qt::TextWordWrap,
+                         tr("The tray cannot be drawn: %1\nThe session itself is not affected; "
+                            "install the Mesa drivers (libgl1-mesa-dri) to see the tray.")
+                             .arg(m_renderError));
+    } else {
+        drawLabels(painter, m_renderer.geometry(size()));
+    }
+    painter.end();
+
+    ++m_framesDrawn;
+    ++m_framesThisSecond;
+    const qint64 ms = m_fpsClock.elapsed();
+    if (ms >= 1000) {
+        m_fps = m_framesThisSecond * 1000.0 / static_cast<double>(ms);
+        m_framesThisSecond = 0;
+        m_fpsClock.restart();
+        emit framesPerSecondChanged(m_fps);
+    }
+}
+
+void TrayView::drawLabels(QPainter& painter, const TrayGeometry& g) {
+    const TrayPalette& pal = TrayRenderer::palette();
+    if (m_mode == Mode::Participant) {
+        if (m_caption.isEmpty())
+            return;
+        QFont f = font();
+        f.setPointSizeF(std::max(14.0, height() / 22.0));
+        f.setBold(true);
+        painter.setFont(f);
+        painter.setPen(Qt::white);
+        const QRectF band(0, 0, width(), std::max(0.0, g.trayOuter.top()));
+        painter.drawText(band.height() > 20 ? band : QRectF(g.trayOuter.adjusted(0, 8, 0, 0)),
+                         Qt::AlignHCenter | Qt::AlignVCenter, m_caption);
+        return;
+    }
+    QFont f = font();
+    f.setPointSizeF(std::clamp(height() / 60.0, 8.0, 11.0));
+    painter.setFont(f);
+    const double limit = m_renderer.layout().tiltLimitRad;
+    auto rad = [](double v) { return QString::asprintf("%+.3f rad", v); };
+    auto cmd = [](double v) { return QString::asprintf("%+.2f", v); };
+
+    // The agent's axis, to the right of its bars.
+    painter.setPen(pal.agentAxis.lighter(120));
+    const QRectF lx = g.labelXArea;
+    painter.drawText(
+        QRectF(lx.left(), lx.top(), lx.width(), lx.height() / 2 - 4),
+        Qt::AlignLeft | Qt::AlignBottom | Qt::TextWordWrap,
+        tr("Agent\ntilt x\n%1\ncommand\n%2").arg(rad(m_frame.tiltXRad), cmd(m_frame.commandX)));
+    painter.setPen(pal.gaugeZero);
+    painter.drawText(QRectF(lx.left(), lx.top(), lx.width(), 20), Qt::AlignLeft | Qt::AlignTop,
+                     QString::asprintf("+%.2f", limit));
+    painter.drawText(QRectF(lx.left(), lx.bottom() - 20, lx.width(), 20),
+                     Qt::AlignLeft | Qt::AlignBottom, QString::asprintf("−%.2f", limit));
+
+    // The person's axis, under its bars.
+    painter.setPen(pal.personAxis.lighter(130));
+    const QRectF ly = g.labelYArea;
+    painter.drawText(
+        ly, Qt::AlignHCenter | Qt::AlignTop,
+        tr("Person   tilt y %1   command %2").arg(rad(m_frame.tiltYRad), cmd(m_frame.commandY)));
+    painter.setPen(pal.gaugeZero);
+    painter.drawText(ly, Qt::AlignLeft | Qt::AlignTop, QString::asprintf("−%.2f", limit));
+    painter.drawText(ly, Qt::AlignRight | Qt::AlignTop, QString::asprintf("+%.2f", limit));
+    if (!m_caption.isEmpty()) {
+        painter.setPen(Qt::white);
+        painter.drawText(g.playArea.adjusted(8, 6, -8, -6), Qt::AlignRight | Qt::AlignTop,
+                         m_caption);
+    }
+}
+
+} // namespace cotilt::ui
