@@ -11,11 +11,11 @@ SacConfig SacConfig::preset(std::string_view name) {
     if (name == "paper") {
         c.hidden = {32, 32};
         c.activation = Activation::Tanh;
-        c.lr = 1e-3f;
+        c.lr = 1e-3;
         c.batchSize = 128;
         c.replayCapacity = 100000;
         // The safeguards against α collapse before the first goal (DESIGN.md §1).
-        c.alphaLr = 3e-4f;
+        c.alphaLr = 3e-4;
         c.alphaMin = 0.01f;
         c.randomUntilFirstReward = true;
         c.firstRewardThreshold = 0.0f;
@@ -24,10 +24,10 @@ SacConfig SacConfig::preset(std::string_view name) {
     if (name == "sb3") {
         c.hidden = {256, 256};
         c.activation = Activation::ReLU;
-        c.lr = 3e-4f;
+        c.lr = 3e-4;
         c.batchSize = 256;
         c.replayCapacity = 1000000;
-        c.alphaLr = 3e-4f;
+        c.alphaLr = 3e-4;
         c.alphaMin = 0.0f;
         c.randomUntilFirstReward = false;
         return c;

@@ -35,12 +35,14 @@ public:
         const double bc2 = 1 - std::pow(m_s.beta2, double(m_t));
         const Scalar stepSize = Scalar(m_s.lr / bc1);
         const Scalar invSqrtBc2 = Scalar(1 / std::sqrt(bc2));
+        // 1 − β in double: 1 − 0.999f would be off by 1e-5 relative.
         const Scalar b1 = Scalar(m_s.beta1), b2 = Scalar(m_s.beta2), eps = Scalar(m_s.eps);
+        const Scalar c1 = Scalar(1 - m_s.beta1), c2 = Scalar(1 - m_s.beta2);
         const Eigen::Index n = m_m.size();
         Eigen::Map<Vec> p(params, n);
         Eigen::Map<const Vec> g(grad, n);
-        m_m.array() = b1 * m_m.array() + (Scalar(1) - b1) * g.array();
-        m_v.array() = b2 * m_v.array() + (Scalar(1) - b2) * g.array().square();
+        m_m.array() = b1 * m_m.array() + c1 * g.array();
+        m_v.array() = b2 * m_v.array() + c2 * g.array().square();
         p.array() -= stepSize * m_m.array() / (m_v.array().sqrt() * invSqrtBc2 + eps);
     }
 

@@ -30,11 +30,12 @@ struct SacConfig {
     Activation activation = Activation::Tanh;
     WeightInit init = WeightInit::PyTorchDefault;
 
-    // Adam (PyTorch's equations) for actor, critics and V.
-    float lr = 1e-3f;
-    float adamBeta1 = 0.9f;
-    float adamBeta2 = 0.999f;
-    float adamEps = 1e-8f;
+    // Adam (PyTorch's equations) for actor, critics and V. In double, as PyTorch
+    // takes them: 1 − 0.999f differs from 1 − 0.999 by 1e-5 relative.
+    double lr = 1e-3;
+    double adamBeta1 = 0.9;
+    double adamBeta2 = 0.999;
+    double adamEps = 1e-8;
 
     int batchSize = 128;
     float gamma = 0.99f; // discount per control step
@@ -44,7 +45,7 @@ struct SacConfig {
     // Temperature α (entropy weight), learned in log space by its own Adam.
     float initialAlpha = 1.0f;
     bool learnAlpha = true;
-    float alphaLr = 3e-4f;
+    double alphaLr = 3e-4;
     // α never goes below this (0 = no floor): log α is projected after each step.
     float alphaMin = 0.0f;
     // Target entropy; unset means −actDim (Haarnoja 2018). The lab code of the

@@ -1,0 +1,258 @@
+// Checkpoints: an agent saved and reloaded continues exactly like the one that
+// never stopped, and every kind of bad file is refused with an error naming
+// the file and the problem while the agent stays as it was.
+
+#include "cotilt/agent/sac_agent.h"
+
+#include <QtTest>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+using namespace cotilt::agent;
+namespace fs = std::filesystem;
+
+namespace {
+
+SacConfig testConfig() {
+    SacConfig c = SacConfig::preset("paper");
+    c.batchSize = 32;
+    c.replayCapacity = 300; // the buffer wraps in these tests
+    c.normalizeObservations = true;
+    c.randomUntilFirstReward = false;
+    c.seed = 42;
+    return c;
+}
+
+// Deterministic transitions that look like the tray's.
+void feed(SacAgent& agent, int count, std::uint64_t seed) {
+    Rng rng(seed);
+    float s[6], a[1], s2[6];
+    for (int i = 0; i < count; ++i) {
+        for (float& x : s)
+            x = rng.uniform(-0.2f, 0.2f);
+        for (float& x : s2)
+            x = rng.uniform(-0.2f, 0.2f);
+        a[0] = rng.uniform(-1, 1);
+        agent.addTransition(s, a, i % 50 == 0 ? 10.0f : -1.0f, s2, i % 50 == 0);
+    }
+}
+
+std::string readBytes(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+void writeBytes(const std::string& path, const std::string& bytes) {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), std::streamsize(bytes.size()));
+}
+
+bool sameBits(float a, float b) {
+    return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+} // namespace
+
+class TestCheckpoint : public QObject {
+    Q_OBJECT
+
+private slots:
+    void init();
+    void resumedAgentContinuesBitIdentically();
+    void badFilesAreRefusedAndLeaveTheAgentUnchanged_data();
+    void badFilesAreRefusedAndLeaveTheAgentUnchanged();
+    void otherSizesAreRefused();
+    void writeIsAtomic();
+
+private:
+    QTemporaryDir m_dir;
+    std::string path(const char* name) const { return (m_dir.path() + "/" + name).toStdString(); }
+};
+
+void TestCheckpoint::init() {
+    QVERIFY(m_dir.isValid());
+}
+
+void TestCheckpoint::resumedAgentContinuesBitIdentically() {
+    SacAgent original(testConfig());
+    feed(original, 400, 1);
+    for (int i = 0; i < 60; ++i)
+        original.update();
+    const std::string file = path("agent.ckpt");
+    original.saveCheckpoint(file);
+
+    SacConfig other = testConfig();
+    other.seed = 999; // the file's RNG state replaces whatever this agent started from
+    SacAgent resumed(other);
+    feed(resumed, 10, 7);
+    resumed.loadCheckpoint(file);
+    QCOMPARE(resumed.replaySize(), original.replaySize());
+    QCOMPARE(resumed.updateCount(), original.updateCount());
+    QCOMPARE(resumed.alpha(), original.alpha());
+
+    float obs[6] = {0.05f, -0.1f, 0.2f, 0.0f, 0.03f, -0.02f};
+    for (int i = 0; i < 1000; ++i) {
+        const UpdateMetrics a = original.update();
+        const UpdateMetrics b = resumed.update();
+        QVERIFY2(sameBits(a.criticLoss, b.criticLoss) && sameBits(a.actorLoss, b.actorLoss) &&
+                     sameBits(a.alpha, b.alpha) && sameBits(a.alphaLoss, b.alphaLoss) &&
+                     sameBits(a.entropy, b.entropy),
+                 qPrintable(QString("losses differ at update %1").arg(i)));
+        if (i % 100 == 0) {
+            float x[1], y[1];
+            original.act(obs, x, false);
+            resumed.act(obs, y, false);
+            QVERIFY2(sameBits(x[0], y[0]), "stochastic actions differ");
+            original.act(obs, x, true);
+            resumed.act(obs, y, true);
+            QVERIFY2(sameBits(x[0], y[0]), "deterministic actions differ");
+            feed(original, 5, 100 + i); // new experience keeps arriving
+            feed(resumed, 5, 100 + i);
+        }
+    }
+    // The run did learn something in the meantime (not a frozen agent compared with itself).
+    QVERIFY(original.updateCount() == 1060);
+}
+
+void TestCheckpoint::badFilesAreRefusedAndLeaveTheAgentUnchanged_data() {
+    QTest::addColumn<QString>("damage");
+    QTest::addColumn<QString>("expected");
+    QTest::newRow("truncated payload") << "truncate-half"
+                                       << "truncated";
+    QTest::newRow("truncated header") << "truncate-12"
+                                      << "truncated";
+    QTest::newRow("truncated signature") << "truncate-4"
+                                         << "truncated";
+    QTest::newRow("other version") << "version"
+                                   << "version 7";
+    QTest::newRow("flipped byte") << "flip"
+                                  << "checksum";
+    QTest::newRow("not a checkpoint") << "text"
+                                      << "not a cotilt agent checkpoint";
+    QTest::newRow("empty file") << "empty"
+                                << "not a cotilt agent checkpoint";
+    QTest::newRow("missing file") << "missing"
+                                  << "cannot open";
+    QTest::newRow("trailing bytes") << "append"
+                                    << "unexpected bytes";
+}
+
+void TestCheckpoint::badFilesAreRefusedAndLeaveTheAgentUnchanged() {
+    QFETCH(QString, damage);
+    QFETCH(QString, expected);
+    SacAgent source(testConfig());
+    feed(source, 100, 2);
+    source.update();
+    const std::string good = path("good.ckpt");
+    source.saveCheckpoint(good);
+    std::string bytes = readBytes(good);
+
+    const std::string bad = path(damage == "missing" ? "does-not-exist.ckpt" : "bad.ckpt");
+    if (damage == "truncate-half")
+        bytes.resize(bytes.size() / 2);
+    else if (damage == "truncate-12")
+        bytes.resize(12);
+    else if (damage == "truncate-4")
+        bytes.resize(4);
+    else if (damage == "version")
+        bytes[8] = 7; // the version follows the 8-byte signature
+    else if (damage == "flip")
+        bytes[bytes.size() - 100] ^= 0x10;
+    else if (damage == "text")
+        bytes = "participant,block,score\nP01,1,180\n";
+    else if (damage == "empty")
+        bytes.clear();
+    else if (damage == "append")
+        bytes += "xx";
+    if (damage != "missing")
+        writeBytes(bad, bytes);
+
+    SacAgent target(testConfig());
+    feed(target, 50, 3);
+    target.update();
+    const std::string before = path("before.ckpt"), after = path("after.ckpt");
+    target.saveCheckpoint(before);
+    try {
+        target.loadCheckpoint(bad);
+        QFAIL("a damaged checkpoint was accepted");
+    } catch (const CheckpointError& e) {
+        const QString what = QString::fromUtf8(e.what());
+        QVERIFY2(what.contains(expected), qPrintable(what));
+        QVERIFY2(what.contains(QString::fromStdString(bad)), qPrintable(what));
+    }
+    target.saveCheckpoint(after);
+    QVERIFY2(readBytes(before) == readBytes(after), "the failed load changed the agent");
+    // The untouched file still loads.
+    target.loadCheckpoint(good);
+    QCOMPARE(target.replaySize(), std::size_t(100));
+}
+
+void TestCheckpoint::otherSizesAreRefused() {
+    SacConfig small = testConfig();
+    small.hidden = {16, 16};
+    SacAgent a(small);
+    feed(a, 20, 4);
+    const std::string file = path("small.ckpt");
+    a.saveCheckpoint(file);
+
+    SacAgent b(testConfig());
+    try {
+        b.loadCheckpoint(file);
+        QFAIL("a checkpoint of other sizes was accepted");
+    } catch (const CheckpointError& e) {
+        QVERIFY2(QString(e.what()).contains("hidden layer sizes 16,16"), e.what());
+        QVERIFY2(QString(e.what()).contains("32,32"), e.what());
+    }
+    QCOMPARE(b.replaySize(), std::size_t(0));
+
+    SacConfig twoActions = testConfig();
+    twoActions.actDim = 2;
+    SacAgent c(twoActions);
+    try {
+        c.loadCheckpoint(file);
+        QFAIL("a checkpoint of another action size was accepted");
+    } catch (const CheckpointError& e) {
+        QVERIFY2(QString(e.what()).contains("actDim 1"), e.what());
+    }
+    SacConfig value = small;
+    value.variant = SacVariant::ValueNetwork;
+    SacAgent d(value);
+    try {
+        d.loadCheckpoint(file);
+        QFAIL("a checkpoint of another SAC variant was accepted");
+    } catch (const CheckpointError& e) {
+        QVERIFY2(QString(e.what()).contains("variant TwinQ"), e.what());
+    }
+}
+
+void TestCheckpoint::writeIsAtomic() {
+    SacAgent a(testConfig());
+    feed(a, 30, 5);
+    QTemporaryDir dir;
+    const std::string file = (dir.path() + "/atomic.ckpt").toStdString();
+    writeBytes(file, "old contents");
+    a.saveCheckpoint(file);
+    // Replaced in one piece, and no temporary file left behind.
+    int entries = 0;
+    for (const auto& e : fs::directory_iterator(dir.path().toStdString())) {
+        ++entries;
+        QVERIFY2(e.path().filename().string().find(".tmp") == std::string::npos, e.path().c_str());
+    }
+    QCOMPARE(entries, 1);
+    SacAgent b(testConfig());
+    b.loadCheckpoint(file);
+    QCOMPARE(b.replaySize(), std::size_t(30));
+    // A directory that does not exist: the error names the path.
+    const std::string nowhere = (dir.path() + "/no/such/dir/agent.ckpt").toStdString();
+    try {
+        a.saveCheckpoint(nowhere);
+        QFAIL("saving into a missing directory succeeded");
+    } catch (const CheckpointError& e) {
+        QVERIFY2(QString(e.what()).contains(QString::fromStdString(nowhere)), e.what());
+    }
+}
+
+QTEST_APPLESS_MAIN(TestCheckpoint)
+#include "test_checkpoint.moc"
