@@ -1,4 +1,4 @@
-# Fuzz targets for the rig's byte parsers (libFuzzer + ASan + UBSan, clang).
+# Fuzz targets for the rig's parsers (UR stream, NatNet, URScript lines) (libFuzzer + ASan + UBSan, clang).
 # A separate project because the main build uses g++; tests/robot builds it
 # with clang as an external project and runs a short, seeded session in ctest.
 # By hand:
@@ -14,14 +14,15 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 endif()
 
 set(ROBOT ${CMAKE_CURRENT_SOURCE_DIR}/../robot)
-set(PARSERS ${ROBOT}/src/ur_state.cpp ${ROBOT}/src/ur_stream_framer.cpp ${ROBOT}/src/natnet.cpp)
+set(PARSERS ${ROBOT}/src/ur_state.cpp ${ROBOT}/src/ur_stream_framer.cpp ${ROBOT}/src/natnet.cpp
+  ${ROBOT}/src/ur_controller_simulator.cpp ${ROBOT}/src/tray_geometry.cpp)
 set(SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
 
 add_library(fuzz_parsers STATIC ${PARSERS})
 target_include_directories(fuzz_parsers PUBLIC ${ROBOT}/include PRIVATE ${ROBOT}/src)
 target_compile_options(fuzz_parsers PRIVATE -g -O1 -Wall -Wextra -fsanitize=fuzzer-no-link ${SANITIZE})
 
-foreach(target fuzz_ur_stream fuzz_natnet)
+foreach(target fuzz_ur_stream fuzz_natnet fuzz_urscript)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE fuzz_parsers)
   target_compile_options(${target} PRIVATE -g -O1 -Wall -Wextra -fsanitize=fuzzer ${SANITIZE})

@@ -29,6 +29,13 @@ int main(int argc, char** argv) {
     const std::filesystem::path root(argv[1]);
     std::filesystem::create_directories(root / "ur");
     std::filesystem::create_directories(root / "natnet");
+    std::filesystem::create_directories(root / "urscript");
+    {
+        const std::string lines = "speedl([0.000000,0.001000,0.000000,0.100000,-0.050000,0.000000],"
+                                  "4.000000,0.012000)\nstopl(4.000000)\n";
+        write(root / "urscript" / "speedl_stopl",
+              std::vector<std::uint8_t>(lines.begin(), lines.end()));
+    }
 
     UrState s;
     s.timeSeconds = 12.0;

@@ -126,8 +126,24 @@ bool UrControllerSimulator::execute(std::string_view line, double nowS, std::str
         }
         return false;
     }
-    advance(nowS);
     const UrScriptCommand& c = *parsed.command;
+    // A real controller refuses speeds it cannot reach; so does this one
+    // (and its pose stays finite whatever the network sends).
+    constexpr double kMaxLinear = 3.0;  // m/s
+    constexpr double kMaxAngular = 6.3; // rad/s
+    constexpr double kMaxAccel = 100.0; // m/s², rad/s²
+    bool withinLimits = c.acceleration <= kMaxAccel;
+    for (std::size_t i = 0; i < 6; ++i) {
+        withinLimits = withinLimits && std::abs(c.speed[i]) <= (i < 3 ? kMaxLinear : kMaxAngular);
+    }
+    if (!withinLimits) {
+        if (error) {
+            *error = "URScript: speed or acceleration beyond the arm's limits (3 m/s, 6.3 rad/s, "
+                     "100 m/s²); line refused";
+        }
+        return false;
+    }
+    advance(nowS);
     m_acceleration = c.acceleration;
     if (c.kind == UrScriptCommand::Kind::Stopl) {
         m_target = {};

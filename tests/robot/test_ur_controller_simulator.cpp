@@ -128,6 +128,10 @@ private slots:
             QVERIFY2(!p, c.line);
             QVERIFY2(p.error.find(c.expect) != std::string::npos, p.error.c_str());
         }
+        UrControllerSimulator sim(kLevelPose);
+        std::string error;
+        QVERIFY(!sim.execute("speedl([0,0,0,1e300,0,0],4,1)", 0.0, &error));
+        QVERIFY2(error.find("limits") != std::string::npos, error.c_str());
         const UrScriptParse ok = parseUrScriptLine(
             UrMotionClient::speedlLine({0.001, -0.002, 0, 0.1, -0.05, 0}, 4.0, 0.012)
                 .toStdString());
