@@ -12,3 +12,7 @@ target_link_libraries(cotilt-bench PRIVATE cotilt_agent)
 # The tray's benchmark and layout check (sim).
 target_sources(cotilt-bench PRIVATE bench_sim.cpp)
 target_link_libraries(cotilt-bench PRIVATE cotilt_sim)
+
+# The engine's benchmarks (study, loop).
+target_sources(cotilt-bench PRIVATE bench_study.cpp bench_loop.cpp)
+target_link_libraries(cotilt-bench PRIVATE cotilt_app)

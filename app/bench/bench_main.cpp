@@ -13,6 +13,8 @@ namespace cotilt::bench {
 int benchSac(const Args& args);
 int benchLearnPendulum(const Args& args);
 int benchSim(const Args& args);
+int benchStudy(const Args& args);
+int benchLoop(const Args& args);
 } // namespace cotilt::bench
 
 namespace {
@@ -27,6 +29,10 @@ const std::vector<Subcommand>& subcommands()
          cotilt::bench::benchLearnPendulum},
         {"sim", "Box2D tray: control periods simulated per second; --mode check tests a layout",
          cotilt::bench::benchSim},
+        {"study", "whole protocols: wall time, learning curves and calibration, exp2 comparison",
+         cotilt::bench::benchStudy},
+        {"loop", "control loop at 200 ms with the learner busy: p50/p99/max period error",
+         cotilt::bench::benchLoop},
     };
     return all;
 }

@@ -111,9 +111,7 @@ QString fmt(double v, int decimals = 1) {
 QString subjectPartner(const Options& o, int k) {
     if (o.partnerGiven || o.subjects <= 1)
         return o.partner;
-    // Spread evenly from novice-ish to expert-ish: 0.1 .. 0.9.
-    const double level = 0.1 + 0.8 * k / std::max(o.subjects - 1, 1);
-    return QStringLiteral("level-%1").arg(level, 0, 'f', 2);
+    return PersonProfile::studySubjectSpec(k, o.subjects);
 }
 
 } // namespace

@@ -2,9 +2,14 @@
 
 #include <QDateTime>
 
+#include <pthread.h>
+#include <sched.h>
+#include <sys/prctl.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <exception>
 #include <thread>
 
@@ -96,6 +101,53 @@ void ControlLoop::startSegment(cotilt::app::SegmentPlan plan) {
     emit segmentFinished(result);
 }
 
+namespace {
+
+// Real-time priority for the thread of a real-time segment, where the system
+// grants it, and wake-ups exactly when asked (the default timer slack is
+// 50 µs), so a busy learner or a compile on the other core cannot delay a
+// step. The thread's scheduling is restored when the segment ends.
+class RealTimeScope {
+public:
+    explicit RealTimeScope(bool enable) {
+        if (!enable)
+            return;
+        m_active = true;
+        pthread_getschedparam(pthread_self(), &m_oldPolicy, &m_oldParam);
+        m_oldSlack = prctl(PR_GET_TIMERSLACK, 0UL, 0UL, 0UL, 0UL);
+        prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+        sched_param param{};
+        param.sched_priority = std::min(20, sched_get_priority_max(SCHED_FIFO));
+        m_rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+        m_priority = param.sched_priority;
+    }
+    ~RealTimeScope() {
+        if (!m_active)
+            return;
+        if (m_rc == 0)
+            pthread_setschedparam(pthread_self(), m_oldPolicy, &m_oldParam);
+        if (m_oldSlack > 0)
+            prctl(PR_SET_TIMERSLACK, static_cast<unsigned long>(m_oldSlack), 0UL, 0UL, 0UL);
+    }
+    bool granted() const { return m_active && m_rc == 0; }
+    QString describe() const {
+        return m_rc == 0
+                   ? QStringLiteral("loop thread scheduled SCHED_FIFO %1").arg(m_priority)
+                   : QStringLiteral("loop thread on normal scheduling (SCHED_FIFO refused: %1)")
+                         .arg(QString::fromLocal8Bit(strerror(m_rc)));
+    }
+
+private:
+    bool m_active = false;
+    int m_rc = -1;
+    int m_priority = 0;
+    int m_oldPolicy = SCHED_OTHER;
+    sched_param m_oldParam{};
+    int m_oldSlack = 0;
+};
+
+} // namespace
+
 void ControlLoop::waitWhilePaused() {
     std::unique_lock lock(m_pauseMutex);
     m_pauseCv.wait(lock, [this] { return !m_paused.load() || m_abort.load(); });
@@ -143,6 +195,14 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
         return result;
     }
     m_rng.reseed(plan.rngSeed);
+    const RealTimeScope realTime(m_config.realTime);
+    if (m_config.realTime) {
+        {
+            std::lock_guard lock(m_timingMutex);
+            m_timing.realTimeScheduling = realTime.granted();
+        }
+        emitEvent(QStringLiteral("realtime"), realTime.describe(), -1);
+    }
 
     const bool budgeted = plan.phase == Phase::Train;
     const int cap = std::max(plan.episodeStepCap, 1);

@@ -75,6 +75,11 @@ PersonProfile PersonProfile::interpolated(double level) {
     return p;
 }
 
+QString PersonProfile::studySubjectSpec(int k, int n) {
+    const double level = n <= 1 ? 0.5 : 0.1 + 0.8 * k / static_cast<double>(n - 1);
+    return QStringLiteral("level-%1").arg(level, 0, 'f', 2);
+}
+
 std::optional<PersonProfile> PersonProfile::parse(const QString& spec, QString* error) {
     auto fail = [&](const QString& what) -> std::optional<PersonProfile> {
         if (error)

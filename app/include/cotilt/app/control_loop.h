@@ -113,6 +113,9 @@ struct ControlLoopConfig {
 
 // Real-time timing since construction.
 struct LoopTiming {
+    // Whether the last real-time segment's thread got real-time scheduling
+    // (SCHED_FIFO; needs the right, e.g. root or rtprio in limits.conf).
+    bool realTimeScheduling = false;
     qint64 periods = 0;
     qint64 overruns = 0;
     std::vector<double> startErrorsUs; // |actual − scheduled| step start, µs (keepPeriodErrors)

@@ -44,6 +44,9 @@ struct PersonProfile {
     // A simulated study's subject: a profile between novice (level 0) and
     // expert (level 1), interpolated field by field; named "level-0.42".
     static PersonProfile interpolated(double level);
+    // The partner spec of subject k (0-based) of a simulated study of n: levels
+    // spread evenly from 0.1 to 0.9 ("level-0.10" ... "level-0.90").
+    static QString studySubjectSpec(int k, int n);
 
     // "intermediate", or "novice:delay=2,noise=0.03", or "delay=1,kp=2.5" (on
     // top of intermediate), or "level-0.42" (interpolated(0.42)). Keys: delay, noise, corr, kp,

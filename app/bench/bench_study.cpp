@@ -1,0 +1,293 @@
+// cotilt-bench study: whole protocols with simulated partners.
+//   --mode wall     the wall time of the protocol (exp1: 3,500 steps, 140,000
+//                   updates, 70 test trials; target ≤ 60 s with the paper preset)
+//   --mode curve    the learning curve per seed, the goals of the first training
+//                   block, and the layout calibration of DESIGN.md §1 over
+//                   --seeds seeds (targets: block-0 mean ≤ 80, ≥ 2 goals in
+//                   block 1 for ≥ 9 of 10 seeds, final block ≥ 170)
+//   --mode compare  a simulated study of --subjects subjects (exp2): the paper's
+//                   comparison of human–agent and human–human test scores
+// One JSON line per figure on stdout.
+
+#include "bench_options.h"
+
+#include "cotilt/app/experiment_controller.h"
+#include "cotilt/app/protocol.h"
+#include "cotilt/app/simulated_person.h"
+#include "cotilt/app/statistics.h"
+#include "cotilt/app/study_database.h"
+#include "cotilt/sim/layout.h"
+
+#include <QCoreApplication>
+#include <QEventLoop>
+#include <QTemporaryDir>
+#include <QThread>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace cotilt::bench {
+
+namespace {
+
+using namespace cotilt::app;
+
+struct RunResult {
+    qint64 sessionId = 0;
+    quint64 seed = 0;
+    QString partner;
+    SessionOutcome outcome;
+    int block1Goals = 0;
+};
+
+std::string num(double v, int decimals = 2) {
+    if (!std::isfinite(v))
+        return "null";
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+    return buf;
+}
+
+// One session in this thread; threaded: the engine's own threads.
+RunResult runOne(const QString& dbPath, const QString& code, const SessionSetup& setup,
+                 bool threaded) {
+    RunResult r;
+    r.seed = setup.seed;
+    r.partner = setup.partnerSpec;
+    qint64 subject = 0;
+    {
+        StudyDatabase db(dbPath);
+        SubjectRecord s;
+        s.code = code;
+        subject = db.addSubject(s).id;
+    }
+    ExperimentController c(dbPath);
+    r.sessionId = c.prepareSession(subject, setup);
+    if (threaded) {
+        QEventLoop loop;
+        QObject::connect(&c, &ExperimentController::sessionFinished, &loop,
+                         [&](const SessionOutcome& o) {
+                             r.outcome = o;
+                             loop.quit();
+                         });
+        c.start();
+        loop.exec();
+    } else {
+        r.outcome = c.run();
+    }
+    StudyDatabase db(dbPath);
+    EpisodeQuery q;
+    q.phase = Phase::Train;
+    q.block = setup.protocol.firstTrainingBlock();
+    q.includeInterrupted = false;
+    for (const auto& e : db.episodes(r.sessionId, q))
+        r.block1Goals += e.reached ? 1 : 0;
+    return r;
+}
+
+void printHelp() {
+    std::printf(
+        "usage: cotilt-bench study [--mode wall|curve|compare] [options]\n"
+        "  --protocol P   shipped name or file (default exp1; compare: exp2)\n"
+        "  --layout L     shipped name or file (default paper)\n"
+        "  --partner S    partner spec (default intermediate; compare: a spread of levels)\n"
+        "  --preset P     agent preset (default paper)\n"
+        "  --seed S       first seed (default 1)\n"
+        "  --seeds N      curve: number of seeds (default 1)\n"
+        "  --subjects N   compare: number of simulated subjects (default 10)\n"
+        "  --jobs J       sessions run side by side (default 1; at most 2 here)\n"
+        "  --threaded T   1: the engine's threads, as cotilt-run (default); 0: one thread\n"
+        "  --updates-scale X  multiply every offline burst (default 1; for quick looks)\n"
+        "  --db FILE      keep the study database there (default: a temporary file)\n");
+}
+
+int runStudy(const Args& args) {
+    int argc = 1;
+    char name[] = "cotilt-bench";
+    char* argv[] = {name, nullptr};
+    QCoreApplication app(argc, argv);
+    BenchOptions opt(args, {{"mode", "wall"},
+                            {"protocol", ""},
+                            {"layout", "paper"},
+                            {"partner", ""},
+                            {"preset", "paper"},
+                            {"seed", "1"},
+                            {"seeds", "1"},
+                            {"subjects", "10"},
+                            {"jobs", "1"},
+                            {"threaded", "1"},
+                            {"updates-scale", "1"},
+                            {"db", ""}});
+    const std::string mode = opt.str("mode");
+    if (mode != "wall" && mode != "curve" && mode != "compare")
+        throw std::invalid_argument("--mode must be wall, curve or compare");
+    const bool compare = mode == "compare";
+    const QString protocolName = QString::fromStdString(
+        opt.given("protocol") ? opt.str("protocol") : (compare ? "exp2" : "exp1"));
+    Protocol protocol = loadProtocol(protocolName, COTILT_RESOURCES_DIR);
+    const double scale = opt.real("updates-scale");
+    if (scale != 1.0) {
+        for (auto& b : protocol.blocks)
+            b.offlineUpdates = static_cast<int>(std::lround(b.offlineUpdates * scale));
+        protocol.updatesPerStep *= scale;
+    }
+    const sim::Layout layout = sim::resolveLayout(opt.str("layout"), COTILT_RESOURCES_DIR);
+    const quint64 seed0 = static_cast<quint64>(opt.integer("seed"));
+    const int runs = compare ? static_cast<int>(opt.integer("subjects"))
+                             : (mode == "curve" ? static_cast<int>(opt.integer("seeds")) : 1);
+    const int jobs = std::clamp(static_cast<int>(opt.integer("jobs")), 1, 2);
+    const bool threaded = opt.integer("threaded") != 0;
+
+    QTemporaryDir tmp;
+    const QString dbPath =
+        opt.given("db") ? QString::fromStdString(opt.str("db")) : tmp.filePath("study.sqlite");
+    { StudyDatabase create(dbPath); }
+
+    std::vector<RunResult> results(static_cast<std::size_t>(runs));
+    std::mutex dbMutex; // subjects are added one at a time
+    auto setupFor = [&](int k) {
+        SessionSetup s;
+        s.protocol = protocol;
+        s.layout = layout;
+        s.partnerSpec = opt.given("partner") ? QString::fromStdString(opt.str("partner"))
+                                             : (compare ? PersonProfile::studySubjectSpec(k, runs)
+                                                        : QStringLiteral("intermediate"));
+        s.preset = QString::fromStdString(opt.str("preset"));
+        s.seed = seed0 + static_cast<quint64>(k);
+        return s;
+    };
+    const auto start = std::chrono::steady_clock::now();
+    std::atomic<int> next{0};
+    auto worker = [&] {
+        for (int k = next++; k < runs; k = next++) {
+            const QString code = QStringLiteral("S%1").arg(k + 1, 2, 10, QChar('0'));
+            results[static_cast<std::size_t>(k)] = runOne(dbPath, code, setupFor(k), threaded);
+            const RunResult& r = results[static_cast<std::size_t>(k)];
+            std::lock_guard lock(dbMutex);
+            std::fprintf(stderr, "cotilt-bench study: %s seed %llu done in %.1f s (%s)\n",
+                         qPrintable(code), static_cast<unsigned long long>(r.seed),
+                         r.outcome.wallSeconds,
+                         r.outcome.completed ? "completed" : qPrintable(r.outcome.message));
+        }
+    };
+    if (jobs == 1) {
+        worker();
+    } else {
+        std::vector<QThread*> threads;
+        for (int j = 0; j < jobs; ++j) {
+            threads.push_back(QThread::create(worker));
+            threads.back()->start();
+        }
+        for (QThread* t : threads) {
+            t->wait();
+            delete t;
+        }
+    }
+    const double total =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+    bool allCompleted = true;
+    for (const RunResult& r : results)
+        allCompleted &= r.outcome.completed;
+
+    if (mode == "wall") {
+        const RunResult& r = results.front();
+        std::printf(
+            "{\"figure\":\"study_wall_time_s\",\"protocol\":\"%s\",\"preset\":\"%s\",\"layout\":\"%"
+            "s\","
+            "\"value\":%s,\"steps\":%d,\"updates\":%lld,\"test_trials\":%d,\"target_max\":60,"
+            "\"completed\":%s,\"threaded\":%s}\n",
+            qPrintable(protocol.name), opt.str("preset").c_str(), layout.name.c_str(),
+            num(r.outcome.wallSeconds, 1).c_str(), protocol.totalInteractionSteps(),
+            protocol.totalUpdates(), protocol.totalTestTrials(),
+            r.outcome.completed ? "true" : "false", threaded ? "true" : "false");
+    }
+    if (mode == "curve" || mode == "wall") {
+        int goodSeeds = 0;
+        double block0 = 0, finalMean = 0, finalMin = 1e9, block0Max = 0;
+        for (const RunResult& r : results) {
+            const auto& curve = r.outcome.learningCurve;
+            for (const auto& p : curve)
+                std::printf("{\"figure\":\"learning_curve\",\"seed\":%llu,\"block\":%d,\"steps\":%"
+                            "d,\"mean\":%s,"
+                            "\"std\":%s,\"sem\":%s}\n",
+                            static_cast<unsigned long long>(r.seed), p.block, p.interactionSteps,
+                            num(p.test.mean).c_str(), num(p.test.std).c_str(),
+                            num(p.test.sem).c_str());
+            if (curve.empty())
+                continue;
+            const double first = curve.front().test.mean;
+            const double last = curve.back().test.mean;
+            std::printf("{\"figure\":\"curve_ratio\",\"seed\":%llu,\"block0_mean\":%s,\"last_"
+                        "mean\":%s,\"ratio\":%s,"
+                        "\"target_min\":2,\"block1_goals\":%d}\n",
+                        static_cast<unsigned long long>(r.seed), num(first).c_str(),
+                        num(last).c_str(), first > 0 ? num(last / first).c_str() : "null",
+                        r.block1Goals);
+            goodSeeds += r.block1Goals >= 2 ? 1 : 0;
+            block0 += first;
+            block0Max = std::max(block0Max, first);
+            finalMean += last;
+            finalMin = std::min(finalMin, last);
+        }
+        if (mode == "curve") {
+            const double n = static_cast<double>(results.size());
+            std::printf(
+                "{\"figure\":\"calibration\",\"layout\":\"%s\",\"partner\":\"%s\",\"seeds\":%d,"
+                "\"block0_mean\":%s,\"block0_max\":%s,\"block0_target_max\":80,"
+                "\"seeds_with_2_goals_in_block1\":%d,\"target_min_of_10\":9,"
+                "\"final_mean\":%s,\"final_min\":%s,\"final_target_min\":170,\"wall_s\":%s}\n",
+                layout.name.c_str(), qPrintable(setupFor(0).partnerSpec), runs,
+                num(block0 / n).c_str(), num(block0Max).c_str(), goodSeeds,
+                num(finalMean / n).c_str(), num(finalMin).c_str(), num(total, 1).c_str());
+        }
+    }
+    if (compare) {
+        StudyDatabase db(dbPath);
+        int same = 0;
+        int compared = 0;
+        for (const RunResult& r : results) {
+            const SubjectComparison c = compareSession(db, r.sessionId);
+            const bool noDifference = !c.test.valid || !(c.test.p < 0.05);
+            ++compared;
+            same += noDifference ? 1 : 0;
+            std::printf("{\"figure\":\"comparison\",\"subject\":\"%s\",\"partner\":\"%s\",\"human_"
+                        "agent_mean\":%s,"
+                        "\"human_agent_sem\":%s,\"human_human_mean\":%s,\"human_human_sem\":%s,"
+                        "\"t\":%s,\"df\":%s,"
+                        "\"p\":%s,\"block1_goals\":%d,\"no_significant_difference\":%s}\n",
+                        qPrintable(c.subjectCode), qPrintable(r.partner),
+                        num(c.humanAgent.mean).c_str(), num(c.humanAgent.sem).c_str(),
+                        num(c.humanHuman.mean).c_str(), num(c.humanHuman.sem).c_str(),
+                        num(c.test.t).c_str(), num(c.test.df).c_str(), num(c.test.p, 4).c_str(),
+                        c.firstBlockGoals, noDifference ? "true" : "false");
+        }
+        std::printf("{\"figure\":\"subjects_no_significant_difference\",\"value\":%d,\"of\":%d,"
+                    "\"target_min\":5,"
+                    "\"paper\":5,\"wall_s\":%s}\n",
+                    same, compared, num(total, 1).c_str());
+    }
+    return allCompleted ? 0 : 1;
+}
+
+} // namespace
+
+int benchStudy(const Args& args) {
+    try {
+        return runStudy(args);
+    } catch (const BenchOptions::HelpRequested&) {
+        printHelp();
+        return 0;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "cotilt-bench study: %s\n", e.what());
+        return 2;
+    }
+}
+
+} // namespace cotilt::bench

@@ -1,0 +1,217 @@
+// The experiment runner end to end on the Box2D tray with a simulated person:
+// the smoke protocol in the single-thread mode and in the threaded mode, the
+// concurrent schedule, an experimenter's abort, and a short learning run
+// whose curve must rise.
+
+#include "cotilt/app/experiment_controller.h"
+#include "cotilt/app/protocol.h"
+#include "cotilt/app/study_database.h"
+#include "cotilt/sim/layout.h"
+
+#include <QSignalSpy>
+#include <QTemporaryDir>
+#include <QtTest>
+
+using namespace cotilt;
+using namespace cotilt::app;
+
+namespace {
+
+SessionSetup setupFor(const Protocol& protocol, quint64 seed = 1) {
+    SessionSetup s;
+    s.protocol = protocol;
+    s.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
+    s.partnerSpec = "intermediate";
+    s.preset = "paper";
+    s.seed = seed;
+    return s;
+}
+
+Protocol shipped(const QString& name) {
+    return loadProtocol(name, COTILT_RESOURCES_DIR);
+}
+
+qint64 addSubject(const QString& dbPath, const QString& code = "S01") {
+    StudyDatabase db(dbPath);
+    SubjectRecord r;
+    r.code = code;
+    return db.addSubject(r).id;
+}
+
+// What every completed smoke session must hold.
+void checkSmokeSession(const QString& dbPath, qint64 sessionId) {
+    StudyDatabase db(dbPath);
+    const auto s = db.session(sessionId);
+    QVERIFY(s);
+    QCOMPARE(s->status, SessionStatus::Completed);
+    QCOMPARE(s->lastCompletedBlock, 1);
+    QVERIFY(s->ended.isValid());
+
+    EpisodeQuery train;
+    train.phase = Phase::Train;
+    int trainSteps = 0;
+    for (const EpisodeRecord& e : db.episodes(sessionId, train)) {
+        QCOMPARE(e.block, 1);
+        QCOMPARE(e.agentMode, QString("random")); // the first block acts at random
+        trainSteps += e.steps;
+    }
+    QCOMPARE(trainSteps, 50);
+
+    const auto tests = db.scoresByBlock(sessionId, Phase::Test);
+    QCOMPARE(tests.size(), 2);
+    QCOMPARE(tests[0].block, 0);
+    QCOMPARE(tests[0].scores.size(), 2);
+    QCOMPARE(tests[1].scores.size(), 2);
+    const auto hh = db.scoresByBlock(sessionId, Phase::HumanHuman);
+    QCOMPARE(hh.size(), 1);
+    QCOMPARE(hh[0].scores.size(), 2);
+
+    // Scores follow the steps: 201 − k when reached at step k, 0 otherwise;
+    // every step of every episode is stored once.
+    qint64 steps = 0;
+    for (const EpisodeRecord& e : db.episodes(sessionId)) {
+        QCOMPARE(e.status, EpisodeStatus::Completed);
+        QCOMPARE(e.score, e.reached ? 201 - e.steps : 0);
+        if (!e.reached && e.phase != Phase::Train)
+            QCOMPARE(e.steps, 200);
+        const auto tr = db.transitions(sessionId, e.attempt, e.seq);
+        QCOMPARE(tr.size(), e.steps);
+        steps += e.steps;
+    }
+    QCOMPARE(db.transitionCount(sessionId), steps);
+    QCOMPARE(db.updates(sessionId).size(), 300);
+    QCOMPARE(db.updates(sessionId).back().updateIndex, 300);
+    const auto ck = db.checkpoints(sessionId);
+    QCOMPARE(ck.size(), 2); // after block 0 and block 1
+    for (const auto& c : ck)
+        QVERIFY2(QFileInfo::exists(c.path), qPrintable(c.path));
+}
+
+} // namespace
+
+class TestExperiment : public QObject {
+    Q_OBJECT
+private slots:
+    void smokeProtocolSynchronous() {
+        QTemporaryDir dir;
+        const QString path = dir.filePath("study.sqlite");
+        const qint64 subject = addSubject(path);
+        ExperimentController c(path);
+        QSignalSpy curve(&c, &ExperimentController::learningCurveUpdated);
+        QSignalSpy episodes(&c, &ExperimentController::episodeFinished);
+        const qint64 id = c.prepareSession(subject, setupFor(shipped("smoke")));
+        const SessionOutcome out = c.run();
+        QVERIFY2(out.completed, qPrintable(out.message));
+        QCOMPARE(out.status, SessionStatus::Completed);
+        // One learning-curve point per block with tests, at its interaction steps.
+        QCOMPARE(out.learningCurve.size(), std::size_t(2));
+        QCOMPARE(out.learningCurve[0].block, 0);
+        QCOMPARE(out.learningCurve[0].interactionSteps, 0);
+        QCOMPARE(out.learningCurve[1].interactionSteps, 50);
+        QCOMPARE(out.learningCurve[1].test.n, 2);
+        QCOMPARE(curve.count(), 2);
+        QVERIFY(episodes.count() >= 7); // ≥ 1 training episode + 2 + 2 tests + 2 human–human
+        checkSmokeSession(path, id);
+    }
+
+    void sameSeedSameSession() {
+        QTemporaryDir dir;
+        QVector<int> scores[2];
+        for (int run = 0; run < 2; ++run) {
+            const QString path = dir.filePath(QString("s%1.sqlite").arg(run));
+            ExperimentController c(path);
+            const qint64 id = c.prepareSession(addSubject(path), setupFor(shipped("smoke"), 42));
+            QVERIFY(c.run().completed);
+            StudyDatabase db(path);
+            for (const auto& e : db.episodes(id))
+                scores[run] << e.steps << e.score;
+        }
+        QCOMPARE(scores[0], scores[1]);
+    }
+
+    void smokeProtocolThreaded() {
+        QTemporaryDir dir;
+        const QString path = dir.filePath("study.sqlite");
+        const qint64 subject = addSubject(path);
+        ExperimentController c(path);
+        const qint64 id = c.prepareSession(subject, setupFor(shipped("smoke")));
+        QSignalSpy finished(&c, &ExperimentController::sessionFinished);
+        QSignalSpy progress(&c, &ExperimentController::progress);
+        QSignalSpy tray(&c, &ExperimentController::traySnapshot);
+        QSignalSpy updates(&c, &ExperimentController::updateMetrics);
+        QSignalSpy curve(&c, &ExperimentController::learningCurveUpdated);
+        c.start();
+        QVERIFY(finished.wait(60000));
+        const auto out = finished.at(0).at(0).value<SessionOutcome>();
+        QVERIFY2(out.completed, qPrintable(out.message));
+        QVERIFY(progress.count() > 0);
+        QVERIFY(tray.count() > 0);
+        int updateRows = 0;
+        for (const auto& u : updates)
+            updateRows += u.at(0).value<QVector<UpdateRecord>>().size();
+        QCOMPARE(updateRows, 300);
+        QCOMPARE(curve.count(), 2);
+        checkSmokeSession(path, id);
+    }
+
+    void concurrentScheduleLearnsDuringInteraction() {
+        Protocol p = shipped("smoke");
+        p.name = "concurrent-smoke";
+        p.schedule = Schedule::Concurrent;
+        p.updatesPerStep = 4;
+        for (auto& b : p.blocks)
+            b.offlineUpdates = 0;
+        QTemporaryDir dir;
+        const QString path = dir.filePath("study.sqlite");
+        ExperimentController c(path);
+        const qint64 id = c.prepareSession(addSubject(path), setupFor(p));
+        const auto out = c.run();
+        QVERIFY2(out.completed, qPrintable(out.message));
+        StudyDatabase db(path);
+        QCOMPARE(db.updates(id).size(), 200); // 4 per step × 50 steps
+        for (const auto& u : db.updates(id))
+            QCOMPARE(u.block, 1);
+    }
+
+    void abortLeavesAResumableSession() {
+        QTemporaryDir dir;
+        const QString path = dir.filePath("study.sqlite");
+        ExperimentController c(path);
+        const qint64 id = c.prepareSession(addSubject(path), setupFor(shipped("smoke")));
+        c.setSegmentHook([&](int segments) {
+            if (segments == 2) // block 0's tests and block 1's training are done
+                c.abort();
+        });
+        const auto out = c.run();
+        QVERIFY(!out.completed);
+        StudyDatabase db(path);
+        const auto s = db.session(id);
+        QCOMPARE(s->status, SessionStatus::Interrupted);
+        QCOMPARE(s->lastCompletedBlock, 0);
+        QCOMPARE(db.findInterruptedSessions().size(), 1);
+    }
+
+    void shortLearningRunDoublesTheTestScore() {
+        // exp1 in small: block 0, then two blocks of 500 steps with 4,000 updates each.
+        Protocol p = shipped("exp1");
+        p.blocks.resize(3);
+        for (std::size_t b = 1; b < p.blocks.size(); ++b)
+            p.blocks[b].offlineUpdates = 4000;
+        QTemporaryDir dir;
+        const QString path = dir.filePath("study.sqlite");
+        ExperimentController c(path);
+        c.prepareSession(addSubject(path), setupFor(p, 1));
+        const auto out = c.run();
+        QVERIFY2(out.completed, qPrintable(out.message));
+        QCOMPARE(out.learningCurve.size(), std::size_t(3));
+        const double first = out.learningCurve.front().test.mean;
+        const double last = out.learningCurve.back().test.mean;
+        qInfo("test means: block 0 %.1f, block 1 %.1f, block 2 %.1f", first,
+              out.learningCurve[1].test.mean, last);
+        QVERIFY2(last >= 2 * first && last > 0,
+                 qPrintable(QString("block 0 %1, last %2").arg(first).arg(last)));
+    }
+};
+
+QTEST_GUILESS_MAIN(TestExperiment)
+#include "test_experiment.moc"
