@@ -38,6 +38,7 @@ private slots:
     void diskErrorIsReportedAndRowsAreKeptForRetry();
     void flushAndStopCommitsEverythingAndRefusesLaterRows();
     void checkpointsAreHashed();
+    void unwritableDatabaseIsReportedNotSwallowed();
 
 private:
     void startRecorder(int commitIntervalMs);
@@ -274,6 +275,23 @@ void TestRecorder::checkpointsAreHashed() {
         stored->sha256,
         QString::fromLatin1(QCryptographicHash::hash(content, QCryptographicHash::Sha256).toHex()));
     QVERIFY(stored->created.isValid());
+}
+
+void TestRecorder::unwritableDatabaseIsReportedNotSwallowed() {
+    // The recorder opens its file lazily, in its thread: a path that cannot be
+    // created must still reach the experimenter, and the rows must wait.
+    m_path = QStringLiteral("/sys/cotilt-recorder.sqlite");
+    startRecorder(60000);
+    QSignalSpy errors(m_relay, &Relay::error);
+    const auto transitions = episodeTransitions(0, 10);
+    call([r = m_recorder, transitions] { r->recordTransitions(transitions); });
+    QVERIFY(!flushNow());
+    QCoreApplication::processEvents();
+    QCOMPARE(errors.size(), 1);
+    const QString message = errors.first().first().toString();
+    QVERIFY2(message.startsWith(QStringLiteral("/sys/cotilt-recorder.sqlite: cannot create")),
+             qPrintable(message));
+    QVERIFY2(message.contains(QStringLiteral("10 rows kept")), qPrintable(message));
 }
 
 QTEST_GUILESS_MAIN(TestRecorder)
