@@ -12,9 +12,9 @@ cotilt_add_test(NAME test_ui_tray_renderer_osmesa
 # The experimenter's click-through: widgets offscreen, then the same with the
 # live GL tray view under X.
 cotilt_add_test(NAME test_ui_click_through
-  SOURCES test_click_through.cpp ui_test_support.h
+  SOURCES test_click_through.cpp gui_test_support.h
   LIBS cotilt_ui TIMEOUT 120)
 cotilt_add_test(NAME test_ui_click_through_gl GL
-  SOURCES test_click_through.cpp ui_test_support.h
+  SOURCES test_click_through.cpp gui_test_support.h
   LIBS cotilt_ui TIMEOUT 120)
 target_compile_definitions(test_ui_click_through_gl PRIVATE COTILT_UI_TEST_GL)

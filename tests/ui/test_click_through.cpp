@@ -5,7 +5,7 @@
 // and find the rows in the files. Built twice: offscreen (widgets only) and,
 // with COTILT_UI_TEST_GL, under an X server with the live tray view.
 
-#include "ui_test_support.h"
+#include "gui_test_support.h"
 
 #include "plots_panel.h"
 #include "results_view.h"
