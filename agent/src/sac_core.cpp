@@ -6,6 +6,10 @@ namespace cotilt::agent {
 
 namespace {
 
+// Below this width, handing a layer's two backward products to two threads
+// costs more in hand-over than it saves.
+constexpr int kPairedBackwardWidth = 128;
+
 std::vector<int> netSizes(int in, const std::vector<int>& hidden, int out) {
     std::vector<int> s{in};
     s.insert(s.end(), hidden.begin(), hidden.end());
@@ -157,7 +161,7 @@ SacLosses<Scalar> SacCore<Scalar>::stepTwinQ(const SacBatch<Scalar>& b, bool app
     pair.run([&] { m_q[0].backward(m_sPi, m_wsQPi[0], nullptr, &m_dInput[0]); },
              [&] { m_q[1].backward(m_sPi, m_wsQPi[1], nullptr, &m_dInput[1]); });
     m_dLossDa = m_dInput[0].bottomRows(m_actDim) + m_dInput[1].bottomRows(m_actDim);
-    actorStep(b, m_dLossDa, alpha, apply);
+    actorStep(b, m_dLossDa, alpha, apply, pair);
     return out;
 }
 
@@ -223,16 +227,21 @@ SacLosses<Scalar> SacCore<Scalar>::stepValue(const SacBatch<Scalar>& b, bool app
             }
         });
     m_dLossDa = m_dInput[0].bottomRows(m_actDim);
-    actorStep(b, m_dLossDa, alpha, apply);
+    actorStep(b, m_dLossDa, alpha, apply, pair);
     return out;
 }
 
 template <typename Scalar>
 void SacCore<Scalar>::actorStep(const SacBatch<Scalar>& b, const Mat& dLossDa, Scalar alpha,
-                                bool apply) {
+                                bool apply, ParallelPair& pair) {
     const Scalar invB = Scalar(1) / Scalar(m_batch);
     m_samplePi.backward(dLossDa, alpha * invB, b.noise, m_wsPi.outputGrad());
-    m_actor.backward(b.obs, m_wsPi, m_gActor.data(), nullptr);
+    if (pair.twoThreads() && m_actor.maxWidth() >= kPairedBackwardWidth)
+        m_actor.backward(
+            b.obs, m_wsPi, m_gActor.data(), nullptr,
+            [&](auto&& weightGrad, auto&& inputGrad) { pair.run(weightGrad, inputGrad); });
+    else
+        m_actor.backward(b.obs, m_wsPi, m_gActor.data(), nullptr);
     if (apply)
         m_optActor.step(m_actor.params().data(), m_gActor.data());
 }

@@ -118,7 +118,7 @@ void TestBehaviour::sameSeedSameRun() {
 void TestBehaviour::twoThreadsGiveTheSameResultAsOne() {
     for (auto variant : {SacVariant::TwinQ, SacVariant::ValueNetwork}) {
         SacConfig c = SacConfig::preset("sb3");
-        c.hidden = {64, 64};
+        c.hidden = {128, 128}; // wide enough for the paired actor backward
         c.batchSize = 64;
         c.variant = variant;
         SacConfig c2 = c;

@@ -149,22 +149,38 @@ public:
     // grad (laid out like params(), may be nullptr): receives dLoss/dparams
     // (overwritten). dx (may be nullptr): receives dLoss/dx.
     void backward(const ConstRef& x, Workspace& ws, Scalar* grad, Mat* dx) const {
+        backward(x, ws, grad, dx, [](auto&& a, auto&& b) {
+            a();
+            b();
+        });
+    }
+
+    // The same, handing each layer's two independent products (its weight
+    // gradient, and the gradient passed to the layer below) to run(a, b), which
+    // may run them side by side. The results do not depend on how run runs them.
+    template <typename Run>
+    void backward(const ConstRef& x, Workspace& ws, Scalar* grad, Mat* dx, Run&& run) const {
         for (int k = layers() - 1; k >= 0; --k) {
             const Mat& dz = ws.delta[k];
-            if (grad) {
+            auto weightGrad = [&] {
+                if (!grad)
+                    return;
                 if (k == 0)
                     weights(grad, 0).noalias() = dz * x.transpose();
                 else
                     weights(grad, k).noalias() = dz * ws.act[k - 1].transpose();
                 bias(grad, k).noalias() = dz.rowwise().sum();
-            }
-            if (k > 0) {
-                Mat& prev = ws.delta[k - 1];
-                prev.noalias() = weights(k).transpose() * dz;
-                multiplyByDerivative(prev, ws.act[k - 1]);
-            } else if (dx) {
-                dx->noalias() = weights(0).transpose() * dz;
-            }
+            };
+            auto inputGrad = [&] {
+                if (k > 0) {
+                    Mat& prev = ws.delta[k - 1];
+                    prev.noalias() = weights(k).transpose() * dz;
+                    multiplyByDerivative(prev, ws.act[k - 1]);
+                } else if (dx) {
+                    dx->noalias() = weights(0).transpose() * dz;
+                }
+            };
+            run(weightGrad, inputGrad);
         }
     }
 

@@ -101,7 +101,8 @@ private:
     void polyak(Net& target, const Net& source) const;
     SacLosses<Scalar> stepTwinQ(const SacBatch<Scalar>& b, bool apply, ParallelPair& pair);
     SacLosses<Scalar> stepValue(const SacBatch<Scalar>& b, bool apply, ParallelPair& pair);
-    void actorStep(const SacBatch<Scalar>& b, const Mat& dLossDa, Scalar alpha, bool apply);
+    void actorStep(const SacBatch<Scalar>& b, const Mat& dLossDa, Scalar alpha, bool apply,
+                   ParallelPair& pair);
     void alphaStep(SacLosses<Scalar>& losses, bool apply);
 
     SacConfig m_config;
