@@ -10,8 +10,10 @@
 #include "cotilt/agent/eigen.h"
 #include "cotilt/agent/sac_agent.h"
 
+#include <array>
 #include <chrono>
 #include <cstdio>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -83,45 +85,66 @@ std::vector<Product> updateProducts(const SacConfig& c) {
     return p;
 }
 
-// Runs the products back to back for `seconds`; returns products-sets per second.
-double productBound(const std::vector<Product>& products, double seconds) {
-    struct Operands {
-        Eigen::MatrixXf w, x, z, out; // results go to out, so values stay bounded
-    };
-    std::vector<Operands> ops;
-    for (const auto& p : products) {
-        Operands o;
-        o.w = Eigen::MatrixXf::Random(p.out, p.in);
-        o.x = Eigen::MatrixXf::Random(p.in, p.batch);
-        o.z = Eigen::MatrixXf::Random(p.out, p.batch);
-        o.out = p.kind == Product::Forward ? o.z : p.kind == Product::WeightGrad ? o.w : o.x;
-        ops.push_back(std::move(o));
+// The update's matrix products alone, back to back, on operands shared by
+// products of the same shape (cache-friendly: an upper bound).
+class ProductBound {
+public:
+    explicit ProductBound(std::vector<Product> products)
+        : m_products(std::move(products)) {
+        std::map<std::array<int, 3>, std::size_t> byShape;
+        for (const auto& p : m_products) {
+            const std::array<int, 3> shape{p.out, p.in, p.batch};
+            auto it = byShape.find(shape);
+            if (it == byShape.end()) {
+                Operands o;
+                o.w = Eigen::MatrixXf::Random(p.out, p.in);
+                o.x = Eigen::MatrixXf::Random(p.in, p.batch);
+                o.z = Eigen::MatrixXf::Random(p.out, p.batch);
+                o.outW = o.w;
+                o.outX = o.x;
+                o.outZ = o.z;
+                it = byShape.emplace(shape, m_ops.size()).first;
+                m_ops.push_back(std::move(o));
+            }
+            m_index.push_back(it->second);
+        }
     }
-    auto once = [&] {
-        for (std::size_t i = 0; i < products.size(); ++i) {
-            Operands& o = ops[i];
-            switch (products[i].kind) {
+    // Runs whole sets for about `seconds`; returns the number of sets and the time taken.
+    std::pair<long long, double> run(double seconds) {
+        long long n = 0;
+        const auto t0 = Clock::now();
+        do {
+            once();
+            ++n;
+        } while (since(t0) < seconds);
+        return {n, since(t0)};
+    }
+
+private:
+    struct Operands {
+        Eigen::MatrixXf w, x, z;          // inputs
+        Eigen::MatrixXf outW, outX, outZ; // results, so values stay bounded
+    };
+    void once() {
+        for (std::size_t i = 0; i < m_products.size(); ++i) {
+            Operands& o = m_ops[m_index[i]];
+            switch (m_products[i].kind) {
             case Product::Forward:
-                o.out.noalias() = o.w * o.x;
+                o.outZ.noalias() = o.w * o.x;
                 break;
             case Product::WeightGrad:
-                o.out.noalias() = o.z * o.x.transpose();
+                o.outW.noalias() = o.z * o.x.transpose();
                 break;
             case Product::InputGrad:
-                o.out.noalias() = o.w.transpose() * o.z;
+                o.outX.noalias() = o.w.transpose() * o.z;
                 break;
             }
         }
-    };
-    once();
-    long long n = 0;
-    const auto t0 = Clock::now();
-    while (since(t0) < seconds) {
-        once();
-        ++n;
     }
-    return double(n) / since(t0);
-}
+    std::vector<Product> m_products;
+    std::vector<Operands> m_ops;
+    std::vector<std::size_t> m_index; // product → its shape's operands
+};
 
 } // namespace
 
@@ -133,7 +156,7 @@ int benchSac(const Args& args) {
                                     {"threads", "1"},
                                     {"seconds", "5"},
                                     {"variant", "twinq"},
-                                    {"bound-seconds", "1"}});
+                                    {"bound-seconds", "2"}});
         SacConfig c = SacConfig::preset(o.str("preset"));
         if (o.given("hidden")) {
             const long long h = o.integer("hidden");
@@ -165,18 +188,35 @@ int benchSac(const Args& args) {
             sac.addTransition(s.data(), a.data(), float(rng.normal()), s2.data(),
                               rng.uniform01() < 0.01);
         }
-        // Warm-up one second, as the reference.
+        // Warm-up one second, as the reference. Then the learner and the products
+        // alone in alternating slices, so both see the same load from other work.
+        const auto products = updateProducts(c);
+        double flops = 0;
+        for (const auto& p : products)
+            flops += p.flops();
+        ProductBound bound(products);
+        bound.run(0.1);
         auto t0 = Clock::now();
         while (since(t0) < 1.0)
             sac.update();
-        long long updates = 0;
+        long long updates = 0, boundSets = 0;
+        double updateSeconds = 0, boundSeconds = 0;
         agent::UpdateMetrics m;
-        t0 = Clock::now();
-        while (since(t0) < seconds) {
-            m = sac.update();
-            ++updates;
+        const int slices = 10;
+        const double boundShare = o.real("bound-seconds") / slices;
+        for (int slice = 0; slice < slices; ++slice) {
+            t0 = Clock::now();
+            do {
+                m = sac.update();
+                ++updates;
+            } while (since(t0) < seconds / slices);
+            updateSeconds += since(t0);
+            const auto [n, t] = bound.run(boundShare);
+            boundSets += n;
+            boundSeconds += t;
         }
-        const double updatesPerSecond = double(updates) / since(t0);
+        const double updatesPerSecond = double(updates) / updateSeconds;
+        const double boundPerSecond = double(boundSets) / boundSeconds;
         const bool finite =
             std::isfinite(m.criticLoss) && std::isfinite(m.actorLoss) && std::isfinite(m.alpha);
 
@@ -201,11 +241,6 @@ int benchSac(const Args& args) {
         }
         const double inferStochasticUs = since(t0) / k * 1e6;
 
-        const auto products = updateProducts(c);
-        double flops = 0;
-        for (const auto& p : products)
-            flops += p.flops();
-        const double bound = productBound(products, o.real("bound-seconds"));
         std::string hidden;
         for (std::size_t i = 0; i < c.hidden.size(); ++i) {
             if (i > 0)
@@ -222,14 +257,15 @@ int benchSac(const Args& args) {
                     EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION,
                     o.str("preset").c_str(), variant.c_str(), hidden.c_str(), c.batchSize,
                     c.threads, updatesPerSecond, 1e6 / updatesPerSecond, inferUs, inferStochasticUs,
-                    flops, flops * updatesPerSecond / 1e9, bound, flops * bound / 1e9,
-                    updatesPerSecond / bound, finite ? "true" : "false");
+                    flops, flops * updatesPerSecond / 1e9, boundPerSecond,
+                    flops * boundPerSecond / 1e9, updatesPerSecond / boundPerSecond,
+                    finite ? "true" : "false");
         return finite ? 0 : 1;
     } catch (const BenchOptions::HelpRequested&) {
         std::printf(
             "usage: cotilt-bench sac [--preset paper|sb3] [--hidden H] [--batch B] [--threads "
             "1|2]\n"
-            "       [--seconds 5] [--variant twinq|value] [--bound-seconds 1]\n"
+            "       [--seconds 5] [--variant twinq|value] [--bound-seconds 2]\n"
             "Updates per second of the learner on 100,000 random transitions, µs per\n"
             "single-state inference, and the rate of the update's matrix products alone.\n");
         return 0;
