@@ -18,3 +18,18 @@ cotilt_add_test(NAME test_ui_click_through_gl GL
   SOURCES test_click_through.cpp gui_test_support.h
   LIBS cotilt_ui TIMEOUT 120)
 target_compile_definitions(test_ui_click_through_gl PRIVATE COTILT_UI_TEST_GL)
+
+# Closing mid-session and the Space-key emergency stop (widgets, offscreen).
+cotilt_add_test(NAME test_ui_close_mid_session
+  SOURCES test_close_mid_session.cpp gui_test_support.h
+  LIBS cotilt_ui TIMEOUT 90)
+# The GUI thread stays responsive during sb3 updates; the tray view's fps.
+cotilt_add_test(NAME test_ui_gui_responsiveness GL
+  SOURCES test_gui_responsiveness.cpp gui_test_support.h
+  LIBS cotilt_ui TIMEOUT 90)
+
+# The README's screenshot (not a test): see the comment at the top of the file.
+add_executable(cotilt-ui-screenshot screenshot_main_window.cpp gui_test_support.h)
+target_link_libraries(cotilt-ui-screenshot PRIVATE cotilt_ui Qt6::Test)
+target_compile_definitions(cotilt-ui-screenshot PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")
+set_target_properties(cotilt-ui-screenshot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)

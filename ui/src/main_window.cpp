@@ -121,7 +121,7 @@ void MainWindow::buildDocks() {
 
     addDockWidget(Qt::LeftDockWidgetArea, m_sessionDock);
     addDockWidget(Qt::LeftDockWidgetArea, m_subjectsDock);
-    tabifyDockWidget(m_sessionDock, m_subjectsDock);
+    splitDockWidget(m_sessionDock, m_subjectsDock, Qt::Vertical);
     addDockWidget(Qt::BottomDockWidgetArea, m_plotsDock);
     addDockWidget(Qt::BottomDockWidgetArea, m_resultsDock);
     tabifyDockWidget(m_plotsDock, m_resultsDock);
@@ -132,6 +132,7 @@ void MainWindow::buildDocks() {
     m_sessionDock->raise();
     m_plotsDock->raise();
     resizeDocks({m_sessionDock}, {400}, Qt::Horizontal);
+    resizeDocks({m_sessionDock, m_subjectsDock}, {560, 380}, Qt::Vertical);
     resizeDocks({m_plotsDock}, {340}, Qt::Vertical);
 }
 
@@ -261,7 +262,6 @@ void MainWindow::wire() {
                     m_participant->trayView()->setLayout(layout);
                 m_plots->reset(protocol.totalInteractionSteps());
                 panel->sessionStarted(id, layout, protocol, resumed);
-                m_sessionDock->raise();
                 m_plotsDock->raise();
             });
     connect(host, &SessionHost::progress, panel, &SessionPanel::showProgress);
@@ -275,7 +275,8 @@ void MainWindow::wire() {
     if (m_tray) {
         connect(host, &SessionHost::traySnapshot, m_tray, &TrayView::showSnapshot);
         connect(m_tray, &TrayView::framesPerSecondChanged, this, [this](double fps) {
-            m_fpsStatus->setText(tr("Tray view: %1 fps").arg(fps, 0, 'f', 0));
+            m_fpsStatus->setText(fps < 0.5 ? tr("Tray view: still (nothing moved)")
+                                           : tr("Tray view: %1 fps").arg(fps, 0, 'f', 0));
         });
         connect(m_tray, &TrayView::renderFailed, this, [this](const QString& why) {
             m_fpsStatus->setText(tr("Tray view: failed"));

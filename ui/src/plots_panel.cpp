@@ -129,7 +129,7 @@ PlotsPanel::PlotsPanel(QWidget* parent)
     losses->addSeries(m_actorSeries);
     losses->addSeries(m_alphaSeries);
     m_lossX = makeAxis(tr("updates"), 0, 1000, "%d");
-    m_lossY = makeAxis(tr("loss"), 0, 1);
+    m_lossY = makeAxis(tr("loss"), 0, 1, "%.3g");
     m_alphaY = new QLogValueAxis;
     m_alphaY->setTitleText(tr("α"));
     m_alphaY->setBase(10);
@@ -146,7 +146,7 @@ PlotsPanel::PlotsPanel(QWidget* parent)
     m_alphaSeries->attachAxis(m_alphaY);
 
     // Loop period error.
-    QChart* period = makeChart(tr("Control loop: period error"));
+    QChart* period = makeChart(tr("Control loop: period error (real-time sessions)"));
     m_periodSeries = new QLineSeries;
     m_periodSeries->setName(tr("largest start error per second"));
     m_periodSeries->setPen(QPen(QColor(0xc0, 0x39, 0x2b), 1.6));

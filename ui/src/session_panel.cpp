@@ -356,7 +356,7 @@ void SessionPanel::showProgress(const app::SessionProgress& p) {
         const qint64 measured = doneUpdates - m_burstStartUpdates;
         const QString left = measured > 0 && elapsed > 0
                                  ? formatDuration((total - doneUpdates) * elapsed / measured)
-                                 : tr("measuring");
+                                 : tr("time");
         m_burstBar->setFormat(
             tr("%1 / %2 updates · %3 left")
                 .arg(QLocale().toString(doneUpdates), QLocale().toString(total), left));

@@ -22,7 +22,7 @@ TrayGeometry computeTrayGeometry(QSizeF size, const sim::Layout& layout, bool ga
     // Room for the gauges: two bars and their labels on one side and below.
     const double bar = gauges ? std::clamp(0.035 * std::min(w, h), 8.0, 22.0) : 0.0;
     const double gap = gauges ? 0.6 * bar : 0.0;
-    const double labelBand = gauges ? std::clamp(0.10 * std::min(w, h), 44.0, 90.0) : 0.0;
+    const double labelBand = gauges ? std::clamp(0.13 * std::min(w, h), 64.0, 96.0) : 0.0;
     const double side = gauges ? 2 * bar + 2 * gap + labelBand : 0.0;
 
     const double availW = std::max(w - 2 * margin - side, 10.0);

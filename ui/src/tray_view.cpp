@@ -12,7 +12,8 @@ TrayView::TrayView(Mode mode, QWidget* parent)
     QSurfaceFormat format;
     format.setVersion(3, 3);
     format.setProfile(QSurfaceFormat::CoreProfile);
-    format.setSamples(4);
+    // Multisampling costs a software renderer (llvmpipe) dearly; COTILT_TRAY_SAMPLES overrides.
+    format.setSamples(qEnvironmentVariableIntValue("COTILT_TRAY_SAMPLES"));
     setFormat(format);
     m_renderer.setShowGauges(mode == Mode::Experimenter);
     setMinimumSize(minimumSizeHint());
@@ -151,7 +152,7 @@ void TrayView::drawLabels(QPainter& painter, const TrayGeometry& g) {
     painter.drawText(
         QRectF(lx.left(), lx.top(), lx.width(), lx.height() / 2 - 4),
         Qt::AlignLeft | Qt::AlignBottom | Qt::TextWordWrap,
-        tr("Agent\ntilt x\n%1\ncommand\n%2").arg(rad(m_frame.tiltXRad), cmd(m_frame.commandX)));
+        tr("Agent\ntilt x\n%1\ncmd %2").arg(rad(m_frame.tiltXRad), cmd(m_frame.commandX)));
     painter.setPen(pal.gaugeZero);
     painter.drawText(QRectF(lx.left(), lx.top(), lx.width(), 20), Qt::AlignLeft | Qt::AlignTop,
                      QString::asprintf("+%.2f", limit));
