@@ -1,6 +1,7 @@
 #include "cotilt/agent/rng.h"
 
 #include <cmath>
+#include <type_traits>
 
 namespace cotilt::agent {
 
@@ -13,16 +14,23 @@ std::uint64_t splitmix64(std::uint64_t& x) {
     return z ^ (z >> 31);
 }
 
+// Box–Muller in the precision of the output (float noise for the learner's
+// batches costs about half of double).
 template <typename T>
 void fillNormalPairs(Rng& rng, T* out, std::size_t n) {
-    constexpr double twoPi = 6.283185307179586476925286766559;
+    constexpr T twoPi = T(6.283185307179586476925286766559);
     for (std::size_t i = 0; i < n; i += 2) {
-        // 1 − u in (0, 1], so the log is finite.
-        const double r = std::sqrt(-2.0 * std::log(1.0 - rng.uniform01()));
-        const double phi = twoPi * rng.uniform01();
-        out[i] = static_cast<T>(r * std::cos(phi));
+        // 1 − u in (0, 1], so the log is finite; for float a 24-bit u keeps it exact.
+        T u;
+        if constexpr (std::is_same_v<T, float>)
+            u = T(rng.nextU64() >> 40) * T(0x1.0p-24);
+        else
+            u = T(rng.uniform01());
+        const T r = std::sqrt(T(-2) * std::log(T(1) - u));
+        const T phi = twoPi * T(rng.uniform01());
+        out[i] = r * std::cos(phi);
         if (i + 1 < n)
-            out[i + 1] = static_cast<T>(r * std::sin(phi));
+            out[i + 1] = r * std::sin(phi);
     }
 }
 

@@ -79,9 +79,19 @@ struct SacAgent::Impl {
         const int od = config.obsDim, ad = config.actDim;
         for (int j = 0; j < config.batchSize; ++j) {
             const std::size_t i = replay.sampleIndex(rng);
-            std::memcpy(batch.obs.col(j).data(), replay.obs(i), sizeof(float) * od);
-            std::memcpy(batch.nextObs.col(j).data(), replay.nextObs(i), sizeof(float) * od);
-            std::memcpy(batch.action.col(j).data(), replay.action(i), sizeof(float) * ad);
+            // Plain loops: a few floats each, where a memcpy call costs more than the copy.
+            const float* so = replay.obs(i);
+            const float* sn = replay.nextObs(i);
+            const float* sa = replay.action(i);
+            float* dobs = batch.obs.col(j).data();
+            float* dnext = batch.nextObs.col(j).data();
+            float* dact = batch.action.col(j).data();
+            for (int d = 0; d < od; ++d) {
+                dobs[d] = so[d];
+                dnext[d] = sn[d];
+            }
+            for (int d = 0; d < ad; ++d)
+                dact[d] = sa[d];
             batch.reward(0, j) = replay.reward(i);
             batch.notDone(0, j) = replay.done(i) ? 0.0f : 1.0f;
         }
