@@ -377,8 +377,10 @@ void ExperimentController::buildStages(int fromBlock) {
         m_stages.push_back(ck);
     }
     if (p.humanHumanTrials > 0 && n > 0) {
+        // Numbered as a block after the last, so that a resume marks an
+        // interrupted human–human phase like any unfinished block.
         Stage s;
-        s.block = n - 1;
+        s.block = n;
         s.phase = Phase::HumanHuman;
         s.mode = AgentMode::Partner;
         s.episodes = p.humanHumanTrials;

@@ -10,3 +10,7 @@ cotilt_add_test(NAME test_statistics SOURCES test_statistics.cpp LIBS cotilt_app
 # The engine: partners, control loop, experiment runner, resume, cotilt-run.
 cotilt_add_test(NAME test_partners SOURCES test_partners.cpp LIBS cotilt_app TIMEOUT 60)
 cotilt_add_test(NAME test_control_loop SOURCES test_control_loop.cpp LIBS cotilt_app TIMEOUT 60)
+cotilt_add_test(NAME test_experiment SOURCES test_experiment.cpp LIBS cotilt_app TIMEOUT 120)
+cotilt_add_test(NAME test_resume SOURCES test_resume.cpp LIBS cotilt_app TIMEOUT 120)
+target_compile_definitions(test_resume PRIVATE COTILT_RUN_BINARY="$<TARGET_FILE:cotilt-run>")
+add_dependencies(test_resume cotilt-run)
