@@ -19,6 +19,7 @@
 #include <QMessageBox>
 #include <QProgressBar>
 #include <QPushButton>
+#include <QSettings>
 #include <QSpinBox>
 #include <QStandardPaths>
 #include <QTemporaryDir>
@@ -35,6 +36,7 @@ inline void prepareApplication() {
     QStandardPaths::setTestModeEnabled(true);
     QCoreApplication::setOrganizationName("cotilt-tests");
     QCoreApplication::setApplicationName("cotilt-ui-tests");
+    QSettings().clear(); // every run starts from the default layout and no recent studies
     app::registerRecordMetaTypes();
 }
 

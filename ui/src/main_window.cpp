@@ -132,7 +132,7 @@ void MainWindow::buildDocks() {
     m_sessionDock->raise();
     m_plotsDock->raise();
     resizeDocks({m_sessionDock}, {400}, Qt::Horizontal);
-    resizeDocks({m_sessionDock, m_subjectsDock}, {560, 380}, Qt::Vertical);
+    resizeDocks({m_sessionDock, m_subjectsDock}, {500, 460}, Qt::Vertical);
     resizeDocks({m_plotsDock}, {340}, Qt::Vertical);
 }
 

@@ -259,9 +259,11 @@ void PlotsPanel::redraw() {
     m_curveUpper->replace(upper);
     m_curveLower->replace(lower);
     m_curveX->setRange(0, std::max({m_totalSteps, 50, mean.isEmpty() ? 0 : int(mean.back().x())}));
+    m_curveX->applyNiceNumbers();
 
     m_returnSeries->replace(m_returns);
     m_returnX->setRange(0, std::max(10.0, maxX(m_returns, 0) + 1));
+    m_returnX->applyNiceNumbers();
     const auto [rlo, rhi] = paddedRange(m_returns);
     m_returnY->setRange(std::min(rlo, -10.0), std::max(rhi, 15.0));
 
@@ -269,6 +271,7 @@ void PlotsPanel::redraw() {
     m_actorSeries->replace(m_actor);
     m_alphaSeries->replace(m_alpha);
     m_lossX->setRange(0, std::max(100.0, maxX(m_critic, 0)));
+    m_lossX->applyNiceNumbers();
     const auto [llo, lhi] = paddedRange(m_critic, m_actor);
     m_lossY->setRange(llo, lhi);
     double alo = 1, ahi = 1;

@@ -354,11 +354,13 @@ void SessionPanel::showProgress(const app::SessionProgress& p) {
         m_burstBar->setValue(static_cast<int>(doneUpdates));
         const double elapsed = m_burstClock.nsecsElapsed() * 1e-9;
         const qint64 measured = doneUpdates - m_burstStartUpdates;
-        const QString left = measured > 0 && elapsed > 0
-                                 ? formatDuration((total - doneUpdates) * elapsed / measured)
-                                 : tr("time");
+        // The engine reports the update count in batches: time from the first change.
+        const QString left =
+            measured > 0 && elapsed > 0
+                ? tr("%1 left").arg(formatDuration((total - doneUpdates) * elapsed / measured))
+                : tr("timing…");
         m_burstBar->setFormat(
-            tr("%1 / %2 updates · %3 left")
+            tr("%1 / %2 updates · %3")
                 .arg(QLocale().toString(doneUpdates), QLocale().toString(total), left));
     } else if (m_burstBlock >= 0) {
         m_burstBlock = -1;
