@@ -1,0 +1,231 @@
+// cotilt-run from the outside (acceptance 4 of issue 4 and the exit codes of
+// README.md, "Running a study headless"): invalid protocol files, an
+// unwritable database path and a database of a newer schema each give their
+// clear message and distinct code and write nothing; a good run exits 0 with
+// its summary, progress and CSVs.
+
+#include "cotilt/app/study_database.h"
+
+#include <QCryptographicHash>
+#include <QFile>
+#include <QProcess>
+#include <QSqlQuery>
+#include <QTemporaryDir>
+#include <QtTest>
+
+using namespace cotilt::app;
+
+namespace {
+
+struct Run {
+    int exitCode = -1;
+    QString out;
+    QString err;
+};
+
+Run cotiltRun(const QStringList& args, int timeoutMs = 60000) {
+    QProcess p;
+    p.start(COTILT_RUN_BINARY, args);
+    Run r;
+    if (!p.waitForFinished(timeoutMs)) {
+        p.kill();
+        p.waitForFinished();
+        r.err = "timed out";
+        return r;
+    }
+    r.exitCode = p.exitStatus() == QProcess::NormalExit ? p.exitCode() : -2;
+    r.out = QString::fromUtf8(p.readAllStandardOutput());
+    r.err = QString::fromUtf8(p.readAllStandardError());
+    return r;
+}
+
+void writeFile(const QString& path, const QByteArray& text) {
+    QFile f(path);
+    QVERIFY(f.open(QIODevice::WriteOnly));
+    f.write(text);
+}
+
+QByteArray sha(const QString& path) {
+    QFile f(path);
+    if (!f.open(QIODevice::ReadOnly))
+        return {};
+    return QCryptographicHash::hash(f.readAll(), QCryptographicHash::Sha256);
+}
+
+// The files a run leaves in `dir` besides the ones named.
+QStringList leftovers(const QString& dir, const QStringList& expected) {
+    QStringList found = QDir(dir).entryList(QDir::AllEntries | QDir::NoDotAndDotDot);
+    for (const QString& e : expected)
+        found.removeAll(e);
+    return found;
+}
+
+} // namespace
+
+class TestCli : public QObject {
+    Q_OBJECT
+private slots:
+    void helpListsOptionsAndExitCodes() {
+        const Run r = cotiltRun({"--help"});
+        QCOMPARE(r.exitCode, 0);
+        for (const char* option : {"--protocol", "--layout", "--partner", "--preset", "--subjects",
+                                   "--seed", "--db", "--csv-dir", "--resume", "exit codes"})
+            QVERIFY2(r.out.contains(option), option);
+    }
+
+    void badArgumentsExitTwoAndWriteNothing_data() {
+        QTest::addColumn<QStringList>("args");
+        QTest::addColumn<QString>("mentions");
+        QTest::newRow("unknown option") << QStringList{"--speed", "3"} << "--speed";
+        QTest::newRow("missing value") << QStringList{"--seed"} << "--seed";
+        QTest::newRow("subjects not a number") << QStringList{"--subjects", "ten"} << "--subjects";
+        QTest::newRow("subjects zero") << QStringList{"--subjects", "0"} << "--subjects";
+        QTest::newRow("unknown partner") << QStringList{"--partner", "wizard"} << "wizard";
+        QTest::newRow("bad partner parameter")
+            << QStringList{"--partner", "novice:delay=x"} << "delay";
+        QTest::newRow("unknown preset") << QStringList{"--preset", "turbo"} << "turbo";
+    }
+    void badArgumentsExitTwoAndWriteNothing() {
+        QFETCH(QStringList, args);
+        QFETCH(QString, mentions);
+        QTemporaryDir dir;
+        const Run r = cotiltRun(
+            args + QStringList{"--protocol", "smoke", "--db", dir.filePath("study.sqlite")});
+        QCOMPARE(r.exitCode, 2);
+        QVERIFY2(r.err.contains(mentions), qPrintable(r.err));
+        QCOMPARE(leftovers(dir.path(), {}), QStringList{});
+    }
+
+    void invalidProtocolFilesExitThreeNamingTheFieldAndWriteNothing_data() {
+        QTest::addColumn<QByteArray>("json");
+        QTest::addColumn<QString>("mentions");
+        QTest::newRow("not JSON") << QByteArray("{ blocks: [") << "bad.json";
+        QTest::newRow("negative test trials")
+            << QByteArray(
+                   R"({"name":"bad","schedule":"offline","blocks":[{"interactionSteps":0,"offlineUpdates":0,)"
+                   R"("testTrials":-2,"probeTrials":0,"randomAgent":true}],"humanHumanTrials":0})")
+            << "testTrials";
+        QTest::newRow("no blocks")
+            << QByteArray(R"({"name":"bad","schedule":"offline","blocks":[]})") << "blocks";
+        QTest::newRow("unknown schedule")
+            << QByteArray(
+                   R"({"name":"bad","schedule":"sometimes","blocks":[{"interactionSteps":0,"offlineUpdates":0,)"
+                   R"("testTrials":2,"probeTrials":0,"randomAgent":true}]})")
+            << "schedule";
+    }
+    void invalidProtocolFilesExitThreeNamingTheFieldAndWriteNothing() {
+        QFETCH(QByteArray, json);
+        QFETCH(QString, mentions);
+        QTemporaryDir dir;
+        writeFile(dir.filePath("bad.json"), json);
+        const Run r = cotiltRun(
+            {"--protocol", dir.filePath("bad.json"), "--db", dir.filePath("study.sqlite")});
+        QCOMPARE(r.exitCode, 3);
+        QVERIFY2(r.err.contains(mentions), qPrintable(r.err));
+        QVERIFY2(r.err.contains("bad.json"), qPrintable(r.err)); // the file is named
+        QCOMPARE(leftovers(dir.path(), {"bad.json"}), QStringList{});
+    }
+
+    void unknownProtocolAndBadLayoutExitThree() {
+        QTemporaryDir dir;
+        Run r = cotiltRun({"--protocol", "exp9", "--db", dir.filePath("study.sqlite")});
+        QCOMPARE(r.exitCode, 3);
+        QVERIFY2(r.err.contains("exp9") && r.err.contains("exp1"),
+                 qPrintable(r.err)); // lists the shipped ones
+        writeFile(dir.filePath("tray.json"),
+                  R"({"goal": {"centre_m": [0.5, 0.5], "radius_m": 0.02}})");
+        r = cotiltRun({"--protocol", "smoke", "--layout", dir.filePath("tray.json"), "--db",
+                       dir.filePath("study.sqlite")});
+        QCOMPARE(r.exitCode, 3);
+        QVERIFY2(r.err.contains("tray.json"), qPrintable(r.err));
+        QCOMPARE(leftovers(dir.path(), {"tray.json"}), QStringList{});
+    }
+
+    void unwritableDatabaseExitsFourAndWritesNothing() {
+        QTemporaryDir dir;
+        writeFile(dir.filePath("plain-file"), "not a folder");
+        // The database's folder would have to be made inside a regular file
+        // (this holds even for root, unlike a permission check).
+        const QString db = dir.filePath("plain-file/study.sqlite");
+        const Run r = cotiltRun({"--protocol", "smoke", "--db", db});
+        QCOMPARE(r.exitCode, 4);
+        QVERIFY2(r.err.contains("plain-file"), qPrintable(r.err));
+        QCOMPARE(leftovers(dir.path(), {"plain-file"}), QStringList{});
+        QCOMPARE(sha(dir.filePath("plain-file")),
+                 QCryptographicHash::hash("not a folder", QCryptographicHash::Sha256));
+    }
+
+    void newerSchemaExitsFourAndLeavesTheFileAlone() {
+        QTemporaryDir dir;
+        const QString path = dir.filePath("future.sqlite");
+        {
+            StudyDatabase db(path);
+            QSqlQuery q(db.connection());
+            QVERIFY(
+                q.exec(QStringLiteral("UPDATE meta SET value = '%1' WHERE key = 'schema_version'")
+                           .arg(StudyDatabase::currentSchemaVersion() + 1)));
+        }
+        const QStringList before = QDir(dir.path()).entryList(QDir::Files);
+        const QByteArray hash = sha(path);
+        const Run r = cotiltRun({"--protocol", "smoke", "--db", path});
+        QCOMPARE(r.exitCode, 4);
+        QVERIFY2(r.err.contains("future.sqlite"), qPrintable(r.err));
+        QVERIFY2(r.err.contains(QString::number(StudyDatabase::currentSchemaVersion() + 1)),
+                 qPrintable(r.err));
+        QCOMPARE(sha(path), hash);
+        // Nothing else is written: at most SQLite's empty write-ahead log and
+        // its shared-memory index, which any reader of a WAL-mode file makes.
+        QStringList extra = leftovers(dir.path(), before);
+        extra.removeAll("future.sqlite-shm");
+        if (extra.removeAll("future.sqlite-wal") > 0)
+            QCOMPARE(QFileInfo(dir.filePath("future.sqlite-wal")).size(), 0);
+        QCOMPARE(extra, QStringList{});
+    }
+
+    void notAStudyDatabaseExitsFour() {
+        QTemporaryDir dir;
+        const QString path = dir.filePath("other.sqlite");
+        writeFile(path, QByteArray("this is not SQLite at all, just text that happens to be here\n")
+                            .repeated(20));
+        const QByteArray hash = sha(path);
+        const Run r = cotiltRun({"--protocol", "smoke", "--db", path});
+        QCOMPARE(r.exitCode, 4);
+        QVERIFY2(r.err.contains("other.sqlite"), qPrintable(r.err));
+        QCOMPARE(sha(path), hash);
+    }
+
+    void goodRunExitsZeroWithSummaryProgressAndCsv() {
+        QTemporaryDir dir;
+        const QString db = dir.filePath("study.sqlite");
+        const Run r = cotiltRun({"--protocol", "smoke", "--partner", "expert", "--seed", "2",
+                                 "--db", db, "--csv-dir", dir.filePath("csv")});
+        QCOMPARE(r.exitCode, 0);
+        QVERIFY2(r.out.contains("learning curve"), qPrintable(r.out));
+        QVERIFY2(r.out.contains("human-agent") && r.out.contains("human-human"), qPrintable(r.out));
+        QVERIFY2(r.err.contains("ETA") || r.err.contains("completed"), qPrintable(r.err));
+        QVERIFY(QFileInfo::exists(dir.filePath("csv/episodes.csv")));
+        {
+            StudyDatabase study(db);
+            QCOMPARE(study.sessions().size(), 1);
+            QCOMPARE(study.sessions().front().status, SessionStatus::Completed);
+            QCOMPARE(study.sessions().front().partner, QString("expert"));
+        }
+        // --resume on a finished study has nothing left to run.
+        const Run again = cotiltRun({"--protocol", "smoke", "--db", db, "--resume"});
+        QCOMPARE(again.exitCode, 0);
+        StudyDatabase study(db);
+        QCOMPARE(study.sessions().size(), 1);
+    }
+
+    void unwritableCsvFolderExitsFive() {
+        QTemporaryDir dir;
+        writeFile(dir.filePath("plain-file"), "x");
+        const Run r = cotiltRun({"--protocol", "smoke", "--db", dir.filePath("study.sqlite"),
+                                 "--csv-dir", dir.filePath("plain-file/csv")});
+        QCOMPARE(r.exitCode, 5);
+        QVERIFY2(r.err.contains("plain-file"), qPrintable(r.err));
+    }
+};
+
+QTEST_GUILESS_MAIN(TestCli)
+#include "test_cli.moc"
