@@ -102,6 +102,7 @@ for (preset, threads), by in runs.items():
         'pytorch_inference_us_median': round(statistics.median(r[2]['inference_us'] for r in p), 2),
         'cotilt_fraction_of_gemm_bound_median': round(statistics.median(r[2]['fraction_of_gemm_bound'] for r in c), 3),
         'cotilt_gemm_gflops_median': round(statistics.median(r[2]['gemm_only_gflops'] for r in c), 1),
+        'cotilt_cores_used_median': round(statistics.median(r[2].get('cores_used', float('nan')) for r in c), 2),
         'load_average': [r[1] for r in c] + [r[1] for r in p],
     }
     print(json.dumps(out))

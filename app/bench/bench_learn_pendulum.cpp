@@ -43,7 +43,8 @@ int benchLearnPendulum(const Args& args) {
                                     {"warmup", "1000"},
                                     {"eval-episodes", "10"},
                                     {"eval-every", "0"},
-                                    {"threads", "1"}});
+                                    {"threads", "1"},
+                                    {"variant", "twinq"}});
         const long long steps = o.integer("steps");
         const long long warmup = o.integer("warmup");
         const long long evalEvery = o.integer("eval-every");
@@ -61,6 +62,12 @@ int benchLearnPendulum(const Args& args) {
         config.alphaLr = config.lr;
         config.seed = seed;
         config.threads = int(o.integer("threads"));
+        const std::string variant = o.str("variant");
+        if (variant == "value")
+            config.variant = agent::SacVariant::ValueNetwork;
+        else if (variant != "twinq")
+            throw std::invalid_argument("option '--variant' must be twinq or value, got '" +
+                                        variant + "'");
         SacAgent agent(config);
 
         Pendulum env(seed * 7919 + 17);
@@ -95,16 +102,19 @@ int benchLearnPendulum(const Args& args) {
         const double eval = evaluate(agent, seed + 1000003, evalEpisodes);
         const double seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        std::printf("{\"bench\":\"learn-pendulum\",\"preset\":\"%s\",\"seed\":%llu,\"steps\":%lld,"
+        std::printf("{\"bench\":\"learn-pendulum\",\"preset\":\"%s\",\"variant\":\"%s\","
+                    "\"seed\":%llu,\"steps\":%lld,"
                     "\"eval_episodes\":%d,\"eval_return\":%.1f,\"updates\":%llu,\"alpha\":%.4f,"
                     "\"seconds\":%.2f,\"update_seconds\":%.2f}\n",
-                    o.str("preset").c_str(), (unsigned long long)seed, steps, evalEpisodes, eval,
-                    (unsigned long long)agent.updateCount(), agent.alpha(), seconds, updateSeconds);
+                    o.str("preset").c_str(), variant.c_str(), (unsigned long long)seed, steps,
+                    evalEpisodes, eval, (unsigned long long)agent.updateCount(), agent.alpha(),
+                    seconds, updateSeconds);
         return 0;
     } catch (const BenchOptions::HelpRequested&) {
         std::printf("usage: cotilt-bench learn-pendulum [--steps 20000] [--seed 1] [--preset "
                     "paper|sb3]\n"
                     "       [--warmup 1000] [--eval-episodes 10] [--eval-every 0] [--threads 1]\n"
+                    "       [--variant twinq|value]\n"
                     "Trains SAC on Pendulum (one update per step after --warmup random steps)\n"
                     "and prints the mean return of deterministic evaluation episodes.\n");
         return 0;

@@ -13,6 +13,7 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <map>
 #include <string>
 #include <vector>
@@ -204,13 +205,16 @@ int benchSac(const Args& args) {
         agent::UpdateMetrics m;
         const int slices = 10;
         const double boundShare = o.real("bound-seconds") / slices;
+        double cpuSeconds = 0; // of this process during the learner's slices: how many cores it got
         for (int slice = 0; slice < slices; ++slice) {
+            const std::clock_t c0 = std::clock();
             t0 = Clock::now();
             do {
                 m = sac.update();
                 ++updates;
             } while (since(t0) < seconds / slices);
             updateSeconds += since(t0);
+            cpuSeconds += double(std::clock() - c0) / CLOCKS_PER_SEC;
             const auto [n, t] = bound.run(boundShare);
             boundSets += n;
             boundSeconds += t;
@@ -253,13 +257,13 @@ int benchSac(const Args& args) {
                     "\"inference_stochastic_us\":%.3f,\"gemm_flops_per_update\":%.0f,"
                     "\"gemm_gflops_achieved\":%.1f,\"gemm_only_updates_per_s\":%.1f,"
                     "\"gemm_only_gflops\":%.1f,\"fraction_of_gemm_bound\":%.3f,"
-                    "\"losses_finite\":%s}\n",
+                    "\"cores_used\":%.2f,\"losses_finite\":%s}\n",
                     EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION,
                     o.str("preset").c_str(), variant.c_str(), hidden.c_str(), c.batchSize,
                     c.threads, updatesPerSecond, 1e6 / updatesPerSecond, inferUs, inferStochasticUs,
                     flops, flops * updatesPerSecond / 1e9, boundPerSecond,
                     flops * boundPerSecond / 1e9, updatesPerSecond / boundPerSecond,
-                    finite ? "true" : "false");
+                    cpuSeconds / updateSeconds, finite ? "true" : "false");
         return finite ? 0 : 1;
     } catch (const BenchOptions::HelpRequested&) {
         std::printf(
