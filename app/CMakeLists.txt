@@ -59,3 +59,4 @@ target_link_libraries(cotilt-run PRIVATE cotilt_app)
 target_compile_definitions(cotilt-run PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")
 
 add_subdirectory(bench)
+add_subdirectory(twin)

@@ -1,0 +1,635 @@
+#include "twin_server.h"
+
+#include <QMutexLocker>
+#include <QNetworkDatagram>
+#include <QTcpServer>
+#include <QTcpSocket>
+#include <QUdpSocket>
+
+#include <algorithm>
+#include <cmath>
+
+namespace cotilt::twin {
+
+using namespace cotilt::robot;
+
+namespace {
+
+constexpr std::size_t kTruthKept = 120 * 600; // ten minutes of frames
+constexpr std::size_t kLinesKept = 125 * 600;
+constexpr int kFaultKinds = 7;
+
+struct FaultName {
+    TwinFault::Kind kind;
+    const char* name;
+};
+constexpr FaultName kFaultNames[] = {
+    {TwinFault::Kind::DropConnection, "drop-connection"},
+    {TwinFault::Kind::Stall, "stall"},
+    {TwinFault::Kind::Truncate, "truncate"},
+    {TwinFault::Kind::Corrupt, "corrupt"},
+    {TwinFault::Kind::ProtectiveStop, "protective-stop"},
+    {TwinFault::Kind::EmergencyStop, "estop"},
+    {TwinFault::Kind::Occlusion, "occlusion"},
+};
+
+// The tool pose that holds the tray level: R_tool · R_trayInTool = R_level.
+std::array<double, 6> levelToolVector(const ToolTrayCalibration& c) {
+    const Mat3 level = rotationFromVector(c.levelTrayInBase);
+    const Mat3 trayInTool = rotationFromVector(c.trayRotationInTool);
+    const Vec3 rv = rotationToVector(multiply(level, transpose(trayInTool)));
+    return {0.4, 0.0, 0.5, rv[0], rv[1], rv[2]};
+}
+
+} // namespace
+
+QString twinFaultName(TwinFault::Kind kind) {
+    for (const auto& f : kFaultNames) {
+        if (f.kind == kind) {
+            return QString::fromLatin1(f.name);
+        }
+    }
+    return {};
+}
+
+std::optional<TwinFault> parseTwinFault(const QString& spec, QString* error) {
+    QString name = spec.trimmed();
+    TwinFault f;
+    const qsizetype at = name.indexOf('@');
+    if (at >= 0) {
+        QString when = name.mid(at + 1);
+        name = name.left(at);
+        const qsizetype plus = when.indexOf('+');
+        bool ok = true;
+        if (plus >= 0) {
+            f.durationS = when.mid(plus + 1).toDouble(&ok);
+            if (!ok || !(f.durationS > 0)) {
+                *error = QStringLiteral("--fault %1: the duration after '+' must be a positive "
+                                        "number of seconds")
+                             .arg(spec);
+                return std::nullopt;
+            }
+            when = when.left(plus);
+        }
+        f.atS = when.toDouble(&ok);
+        if (!ok || !(f.atS >= 0)) {
+            *error =
+                QStringLiteral("--fault %1: the time after '@' must be a number of seconds ≥ 0")
+                    .arg(spec);
+            return std::nullopt;
+        }
+    }
+    if (name == "protective") {
+        name = "protective-stop";
+    } else if (name == "drop") {
+        name = "drop-connection";
+    } else if (name == "e-stop") {
+        name = "estop";
+    }
+    QStringList known;
+    for (const auto& n : kFaultNames) {
+        known << QString::fromLatin1(n.name);
+        if (name == QLatin1String(n.name)) {
+            f.kind = n.kind;
+            if (f.kind == TwinFault::Kind::Occlusion && f.durationS < 0) {
+                *error =
+                    QStringLiteral("--fault %1: occlusion needs a duration, e.g. occlusion@2+0.4")
+                        .arg(spec);
+                return std::nullopt;
+            }
+            return f;
+        }
+    }
+    *error = QStringLiteral("--fault %1: unknown fault '%2' (known: %3; e.g. stall@2+0.5)")
+                 .arg(spec, name, known.join(", "));
+    return std::nullopt;
+}
+
+TwinServer::TwinServer(QObject* parent)
+    : QObject(parent)
+    , m_timer(this) // moves with the server to its thread
+    , m_faultStarted(kFaultKinds, -1.0) {
+    m_timer.setTimerType(Qt::PreciseTimer);
+    connect(&m_timer, &QTimer::timeout, this, &TwinServer::onTick);
+}
+
+TwinServer::~TwinServer() {
+    stop();
+}
+
+bool TwinServer::start(const TwinSettings& settings, QString* error) {
+    stop();
+    m_s = settings;
+    if (m_s.urRateHz != 125 && m_s.urRateHz != 500) {
+        *error = QStringLiteral("--ur-rate must be 125 or 500 (got %1)").arg(m_s.urRateHz);
+        return false;
+    }
+    if (m_s.urVersion != 3 && m_s.urVersion != 5) {
+        *error = QStringLiteral("--ur-version must be 3 or 5 (got %1)").arg(m_s.urVersion);
+        return false;
+    }
+    if (m_s.natnetMajor != 3 && m_s.natnetMajor != 4) {
+        *error = QStringLiteral("--natnet must be 3 or 4 (got %1)").arg(m_s.natnetMajor);
+        return false;
+    }
+    // The world follows the arm: no lag, fast enough for any commanded motion,
+    // stepped once per mocap frame.
+    sim::Layout w = m_s.layout;
+    w.actuationLagS = 0.0;
+    w.maxTiltRateRadPerS = m_worldMaxRate;
+    w.tiltLimitRad = 0.5;
+    w.startTiltsRad.clear();
+    w.positionNoiseStdM = 0.0;
+    w.periodS = 1.0 / m_s.mocapHz;
+    w.substepHz = 2.0 * m_s.mocapHz;
+    try {
+        m_world = std::make_unique<sim::TrayWorld>(w, m_s.seed);
+    } catch (const std::exception& e) {
+        *error = QStringLiteral("layout: %1").arg(e.what());
+        return false;
+    }
+    m_world->reset();
+    m_person.reset();
+    if (m_s.partner != "none") {
+        QString why;
+        const auto profile = app::PersonProfile::parse(m_s.partner, &why);
+        if (!profile) {
+            *error = QStringLiteral("--partner: %1").arg(why);
+            return false;
+        }
+        m_person = std::make_unique<app::SimulatedPerson>(*profile, m_s.layout, app::TrayAxis::Y,
+                                                          m_s.seed + 7);
+    }
+    m_noiseRng.seed(m_s.seed * 0x9E3779B97F4A7C15ull + 1);
+    m_arm = UrControllerSimulator(levelToolVector(m_s.calibration.robot));
+
+    m_urServer = new QTcpServer(this);
+    m_scriptServer = new QTcpServer(this);
+    m_natnet = new QUdpSocket(this);
+    if (!m_urServer->listen(m_s.address, m_s.urPort)) {
+        *error = QStringLiteral("cannot listen on %1:%2 for the UR state stream: %3")
+                     .arg(m_s.address.toString())
+                     .arg(m_s.urPort)
+                     .arg(m_urServer->errorString());
+        stop();
+        return false;
+    }
+    if (!m_scriptServer->listen(m_s.address, m_s.scriptPort)) {
+        *error = QStringLiteral("cannot listen on %1:%2 for URScript: %3")
+                     .arg(m_s.address.toString())
+                     .arg(m_s.scriptPort)
+                     .arg(m_scriptServer->errorString());
+        stop();
+        return false;
+    }
+    if (!m_natnet->bind(m_s.address, m_s.natnetPort)) {
+        *error = QStringLiteral("cannot bind %1:%2 for NatNet commands: %3")
+                     .arg(m_s.address.toString())
+                     .arg(m_s.natnetPort)
+                     .arg(m_natnet->errorString());
+        stop();
+        return false;
+    }
+    m_urPort = m_urServer->serverPort();
+    m_scriptPort = m_scriptServer->serverPort();
+    m_natnetPort = m_natnet->localPort();
+    connect(m_urServer, &QTcpServer::newConnection, this, [this] {
+        while (QTcpSocket* s = m_urServer->nextPendingConnection()) {
+            s->setSocketOption(QAbstractSocket::LowDelayOption, 1);
+            m_stateClients.push_back(s);
+            connect(s, &QTcpSocket::disconnected, this, [this, s] {
+                std::erase(m_stateClients, s);
+                s->deleteLater();
+            });
+        }
+    });
+    connect(m_scriptServer, &QTcpServer::newConnection, this, [this] {
+        while (QTcpSocket* s = m_scriptServer->nextPendingConnection()) {
+            m_scriptClients.push_back(s);
+            connect(s, &QTcpSocket::readyRead, this, [this, s] { onScriptReadable(s); });
+            connect(s, &QTcpSocket::disconnected, this, [this, s] {
+                onScriptReadable(s);
+                std::erase(m_scriptClients, s);
+                s->deleteLater();
+            });
+        }
+    });
+    connect(m_natnet, &QUdpSocket::readyRead, this, &TwinServer::onNatNetReadable);
+
+    if (!m_s.tracePath.isEmpty()) {
+        m_trace.setFileName(m_s.tracePath);
+        if (!m_trace.open(QIODevice::WriteOnly | QIODevice::Truncate | QIODevice::Text)) {
+            *error = QStringLiteral("--trace %1: %2").arg(m_s.tracePath, m_trace.errorString());
+            stop();
+            return false;
+        }
+        m_trace.write("frame,time_s,ball_x,ball_y,marker_x,marker_y,tilt_x,tilt_y,hand_tilt_y,"
+                      "arm_speed,ball_tracked\n");
+    }
+    m_pending = m_s.faults;
+    m_stalled = m_occluded = m_truncate = m_corrupt = false;
+    m_clock.start();
+    m_arm.advance(0.0);
+    m_nextStateS = m_nextFrameS = m_nextPersonS = 0.0;
+    m_inEpisode = false;
+    m_timer.start(1);
+    return true;
+}
+
+void TwinServer::stop() {
+    m_timer.stop();
+    for (QTcpSocket* s : m_stateClients) {
+        s->disconnect(this);
+        s->abort();
+        s->deleteLater();
+    }
+    for (QTcpSocket* s : m_scriptClients) {
+        s->disconnect(this);
+        s->abort();
+        s->deleteLater();
+    }
+    m_stateClients.clear();
+    m_scriptClients.clear();
+    m_mocapClients.clear();
+    delete m_urServer;
+    delete m_scriptServer;
+    delete m_natnet;
+    m_urServer = m_scriptServer = nullptr;
+    m_natnet = nullptr;
+    if (m_trace.isOpen()) {
+        m_trace.close();
+    }
+}
+
+double TwinServer::nowS() const {
+    return m_clock.isValid() ? static_cast<double>(m_clock.nsecsElapsed()) * 1e-9 : 0.0;
+}
+
+void TwinServer::inject(TwinFault fault) {
+    QMetaObject::invokeMethod(this, [this, fault] { startFault(fault, nowS()); });
+}
+
+void TwinServer::clearFaults() {
+    QMetaObject::invokeMethod(this, [this] {
+        m_stalled = m_occluded = m_truncate = m_corrupt = false;
+        m_arm.setSafetyMode(static_cast<int>(UrSafetyMode::Normal));
+        m_safetyUntilS = -1;
+    });
+}
+
+double TwinServer::faultStartedAt(TwinFault::Kind kind) const {
+    QMutexLocker lock(&m_mutex);
+    return m_faultStarted[static_cast<std::size_t>(kind)];
+}
+
+std::optional<TwinTruth> TwinServer::truth(std::int32_t frame) const {
+    QMutexLocker lock(&m_mutex);
+    if (m_truth.empty() || frame < m_truth.front().frame || frame > m_truth.back().frame) {
+        return std::nullopt;
+    }
+    return m_truth[static_cast<std::size_t>(frame - m_truth.front().frame)];
+}
+
+std::vector<TwinTruth> TwinServer::truthSince(double timeS) const {
+    QMutexLocker lock(&m_mutex);
+    std::vector<TwinTruth> out;
+    for (const auto& t : m_truth) {
+        if (t.timeS >= timeS) {
+            out.push_back(t);
+        }
+    }
+    return out;
+}
+
+std::vector<TwinScriptLine> TwinServer::scriptLinesSince(double timeS) const {
+    QMutexLocker lock(&m_mutex);
+    std::vector<TwinScriptLine> out;
+    for (const auto& l : m_lines) {
+        if (l.timeS >= timeS) {
+            out.push_back(l);
+        }
+    }
+    return out;
+}
+
+void TwinServer::startFault(const TwinFault& f, double now) {
+    const double until = f.durationS > 0 ? now + f.durationS : -1.0;
+    switch (f.kind) {
+    case TwinFault::Kind::DropConnection:
+        dropConnections();
+        break;
+    case TwinFault::Kind::Stall:
+        m_stalled = true;
+        m_stallUntilS = until;
+        break;
+    case TwinFault::Kind::Truncate:
+        m_truncate = true;
+        break;
+    case TwinFault::Kind::Corrupt:
+        m_corrupt = true;
+        break;
+    case TwinFault::Kind::ProtectiveStop:
+        m_arm.advance(now);
+        m_arm.setSafetyMode(static_cast<int>(UrSafetyMode::ProtectiveStop));
+        m_safetyUntilS = until;
+        break;
+    case TwinFault::Kind::EmergencyStop:
+        m_arm.advance(now);
+        m_arm.setSafetyMode(static_cast<int>(UrSafetyMode::RobotEmergencyStop));
+        m_safetyUntilS = until;
+        break;
+    case TwinFault::Kind::Occlusion:
+        m_occluded = true;
+        m_occludedUntilS = until;
+        break;
+    }
+    {
+        QMutexLocker lock(&m_mutex);
+        m_faultStarted[static_cast<std::size_t>(f.kind)] = now;
+    }
+    emit faultStarted(twinFaultName(f.kind), now);
+}
+
+void TwinServer::dropConnections() {
+    for (QTcpSocket* s : m_stateClients) {
+        s->disconnect(this);
+        s->abort();
+        s->deleteLater();
+    }
+    for (QTcpSocket* s : m_scriptClients) {
+        s->disconnect(this);
+        s->abort();
+        s->deleteLater();
+    }
+    m_stateClients.clear();
+    m_scriptClients.clear();
+}
+
+void TwinServer::onTick() {
+    const double now = nowS();
+    for (auto it = m_pending.begin(); it != m_pending.end();) {
+        if (it->atS <= now) {
+            startFault(*it, now);
+            it = m_pending.erase(it);
+        } else {
+            ++it;
+        }
+    }
+    if (m_stalled && m_stallUntilS >= 0 && now >= m_stallUntilS) {
+        m_stalled = false;
+    }
+    if (m_occluded && m_occludedUntilS >= 0 && now >= m_occludedUntilS) {
+        m_occluded = false;
+    }
+    if (m_safetyUntilS >= 0 && now >= m_safetyUntilS) {
+        m_arm.setSafetyMode(static_cast<int>(UrSafetyMode::Normal));
+        m_safetyUntilS = -1;
+    }
+    // Skip ahead rather than burst after the process was descheduled.
+    if (now - m_nextFrameS > 0.1) {
+        m_nextFrameS = now;
+    }
+    if (now - m_nextStateS > 0.1) {
+        m_nextStateS = now;
+    }
+    while (m_nextFrameS <= now || m_nextStateS <= now) {
+        if (m_nextFrameS <= m_nextStateS) {
+            stepWorld(m_nextFrameS);
+            sendFrame(m_nextFrameS);
+            m_nextFrameS += 1.0 / m_s.mocapHz;
+        } else {
+            sendState(m_nextStateS);
+            m_nextStateS += 1.0 / m_s.urRateHz;
+        }
+    }
+}
+
+void TwinServer::sendState(double t) {
+    m_arm.advance(t);
+    ++m_stateMessages;
+    if (m_stalled) {
+        return;
+    }
+    UrState st = m_arm.state();
+    st.timeSeconds = t;
+    std::vector<std::uint8_t> bytes =
+        encodeUrState(st, m_s.urVersion == 3 ? urLength3_2 : urLength5_9);
+    qint64 length = static_cast<qint64>(bytes.size());
+    if (m_stateMessages % 25 == 0) {
+        if (m_corrupt) {
+            bytes[0] = 0x7f;
+            bytes[1] = 0xff;
+            bytes[2] = 0xff;
+            bytes[3] = 0xff;
+        } else if (m_truncate) {
+            length /= 2;
+        }
+    }
+    for (QTcpSocket* s : m_stateClients) {
+        s->write(reinterpret_cast<const char*>(bytes.data()), length);
+    }
+}
+
+void TwinServer::stepWorld(double t) {
+    m_arm.advance(t);
+    const TrayTilt arm = m_s.calibration.robot.tiltFromToolVector(m_arm.toolVector());
+    const double dt = 1.0 / m_s.mocapHz;
+    const double cx = (arm.xRad - m_world->tiltXRad()) / (dt * m_worldMaxRate);
+    const double cy = (arm.yRad - m_world->tiltYRad()) / (dt * m_worldMaxRate);
+    m_world->step(std::clamp(cx, -1.0, 1.0), std::clamp(cy, -1.0, 1.0));
+
+    // The simulated person looks and moves the hand once per control period.
+    if (m_person && t >= m_nextPersonS) {
+        const sim::Layout& L = m_s.layout;
+        const sim::Vec2 p = m_world->ballPosition();
+        sim::Observation o;
+        o.ballX = p.x;
+        o.ballY = p.y;
+        o.ballVx = (p.x - m_personPrevBall.x) / L.periodS;
+        o.ballVy = (p.y - m_personPrevBall.y) / L.periodS;
+        o.tiltX = m_world->tiltXRad();
+        o.tiltY = m_world->tiltYRad();
+        m_personPrevBall = p;
+        // Episodes as the person sees them: one ends at the goal, a new one
+        // begins when the ball rests in the start region again after leaving it.
+        const bool inStart = std::abs(p.x - L.start.centre.x) <= L.start.halfExtents.x + 0.01 &&
+                             std::abs(p.y - L.start.centre.y) <= L.start.halfExtents.y + 0.01;
+        const bool slow = std::hypot(o.ballVx, o.ballVy) < 0.02;
+        const bool inGoal =
+            std::hypot(p.x - L.goal.centre.x, p.y - L.goal.centre.y) <= L.goal.radius;
+        if (!inStart) {
+            m_leftStart = true;
+        }
+        if (m_inEpisode && inGoal) {
+            m_person->endEpisode(true);
+            m_inEpisode = false;
+        }
+        if (inStart && slow && (!m_inEpisode || m_leftStart)) {
+            if (m_inEpisode) {
+                m_person->endEpisode(false);
+            }
+            m_person->beginEpisode(o);
+            m_inEpisode = true;
+            m_leftStart = false;
+            m_personStep = 0;
+        }
+        m_person->command(o, m_personStep++);
+        m_handTiltY = m_person->lastHandAngleRad();
+        m_nextPersonS += L.periodS;
+        if (m_nextPersonS < t) {
+            m_nextPersonS = t + L.periodS;
+        }
+    }
+}
+
+void TwinServer::sendFrame(double t) {
+    const MocapTrayCalibration& mc = m_s.calibration.mocap;
+    const TrayTilt tilt{m_world->tiltXRad(), m_world->tiltYRad()};
+    const sim::Vec2 p = m_world->ballPosition();
+    std::normal_distribution<double> noise(0.0, m_s.markerNoiseM);
+    const double mx = p.x + (m_s.markerNoiseM > 0 ? noise(m_noiseRng) : 0.0);
+    const double my = p.y + (m_s.markerNoiseM > 0 ? noise(m_noiseRng) : 0.0);
+
+    Mat3 axes = identity3();
+    mc.trayAxes(axes);
+    // world = origin + axes · R(tilt) · p: the inverse of pointInTray().
+    const Vec3 inTray{mx, my, m_s.layout.ballRadiusM};
+    const Vec3 level = multiply(rotationFromTilt(tilt), inTray);
+    const Vec3 d = multiply(axes, level);
+    const Vec3 ballWorld{mc.trayOriginM[0] + d[0], mc.trayOriginM[1] + d[1],
+                         mc.trayOriginM[2] + d[2]};
+    // Hand: world delta = axes · R(hand) · axesᵀ, applied to the level pose.
+    const Mat3 handDelta =
+        multiply(axes, multiply(rotationFromTilt({0.0, m_handTiltY}), transpose(axes)));
+    const auto handQuat =
+        quaternionFromRotation(multiply(handDelta, rotationFromQuaternion(mc.handTrayLevelQuat)));
+
+    NatNetFrame f;
+    f.frameNumber = ++m_frame;
+    f.timestampS = t;
+    const bool tracked = !m_occluded;
+    if (mc.ballRigidBodyId >= 0) {
+        NatNetRigidBody ball;
+        ball.id = mc.ballRigidBodyId;
+        ball.position = {static_cast<float>(ballWorld[0]), static_cast<float>(ballWorld[1]),
+                         static_cast<float>(ballWorld[2])};
+        ball.params = tracked ? 1 : 0;
+        f.rigidBodies.push_back(ball);
+    } else {
+        NatNetLabeledMarker m;
+        m.id = mc.ballMarkerId;
+        m.position = {static_cast<float>(ballWorld[0]), static_cast<float>(ballWorld[1]),
+                      static_cast<float>(ballWorld[2])};
+        m.sizeM = 0.04f;
+        m.params = tracked ? 0 : 1;
+        f.labeledMarkers.push_back(m);
+    }
+    NatNetRigidBody hand;
+    hand.id = mc.handTrayRigidBodyId;
+    hand.position = {static_cast<float>(mc.trayOriginM[0]), static_cast<float>(mc.trayOriginM[1]),
+                     static_cast<float>(mc.trayOriginM[2] + 0.5)};
+    hand.orientation = {static_cast<float>(handQuat[0]), static_cast<float>(handQuat[1]),
+                        static_cast<float>(handQuat[2]), static_cast<float>(handQuat[3])};
+    hand.params = 1;
+    f.rigidBodies.push_back(hand);
+
+    const NatNetVersion v{m_s.natnetMajor, 1, 0, 0};
+    const auto packet = encodeNatNetPacket(natnet_message::frameOfData, encodeNatNetFrame(f, v));
+    for (const auto& [address, port] : m_mocapClients) {
+        m_natnet->writeDatagram(reinterpret_cast<const char*>(packet.data()),
+                                static_cast<qint64>(packet.size()), address, port);
+    }
+
+    const auto& speed = m_arm.toolSpeed();
+    double s2 = 0.0;
+    for (double v2 : speed) {
+        s2 += v2 * v2;
+    }
+    TwinTruth truth{f.frameNumber, t,         p.x,         p.y,           mx,     my,
+                    tilt.xRad,     tilt.yRad, m_handTiltY, std::sqrt(s2), tracked};
+    if (m_trace.isOpen()) {
+        m_trace.write(QStringLiteral("%1,%2,%3,%4,%5,%6,%7,%8,%9,%10,%11\n")
+                          .arg(truth.frame)
+                          .arg(truth.timeS, 0, 'f', 6)
+                          .arg(truth.ballX, 0, 'g', 9)
+                          .arg(truth.ballY, 0, 'g', 9)
+                          .arg(truth.markerX, 0, 'g', 9)
+                          .arg(truth.markerY, 0, 'g', 9)
+                          .arg(truth.tiltX, 0, 'g', 9)
+                          .arg(truth.tiltY, 0, 'g', 9)
+                          .arg(truth.handTiltY, 0, 'g', 9)
+                          .arg(truth.armSpeed, 0, 'g', 6)
+                          .arg(truth.ballTracked ? 1 : 0)
+                          .toUtf8());
+    }
+    QMutexLocker lock(&m_mutex);
+    m_truth.push_back(truth);
+    if (m_truth.size() > kTruthKept) {
+        m_truth.pop_front();
+    }
+}
+
+void TwinServer::onScriptReadable(QTcpSocket* socket) {
+    while (socket->canReadLine()) {
+        const QByteArray line = socket->readLine(4096);
+        const double now = nowS();
+        std::string error;
+        const bool ok = m_arm.execute(std::string_view(line.constData(), line.size()), now, &error);
+        TwinScriptLine entry;
+        entry.timeS = now;
+        entry.accepted = ok;
+        if (const auto parsed =
+                parseUrScriptLine(std::string_view(line.constData(), line.size()))) {
+            entry.stopl = parsed.command->kind == UrScriptCommand::Kind::Stopl;
+            bool zero = true;
+            for (double v : parsed.command->speed) {
+                zero = zero && v == 0.0;
+            }
+            entry.stop = entry.stopl || zero;
+        }
+        QMutexLocker lock(&m_mutex);
+        m_lines.push_back(entry);
+        if (m_lines.size() > kLinesKept) {
+            m_lines.pop_front();
+        }
+    }
+    if (socket->bytesAvailable() > 4096) {
+        socket->readAll(); // not a URScript line; the controller would reject it too
+    }
+}
+
+void TwinServer::onNatNetReadable() {
+    while (m_natnet->hasPendingDatagrams()) {
+        const QNetworkDatagram d = m_natnet->receiveDatagram();
+        const QByteArray data = d.data();
+        const auto packet = parseNatNetPacket(
+            std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(data.constData()),
+                                          static_cast<std::size_t>(data.size())));
+        if (!packet) {
+            continue;
+        }
+        const std::pair<QHostAddress, quint16> peer{d.senderAddress(),
+                                                    static_cast<quint16>(d.senderPort())};
+        const std::uint16_t id = packet.value->messageId;
+        if (id == natnet_message::connect || id == natnet_message::keepAlive) {
+            if (std::find(m_mocapClients.begin(), m_mocapClients.end(), peer) ==
+                m_mocapClients.end()) {
+                m_mocapClients.push_back(peer);
+            }
+        }
+        if (id == natnet_message::connect) {
+            NatNetServerInfo info;
+            info.appName = "cotilt-twin (Motive stand-in)";
+            info.appVersion = {3, 1, 0, 0};
+            info.natnetVersion = {m_s.natnetMajor, 1, 0, 0};
+            const auto reply =
+                encodeNatNetPacket(natnet_message::serverInfo, encodeNatNetServerInfo(info));
+            m_natnet->writeDatagram(reinterpret_cast<const char*>(reply.data()),
+                                    static_cast<qint64>(reply.size()), peer.first, peer.second);
+        } else if (id == natnet_message::disconnect) {
+            std::erase(m_mocapClients, peer);
+        }
+    }
+}
+
+} // namespace cotilt::twin

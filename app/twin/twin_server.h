@@ -1,0 +1,183 @@
+#pragma once
+// cotilt-twin's engine: a stand-in for the rig on loopback (DESIGN.md §5).
+//
+//  - UR controller: serves the realtime state stream (3.x 1060-byte or 5.x
+//    1116-byte messages at 125 or 500 Hz) and accepts URScript speedl/stopl
+//    lines, which move a kinematic arm (UrControllerSimulator, with speedl's
+//    dead-man timer).
+//  - The tray: a Box2D TrayWorld whose tilts follow the arm's tool pose
+//    through the calibration, stepped at the mocap rate.
+//  - Motive: answers CONNECT with SERVERINFO (NatNet 3.1 or 4.1) and streams
+//    frames at 120 Hz to every client that connected: the ball (a one-marker
+//    rigid body, or a labeled marker) with Gaussian marker noise, and the
+//    person's hand tray, moved by a SimulatedPerson (or held level).
+//  - Faults, scheduled or injected at run time: drop the robot links, stall
+//    the state stream, truncate or corrupt state messages, a protective stop,
+//    the pendant's emergency stop, occlusion of the ball.
+// The noise-free state of every mocap frame is kept (truth()) so tests and
+// --trace can compare what the client logged with what happened.
+//
+// A TwinServer lives in one thread (its timers and sockets); the accessors
+// marked thread-safe may be called from any.
+
+#include "cotilt/app/simulated_person.h"
+#include "cotilt/robot/natnet.h"
+#include "cotilt/robot/rig_calibration.h"
+#include "cotilt/robot/ur_controller_simulator.h"
+#include "cotilt/sim/layout.h"
+#include "cotilt/sim/tray_world.h"
+
+#include <QElapsedTimer>
+#include <QFile>
+#include <QHostAddress>
+#include <QMutex>
+#include <QObject>
+#include <QTimer>
+
+#include <deque>
+#include <memory>
+#include <optional>
+#include <random>
+#include <vector>
+
+class QTcpServer;
+class QTcpSocket;
+class QUdpSocket;
+
+namespace cotilt::twin {
+
+struct TwinFault {
+    enum class Kind {
+        DropConnection, // close the state and script connections (the servers keep listening)
+        Stall,          // stop sending robot state (for durationS, or until cleared)
+        Truncate,       // every 25th state message is cut to half its length
+        Corrupt,        // every 25th state message gets a garbage length field
+        ProtectiveStop, // safety mode PROTECTIVE_STOP (back to NORMAL after durationS)
+        EmergencyStop,  // safety mode ROBOT_EMERGENCY_STOP (the pendant's button)
+        Occlusion,      // the ball is not tracked for durationS
+    };
+    Kind kind = Kind::Stall;
+    double atS = 0.0;      // twin time it starts
+    double durationS = -1; // < 0: until cleared (or, for drops, instantaneous)
+};
+
+// "drop-connection@2", "stall@1.5+0.5", "truncate", "corrupt@3",
+// "protective-stop@2", "estop@2", "occlusion@1+0.4". Without @T: from the start.
+std::optional<TwinFault> parseTwinFault(const QString& spec, QString* error);
+QString twinFaultName(TwinFault::Kind kind);
+
+struct TwinSettings {
+    sim::Layout layout;
+    quint64 seed = 1;
+    QHostAddress address = QHostAddress::LocalHost;
+    quint16 urPort = 30003;     // realtime state stream; 0 = any free port
+    quint16 scriptPort = 30002; // URScript lines
+    quint16 natnetPort = 1510;  // NatNet command port (frames go to each client's socket)
+    int urRateHz = 125;         // 125 (CB3) or 500 (e-Series)
+    int urVersion = 5;          // 3: 1060-byte messages, 5: 1116
+    int natnetMajor = 4;        // 3: NatNet 3.1 frames, 4: 4.1
+    double mocapHz = 120.0;
+    robot::RigCalibration calibration;
+    QString partner = "intermediate"; // a PersonProfile spec, or "none" (hand held level)
+    double markerNoiseM = 0.0005;     // std of the ball marker's noise per axis
+    std::vector<TwinFault> faults;    // scheduled
+    QString tracePath;                // CSV of truth() per frame; empty = none
+};
+
+// The noise-free state when one mocap frame was sent.
+struct TwinTruth {
+    std::int32_t frame = 0;
+    double timeS = 0.0;                  // twin clock
+    double ballX = 0.0, ballY = 0.0;     // m, tray frame, true
+    double markerX = 0.0, markerY = 0.0; // what was sent (with noise), tray frame
+    double tiltX = 0.0, tiltY = 0.0;     // rad, the tray (= the arm's tool pose)
+    double handTiltY = 0.0;              // rad, the hand tray
+    double armSpeed = 0.0;               // |tool twist| (m/s and rad/s together)
+    bool ballTracked = true;
+};
+
+struct TwinScriptLine {
+    double timeS = 0.0;
+    bool stop = false; // stopl, or a speedl whose speeds are all zero
+    bool stopl = false;
+    bool accepted = false; // the simulated controller executed it
+};
+
+class TwinServer : public QObject {
+    Q_OBJECT
+public:
+    explicit TwinServer(QObject* parent = nullptr);
+    ~TwinServer() override;
+
+    // Listens and starts the clocks; false with a reason (a port in use, a bad
+    // partner spec, an invalid layout).
+    bool start(const TwinSettings& settings, QString* error);
+    void stop();
+
+    quint16 urPort() const { return m_urPort; }
+    quint16 scriptPort() const { return m_scriptPort; }
+    quint16 natnetPort() const { return m_natnetPort; }
+
+    // Thread-safe.
+    double nowS() const;
+    // Starts a fault now (atS ignored) or clears every active one; queued to
+    // the server's thread.
+    void inject(TwinFault fault);
+    void clearFaults();
+    std::optional<TwinTruth> truth(std::int32_t frame) const;
+    std::vector<TwinTruth> truthSince(double timeS) const;
+    std::vector<TwinScriptLine> scriptLinesSince(double timeS) const;
+    // When a fault of this kind last started (twin clock), or < 0.
+    double faultStartedAt(TwinFault::Kind kind) const;
+
+signals:
+    void faultStarted(const QString& name, double timeS);
+
+private:
+    void onTick();
+    void startFault(const TwinFault& f, double now);
+    void sendState(double t);
+    void stepWorld(double t);
+    void sendFrame(double t);
+    void onScriptReadable(QTcpSocket* socket);
+    void onNatNetReadable();
+    void dropConnections();
+
+    TwinSettings m_s;
+    QElapsedTimer m_clock;
+    QTimer m_timer;
+    QTcpServer* m_urServer = nullptr;
+    QTcpServer* m_scriptServer = nullptr;
+    QUdpSocket* m_natnet = nullptr;
+    quint16 m_urPort = 0, m_scriptPort = 0, m_natnetPort = 0;
+    std::vector<QTcpSocket*> m_stateClients;
+    std::vector<QTcpSocket*> m_scriptClients;
+    std::vector<std::pair<QHostAddress, quint16>> m_mocapClients;
+
+    robot::UrControllerSimulator m_arm;
+    std::unique_ptr<sim::TrayWorld> m_world;
+    std::unique_ptr<app::SimulatedPerson> m_person;
+    std::mt19937_64 m_noiseRng;
+    double m_worldMaxRate = 20.0;
+    double m_nextStateS = 0.0, m_nextFrameS = 0.0, m_nextPersonS = 0.0;
+    std::int32_t m_frame = 0;
+    quint64 m_stateMessages = 0;
+    double m_handTiltY = 0.0;
+    int m_personStep = 0;
+    bool m_inEpisode = false;
+    bool m_leftStart = false;
+    sim::Vec2 m_personPrevBall;
+    QFile m_trace;
+
+    // Active fault state (server thread).
+    double m_stallUntilS = -1, m_occludedUntilS = -1, m_safetyUntilS = -1;
+    bool m_stalled = false, m_occluded = false, m_truncate = false, m_corrupt = false;
+    std::vector<TwinFault> m_pending; // scheduled, not yet started
+
+    mutable QMutex m_mutex; // guards the logs below
+    std::deque<TwinTruth> m_truth;
+    std::deque<TwinScriptLine> m_lines;
+    std::vector<double> m_faultStarted; // by Kind
+};
+
+} // namespace cotilt::twin

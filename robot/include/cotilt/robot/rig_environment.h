@@ -1,0 +1,137 @@
+#pragma once
+// The real rig behind the same interface as the Box2D tray (sim::Environment),
+// so the engine's control loop runs a study on the arm unchanged.
+//
+// Threads: a RigEnvironment starts its own hardware I/O thread, and the
+// RigController (the 8 ms motion loop, its sockets and timers) is created and
+// lives there. The caller's thread (the control loop's) only exchanges values
+// with it: the agent's action, the person's command, snapshots and safety
+// events.
+//
+// One step(x, y) sets the agent action (and the person's command, unless the
+// person is the tele-operated hand tray seen by mocap), waits one control
+// period of real time on an absolute schedule (a caller that is late by less
+// than a period does not shift it), and returns the 6-D observation: the ball
+// in the tray frame from mocap, its velocity as the difference of the
+// positions at the ends of the period over the time between them (what the
+// simulated sensor does), and the tray's tilts from the arm. The goal test
+// runs on every mocap frame of the period. Because the environment keeps the
+// time, the control loop runs it with realTime off.
+//
+// Faults: any hard stop (protective stop, robot not running, e-stop, stale
+// robot state), a lost link, a stale or dropped-out mocap stream, a stale
+// agent or person command ends the step with fault = true and the reason; the
+// arm is then stopped (stopl at once) and the environment stays faulted (every
+// later step reports the fault without moving) until it is rebuilt. Every
+// safety event is kept for recording: takeEvents(), or a listener called on
+// the caller's thread.
+//
+// reset() does what the lab code did: it tilts the tray (within ±resetTiltRad,
+// inside the supervisor's limit − margin) to roll the ball back along the
+// layout's path to a seeded random point of the start region, waits for it to
+// settle there, then brings the tray to the requested start tilt. If the ball
+// cannot be placed within resetTimeoutS (or a fault occurs), the fault is
+// reported by the next step().
+
+#include "cotilt/robot/rig_controller.h"
+#include "cotilt/sim/environment.h"
+#include "cotilt/sim/layout.h"
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <string>
+#include <vector>
+
+class QThread;
+
+namespace cotilt::robot {
+
+struct RigEnvironmentSettings {
+    // Links, calibration, safety and tele-operation. The safety rate clamp and
+    // tilt limit are taken from the layout (a command of ±1 asks for the
+    // layout's max tilt rate, as on the simulated tray).
+    RigSettings rig;
+    sim::Layout layout;                   // goal, start region, path, period, limits
+    double connectTimeoutS = 5.0;         // links up, a first robot state and (with mocap) a ball
+    double resetTimeoutS = 20.0;          // a reset that cannot place the ball by then is a fault
+    double resetTiltRad = 0.095;          // largest tilt a reset uses
+    double startToleranceM = 0.004;       // the ball may be this far outside the start region
+    double settleSpeedMPerS = 0.02;       // and no faster, to count as placed
+    double startTiltToleranceRad = 0.004; // the requested start tilt is reached within this
+    int pollMs = 4;                       // how often a step looks at the rig
+};
+
+// Builds environments for ControlLoop::setEnvironmentFactory: each call makes
+// a RigEnvironment with the settings and the segment's seed. A link that does
+// not come up throws std::runtime_error naming the host and port.
+std::function<std::unique_ptr<sim::Environment>(quint64)>
+rigEnvironmentFactory(const RigEnvironmentSettings& settings);
+
+class RigEnvironment : public sim::Environment {
+public:
+    using EventListener = std::function<void(const SafetyEvent&)>;
+
+    // Starts the I/O thread and connects. Throws std::runtime_error if the
+    // settings are rejected or the links do not come up within connectTimeoutS.
+    RigEnvironment(const RigEnvironmentSettings& settings, std::uint64_t seed);
+    // Stops the arm (stopl), closes the links and joins the I/O thread.
+    ~RigEnvironment() override;
+    RigEnvironment(const RigEnvironment&) = delete;
+    RigEnvironment& operator=(const RigEnvironment&) = delete;
+
+    sim::Observation reset(const sim::ResetOptions& options = {}) override;
+    sim::StepResult step(double rateCommandX, double rateCommandY) override;
+    double periodSeconds() const override;
+
+    // Any thread: stopl at once, latched; the next step reports the fault.
+    void emergencyStop(const std::string& reason);
+
+    // Safety events since the last call, oldest first (the caller's thread).
+    std::vector<SafetyEvent> takeEvents();
+    // Called for every safety event as step() or reset() collects it.
+    void setEventListener(EventListener listener);
+
+    bool faulted() const;
+    std::string faultReason() const;
+    RigSnapshot snapshot() const;
+    // Mocap frame number of the last observation's ball position.
+    std::int32_t lastFrameNumber() const { return m_lastFrame; }
+    const RigEnvironmentSettings& settings() const { return m_settings; }
+
+private:
+    class Io;
+    double now() const;
+    void collectEvents(std::string* faultOut);
+    bool checkFault(const RigSnapshot& snap, std::string* why);
+    void setFault(const std::string& why);
+    sim::Observation observationFrom(const RigSnapshot& snap, double dtS);
+    bool waitForLinks(std::string* why);
+
+    RigEnvironmentSettings m_settings;
+    std::function<double()> m_clock; // shared with the RigController
+    std::mt19937_64 m_rng;
+    QThread* m_thread = nullptr;
+    Io* m_io = nullptr;
+    RigController* m_rig = nullptr; // lives on m_thread, owned by m_io
+
+    EventListener m_listener;
+    std::vector<SafetyEvent> m_events; // not yet taken
+
+    mutable std::mutex m_faultMutex; // guards m_fault
+    std::string m_fault;             // empty: not faulted
+
+    // The step schedule (caller's thread only).
+    bool m_scheduled = false;
+    double m_deadlineS = 0.0;
+    // The last observation's ball and when its frame arrived.
+    sim::Observation m_last;
+    double m_lastBallTimeS = 0.0;
+    std::int32_t m_lastFrame = 0;
+    double m_handLostSinceS = -1.0;
+};
+
+} // namespace cotilt::robot

@@ -1,0 +1,567 @@
+#include "cotilt/robot/rig_environment.h"
+
+#include "cotilt/sim/path.h"
+#include "cotilt/sim/tray_world.h"
+
+#include <QElapsedTimer>
+#include <QThread>
+#include <QTimer>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <stdexcept>
+#include <thread>
+
+namespace cotilt::robot {
+
+namespace {
+
+// Events that end an episode: the arm stopped or is about to, or an input the
+// step depends on went stale.
+bool isFaultEvent(SafetyEventType t) {
+    switch (t) {
+    case SafetyEventType::AgentStale:
+    case SafetyEventType::PersonStale:
+    case SafetyEventType::MocapStale:
+    case SafetyEventType::MocapDropoutStop:
+    case SafetyEventType::RobotStateStale:
+    case SafetyEventType::RobotNotRunning:
+    case SafetyEventType::RobotSafetyStop:
+    case SafetyEventType::EmergencyStop:
+    case SafetyEventType::TiltImplausible:
+    case SafetyEventType::ConnectionLost:
+        return true;
+    default:
+        return false;
+    }
+}
+
+// Stale commands while no episode runs (between segments, during the
+// learner's burst) are expected: the supervisor ramps to zero, which is right,
+// and a reset refreshes both commands.
+bool isIdleEvent(SafetyEventType t) {
+    return t == SafetyEventType::AgentStale || t == SafetyEventType::PersonStale;
+}
+
+std::string describe(const SafetyEvent& e) {
+    return safetyEventName(e.type) + ": " + e.detail;
+}
+
+void sleepSeconds(double s) {
+    if (s > 0) {
+        std::this_thread::sleep_for(std::chrono::duration<double>(s));
+    }
+}
+
+// The segment a–b keeps the ball a radius clear of every obstacle.
+bool clearPath(const sim::Layout& L, sim::Vec2 a, sim::Vec2 b) {
+    const double length = std::hypot(b.x - a.x, b.y - a.y);
+    const int n = std::max(1, static_cast<int>(std::ceil(length / 0.004)));
+    for (int i = 0; i <= n; ++i) {
+        const double f = static_cast<double>(i) / n;
+        const sim::Vec2 p{a.x + f * (b.x - a.x), a.y + f * (b.y - a.y)};
+        for (const auto& o : L.obstacles) {
+            if (sim::signedDistance(o, p) < L.ballRadiusM * 0.95) {
+                return false;
+            }
+        }
+    }
+    return true;
+}
+
+} // namespace
+
+// The I/O side: lives on the hardware thread with the RigController. It
+// drives the motion tick and, when the person is the mocap hand tray, turns
+// each fresh hand sample into the person's command (the lab's P-controller)
+// so that a reset can take the person's axis over.
+class RigEnvironment::Io : public QObject {
+public:
+    explicit Io(std::function<double()> clock)
+        : m_clock(std::move(clock)) {}
+
+    bool open(const RigSettings& requested, QString* error) {
+        m_teleop = TeleoperationController(requested.teleoperation);
+        m_rig = new RigController(this);
+        m_rig->setClock(m_clock);
+        RigSettings s = requested;
+        const int tickMs = s.tickMs > 0 ? s.tickMs : 8;
+        s.tickMs = 0; // ticked from here, after the person's command is set
+        s.personFromMocap = false;
+        if (!m_rig->start(s, error)) {
+            return false;
+        }
+        m_timer = new QTimer(this);
+        m_timer->setTimerType(Qt::PreciseTimer);
+        QObject::connect(m_timer, &QTimer::timeout, this, [this] { tick(); });
+        m_timer->start(tickMs);
+        return true;
+    }
+
+    void close() {
+        if (m_timer) {
+            m_timer->stop();
+        }
+        if (m_rig) {
+            m_rig->stop();
+            delete m_rig;
+            m_rig = nullptr;
+        }
+    }
+
+    RigController* rig() const { return m_rig; }
+    std::atomic<bool> teleopActive{false};
+
+private:
+    void tick() {
+        if (teleopActive.load()) {
+            // The newest hand sample (from the previous tick's frame) → command.
+            const RigSnapshot snap = m_rig->snapshot();
+            if (snap.mocap.handTracked && snap.mocap.timeS != m_lastHandTimeS) {
+                m_lastHandTimeS = snap.mocap.timeS;
+                m_teleop.addHandSample(snap.mocap.timeS, snap.mocap.handTilt.yRad);
+                const TeleoperationCommand c = m_teleop.command(m_clock(), snap.tilt.yRad);
+                if (c.valid) {
+                    m_rig->setPersonCommand(c.command);
+                }
+            }
+        } else {
+            m_lastHandTimeS = -1.0;
+        }
+        m_rig->tick();
+    }
+
+    std::function<double()> m_clock;
+    RigController* m_rig = nullptr;
+    QTimer* m_timer = nullptr;
+    TeleoperationController m_teleop;
+    double m_lastHandTimeS = -1.0;
+};
+
+std::function<std::unique_ptr<sim::Environment>(quint64)>
+rigEnvironmentFactory(const RigEnvironmentSettings& settings) {
+    return [settings](quint64 seed) -> std::unique_ptr<sim::Environment> {
+        return std::make_unique<RigEnvironment>(settings, seed);
+    };
+}
+
+RigEnvironment::RigEnvironment(const RigEnvironmentSettings& settings, std::uint64_t seed)
+    : m_settings(settings)
+    , m_rng(seed) {
+    sim::validateLayout(m_settings.layout, m_settings.layout.name);
+    SafetyConfig& safety = m_settings.rig.safety;
+    safety.maxRateRadPerS = m_settings.layout.maxTiltRateRadPerS;
+    safety.tiltLimitRad = m_settings.layout.tiltLimitRad;
+    if (!(m_settings.resetTiltRad > 0) ||
+        m_settings.resetTiltRad > safety.tiltLimitRad - safety.tiltMarginRad + 1e-12) {
+        throw std::runtime_error("rig: resetTiltRad must be in (0, tilt limit − margin]");
+    }
+
+    auto timer = std::make_shared<QElapsedTimer>();
+    timer->start();
+    auto clock = [timer] { return static_cast<double>(timer->nsecsElapsed()) * 1e-9; };
+    m_clock = clock;
+
+    m_thread = new QThread;
+    m_thread->setObjectName(QStringLiteral("rig-io"));
+    m_thread->start(QThread::TimeCriticalPriority);
+    m_io = new Io(clock);
+    m_io->moveToThread(m_thread);
+    bool ok = false;
+    QString error;
+    QMetaObject::invokeMethod(
+        m_io, [&] { ok = m_io->open(m_settings.rig, &error); }, Qt::BlockingQueuedConnection);
+    m_rig = m_io->rig();
+    std::string why;
+    if (ok && !waitForLinks(&why)) {
+        ok = false;
+        error = QString::fromStdString(why);
+    }
+    if (!ok) {
+        QMetaObject::invokeMethod(
+            m_io, [this] { m_io->close(); }, Qt::BlockingQueuedConnection);
+        m_thread->quit();
+        m_thread->wait();
+        delete m_io;
+        delete m_thread;
+        throw std::runtime_error(error.toStdString());
+    }
+}
+
+RigEnvironment::~RigEnvironment() {
+    QMetaObject::invokeMethod(
+        m_io, [this] { m_io->close(); }, Qt::BlockingQueuedConnection);
+    m_thread->quit();
+    m_thread->wait();
+    delete m_io;
+    delete m_thread;
+}
+
+double RigEnvironment::now() const {
+    // The RigController's clock: the one its samples are stamped with.
+    return m_clock();
+}
+
+bool RigEnvironment::waitForLinks(std::string* why) {
+    const RigSettings& r = m_settings.rig;
+    QElapsedTimer wait;
+    wait.start();
+    RigSnapshot snap;
+    while (wait.elapsed() < static_cast<qint64>(m_settings.connectTimeoutS * 1000.0)) {
+        snap = m_rig->snapshot();
+        const bool mocapOk =
+            !r.useMocap || (snap.mocap.haveBall && (!r.personFromMocap || snap.mocap.haveHand));
+        if (snap.robotConnected && snap.motionConnected && snap.haveRobotState && mocapOk) {
+            m_last = observationFrom(snap, 0.0);
+            m_lastBallTimeS = snap.mocap.timeS;
+            m_lastFrame = snap.mocap.frameNumber;
+            collectEvents(nullptr);
+            return true;
+        }
+        sleepSeconds(0.005);
+    }
+    std::string missing;
+    if (!snap.robotConnected || !snap.haveRobotState) {
+        missing += " no robot state from " + r.robotHost.toStdString() + ":" +
+                   std::to_string(r.statePort) + ";";
+    }
+    if (!snap.motionConnected) {
+        missing += " no script link to " + r.robotHost.toStdString() + ":" +
+                   std::to_string(r.motionPort) + ";";
+    }
+    if (r.useMocap && !snap.mocap.haveBall) {
+        missing += " no tracked ball from Motive at " + r.mocap.server.toString().toStdString() +
+                   ":" + std::to_string(r.mocap.commandPort) + ";";
+    }
+    if (r.useMocap && r.personFromMocap && !snap.mocap.haveHand) {
+        missing += " no tracked hand tray;";
+    }
+    *why = "rig: not ready after " + std::to_string(m_settings.connectTimeoutS) + " s:" + missing +
+           " check that the controller and Motive are running and reachable";
+    return false;
+}
+
+double RigEnvironment::periodSeconds() const {
+    return m_settings.layout.periodS;
+}
+
+void RigEnvironment::emergencyStop(const std::string& reason) {
+    m_rig->emergencyStop(QString::fromStdString(reason));
+    setFault("emergency stop: " + reason);
+}
+
+void RigEnvironment::setEventListener(EventListener listener) {
+    m_listener = std::move(listener);
+}
+
+std::vector<SafetyEvent> RigEnvironment::takeEvents() {
+    collectEvents(nullptr);
+    std::vector<SafetyEvent> out;
+    out.swap(m_events);
+    return out;
+}
+
+bool RigEnvironment::faulted() const {
+    std::lock_guard lock(m_faultMutex);
+    return !m_fault.empty();
+}
+
+std::string RigEnvironment::faultReason() const {
+    std::lock_guard lock(m_faultMutex);
+    return m_fault;
+}
+
+RigSnapshot RigEnvironment::snapshot() const {
+    return m_rig->snapshot();
+}
+
+void RigEnvironment::setFault(const std::string& why) {
+    {
+        std::lock_guard lock(m_faultMutex);
+        if (!m_fault.empty()) {
+            return;
+        }
+        m_fault = why;
+    }
+    m_io->teleopActive.store(false);
+    // Whatever the rule did (ramp or stop), the episode is over: stop now.
+    m_rig->emergencyStop(QStringLiteral("rig environment stopped the arm after a fault: %1")
+                             .arg(QString::fromStdString(why)));
+}
+
+void RigEnvironment::collectEvents(std::string* faultOut) {
+    std::vector<SafetyEvent> fresh = m_rig->takeEvents();
+    constexpr std::size_t kMaxKept = 10000;
+    for (const SafetyEvent& e : fresh) {
+        if (faultOut && faultOut->empty() && isFaultEvent(e.type)) {
+            *faultOut = describe(e);
+        }
+        if (m_events.size() < kMaxKept) {
+            m_events.push_back(e);
+        }
+        if (m_listener) {
+            m_listener(e);
+        }
+    }
+}
+
+bool RigEnvironment::checkFault(const RigSnapshot& snap, std::string* why) {
+    if (!why->empty()) {
+        return true;
+    }
+    if (!snap.robotConnected || !snap.motionConnected) {
+        *why = std::string("connection_lost: the link to the robot's ") +
+               (snap.robotConnected ? "script port" : "state stream") + " is down";
+    } else if (snap.safety.hardStop) {
+        *why = "hard stop: " + snap.safety.haltReason;
+    } else if (const std::string f = faultReason(); !f.empty()) {
+        *why = f;
+    }
+    if (m_settings.rig.useMocap && m_settings.rig.personFromMocap && why->empty()) {
+        if (!snap.mocap.handTracked) {
+            if (m_handLostSinceS < 0) {
+                m_handLostSinceS = snap.timeS;
+            } else if (snap.timeS - m_handLostSinceS > m_settings.rig.safety.mocapDropoutGraceS) {
+                *why = "mocap_dropout_stop: the hand tray is not tracked (" +
+                       snap.mocap.handProblem + ")";
+            }
+        } else {
+            m_handLostSinceS = -1.0;
+        }
+    }
+    return !why->empty();
+}
+
+sim::Observation RigEnvironment::observationFrom(const RigSnapshot& snap, double dtS) {
+    sim::Observation o;
+    o.ballX = snap.mocap.ballX;
+    o.ballY = snap.mocap.ballY;
+    if (dtS > 1e-3) {
+        o.ballVx = (o.ballX - m_last.ballX) / dtS;
+        o.ballVy = (o.ballY - m_last.ballY) / dtS;
+    }
+    o.tiltX = snap.tilt.xRad;
+    o.tiltY = snap.tilt.yRad;
+    return o;
+}
+
+sim::StepResult RigEnvironment::step(double rateCommandX, double rateCommandY) {
+    sim::StepResult r;
+    r.nonFiniteCommands =
+        (std::isfinite(rateCommandX) ? 0 : 1) + (std::isfinite(rateCommandY) ? 0 : 1);
+    std::string why;
+    collectEvents(&why); // e.g. the agent's action went stale while the caller was away
+    if (!why.empty()) {
+        setFault(why);
+    }
+    if (faulted()) {
+        r.fault = true;
+        r.faultReason = faultReason();
+        r.observation = m_last;
+        return r;
+    }
+    const double period = m_settings.layout.periodS;
+    double t = now();
+    if (!m_scheduled || t > m_deadlineS + period) {
+        m_deadlineS = t;
+        m_scheduled = true;
+    }
+    m_deadlineS += period;
+
+    m_rig->setAgentAction(std::isfinite(rateCommandX) ? rateCommandX : 0.0);
+    const bool personFromMocap = m_settings.rig.useMocap && m_settings.rig.personFromMocap;
+    if (personFromMocap) {
+        m_io->teleopActive.store(true);
+    } else {
+        m_rig->setPersonCommand(std::isfinite(rateCommandY) ? rateCommandY : 0.0);
+    }
+
+    const sim::Goal& goal = m_settings.layout.goal;
+    std::int32_t lastFrame = m_lastFrame;
+    RigSnapshot snap;
+    while ((t = now()) < m_deadlineS) {
+        sleepSeconds(std::min(m_settings.pollMs * 1e-3, m_deadlineS - t));
+        snap = m_rig->snapshot();
+        if (snap.mocap.frameNumber != lastFrame) {
+            lastFrame = snap.mocap.frameNumber;
+            if (snap.mocap.ballTracked &&
+                std::hypot(snap.mocap.ballX - goal.centre.x, snap.mocap.ballY - goal.centre.y) <=
+                    goal.radius) {
+                r.goalReached = true;
+            }
+        }
+        for (const SafetyEvent& e : m_rig->takeEvents()) {
+            if (e.type == SafetyEventType::TiltLimit) {
+                (e.detail.rfind("tilt about x", 0) == 0 ? r.limitX : r.limitY) = true;
+            }
+            if (why.empty() && isFaultEvent(e.type)) {
+                why = describe(e);
+            }
+            m_events.push_back(e);
+            if (m_listener) {
+                m_listener(e);
+            }
+        }
+        if (checkFault(snap, &why)) {
+            break;
+        }
+    }
+    if (!why.empty()) {
+        setFault(why);
+        r.fault = true;
+        r.faultReason = why;
+        r.observation = m_last;
+        return r;
+    }
+    snap = m_rig->snapshot();
+    const double dt = snap.mocap.timeS - m_lastBallTimeS;
+    r.observation = observationFrom(snap, dt);
+    m_last = r.observation;
+    m_lastBallTimeS = snap.mocap.timeS;
+    m_lastFrame = snap.mocap.frameNumber;
+    return r;
+}
+
+sim::Observation RigEnvironment::reset(const sim::ResetOptions& options) {
+    const double limit = m_settings.resetTiltRad;
+    if (!std::isfinite(options.tiltXRad) || !std::isfinite(options.tiltYRad) ||
+        std::abs(options.tiltXRad) > limit || std::abs(options.tiltYRad) > limit) {
+        throw std::invalid_argument("rig reset: start tilts must be finite and within ±" +
+                                    std::to_string(limit) + " rad");
+    }
+    m_io->teleopActive.store(false);
+    m_scheduled = false;
+    std::string why;
+    {
+        // Idle stale commands are expected; anything else is a fault.
+        std::string first;
+        for (const SafetyEvent& e : m_rig->takeEvents()) {
+            if (first.empty() && isFaultEvent(e.type) && !isIdleEvent(e.type)) {
+                first = describe(e);
+            }
+            m_events.push_back(e);
+            if (m_listener) {
+                m_listener(e);
+            }
+        }
+        why = first;
+    }
+    if (!why.empty()) {
+        setFault(why);
+    }
+    if (faulted()) {
+        return m_last;
+    }
+
+    const sim::Layout& L = m_settings.layout;
+    std::uniform_real_distribution<double> ux(-1.0, 1.0);
+    const sim::Vec2 target{L.start.centre.x + ux(m_rng) * L.start.halfExtents.x,
+                           L.start.centre.y + ux(m_rng) * L.start.halfExtents.y};
+    // The path run backwards from the goal, ending at the target.
+    std::vector<sim::Vec2> route(L.path.rbegin(), L.path.rend());
+    route.push_back(target);
+    sim::Layout guide = L;
+    guide.tiltLimitRad = limit;
+    const double velocityWindowS = 0.1;
+    guide.periodS = velocityWindowS;
+    const double maxRate = L.maxTiltRateRadPerS;
+
+    struct Sample {
+        double t, x, y;
+    };
+    std::deque<Sample> samples;
+    bool placing = true;
+    const double startS = now();
+    std::int32_t lastFrame = -1;
+    sim::Observation obs = m_last;
+    RigSnapshot snap;
+    for (;;) {
+        sleepSeconds(m_settings.pollMs * 1e-3);
+        snap = m_rig->snapshot();
+        std::string hard;
+        for (const SafetyEvent& e : m_rig->takeEvents()) {
+            if (hard.empty() && isFaultEvent(e.type) && !isIdleEvent(e.type)) {
+                hard = describe(e);
+            }
+            m_events.push_back(e);
+            if (m_listener) {
+                m_listener(e);
+            }
+        }
+        if (checkFault(snap, &hard)) {
+            setFault("reset: " + hard);
+            break;
+        }
+        if (snap.mocap.frameNumber != lastFrame && snap.mocap.ballTracked) {
+            lastFrame = snap.mocap.frameNumber;
+            samples.push_back({snap.mocap.timeS, snap.mocap.ballX, snap.mocap.ballY});
+            while (samples.size() > 2 && samples.front().t < snap.mocap.timeS - velocityWindowS) {
+                samples.pop_front();
+            }
+        }
+        obs.ballX = snap.mocap.ballX;
+        obs.ballY = snap.mocap.ballY;
+        obs.tiltX = snap.tilt.xRad;
+        obs.tiltY = snap.tilt.yRad;
+        if (samples.size() >= 2 && samples.back().t - samples.front().t > 1e-3) {
+            const double dt = samples.back().t - samples.front().t;
+            obs.ballVx = (samples.back().x - samples.front().x) / dt;
+            obs.ballVy = (samples.back().y - samples.front().y) / dt;
+        }
+        double cx = 0.0, cy = 0.0;
+        if (placing) {
+            const sim::Vec2 ball{obs.ballX, obs.ballY};
+            std::size_t aim = 0;
+            for (std::size_t i = route.size(); i-- > 0;) {
+                if (clearPath(L, ball, route[i])) {
+                    aim = i;
+                    break;
+                }
+            }
+            const auto c = sim::pathFollowingCommands(obs, route[aim], guide);
+            cx = c.rateCommandX;
+            cy = c.rateCommandY;
+            const bool inStart = std::abs(obs.ballX - L.start.centre.x) <=
+                                     L.start.halfExtents.x + m_settings.startToleranceM &&
+                                 std::abs(obs.ballY - L.start.centre.y) <=
+                                     L.start.halfExtents.y + m_settings.startToleranceM;
+            if (inStart && samples.size() >= 2 &&
+                std::hypot(obs.ballVx, obs.ballVy) < m_settings.settleSpeedMPerS) {
+                placing = false;
+            }
+        }
+        if (!placing) {
+            const double ex = options.tiltXRad - obs.tiltX;
+            const double ey = options.tiltYRad - obs.tiltY;
+            if (std::abs(ex) <= m_settings.startTiltToleranceRad &&
+                std::abs(ey) <= m_settings.startTiltToleranceRad) {
+                m_rig->setAgentAction(0.0);
+                m_rig->setPersonCommand(0.0);
+                break;
+            }
+            constexpr double kTiltGainPerS = 4.0;
+            cx = std::clamp(kTiltGainPerS * ex / maxRate, -1.0, 1.0);
+            cy = std::clamp(kTiltGainPerS * ey / maxRate, -1.0, 1.0);
+        }
+        m_rig->setAgentAction(cx);
+        m_rig->setPersonCommand(cy);
+        if (snap.timeS - startS > m_settings.resetTimeoutS) {
+            char where[96];
+            std::snprintf(where, sizeof where, "ball at (%.3f, %.3f) m, target (%.3f, %.3f) m",
+                          obs.ballX, obs.ballY, target.x, target.y);
+            setFault(
+                std::string("reset: the ball could not be placed in the start region within ") +
+                std::to_string(m_settings.resetTimeoutS) + " s (" + where + ")");
+            break;
+        }
+    }
+    m_last = obs;
+    m_lastBallTimeS = snap.mocap.timeS;
+    m_lastFrame = snap.mocap.frameNumber;
+    m_handLostSinceS = -1.0;
+    return obs;
+}
+
+} // namespace cotilt::robot

@@ -1,0 +1,263 @@
+// Acceptance point 4 of issue 6: fault injection against an in-process
+// cotilt-twin, one test each — connection drop, stalled state stream, stale
+// agent action, mocap occlusion, protective stop, e-stop. Each runs the
+// engine's ControlLoop on a RigEnvironment for two episodes; the fault comes
+// during the second. In every case: the twin's arm is commanded to stop
+// within one control period of the rule firing (asserted on the URScript
+// lines the twin received, or on its arm coming to rest when the link is
+// gone), the safety event is returned, the episode is marked (aborted, with a
+// "fault" event) and every transition recorded before the fault is there.
+
+#include "cotilt/app/control_loop.h"
+#include "test_twin_support.h"
+
+#include <QtTest>
+
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+using namespace cotilt;
+using namespace cotilt::testing;
+using robot::SafetyEventType;
+using twin::TwinFault;
+
+namespace {
+
+constexpr int kCap = 4;       // steps of the first, complete episode
+constexpr int kFaultCall = 6; // the fault comes at the second episode's third step
+
+// The person's axis, scripted; runs `action` once, at the kFaultCall-th command.
+class ScriptedPartner : public app::Partner {
+public:
+    std::function<void()> action;
+    QString name() const override { return QStringLiteral("scripted"); }
+    app::TrayAxis axis() const override { return app::TrayAxis::Y; }
+    double command(const sim::Observation&, int step) override {
+        if (m_calls++ == kFaultCall && action) {
+            action();
+        }
+        return step % 2 == 0 ? 0.6 : -0.6;
+    }
+
+private:
+    int m_calls = 0;
+};
+
+struct FaultRun {
+    app::SegmentResult result;
+    QVector<app::TransitionRecord> transitions;
+    QVector<app::EpisodeRecord> episodes;
+    QVector<app::EventRecord> events;
+    std::vector<robot::SafetyEvent> safety;
+
+    bool hasSafety(SafetyEventType t) const {
+        return std::any_of(safety.begin(), safety.end(),
+                           [t](const auto& e) { return e.type == t; });
+    }
+};
+
+struct Rig {
+    std::unique_ptr<InProcessTwin> twin;
+    std::unique_ptr<robot::RigEnvironment> env;
+
+    Rig() {
+        twin::TwinSettings s;
+        s.layout = paperLayout();
+        s.partner = "none";
+        s.markerNoiseM = 0.0005;
+        twin = std::make_unique<InProcessTwin>(s);
+        env = std::make_unique<robot::RigEnvironment>(twin->rigSettings(false), 21);
+    }
+    twin::TwinServer& server() { return twin->server(); }
+
+    FaultRun run(std::function<void()> action) {
+        FaultRun out;
+        env->setEventListener([&out](const robot::SafetyEvent& e) { out.safety.push_back(e); });
+        auto forward = std::make_unique<FrameNotingEnvironment>(env.get());
+        app::ControlLoopConfig cc;
+        cc.sessionId = 1;
+        app::ControlLoop loop(std::move(forward), std::make_shared<app::PolicySlot>(), cc);
+        QObject::connect(&loop, &app::ControlLoop::transitionsReady,
+                         [&](const QVector<app::TransitionRecord>& t) { out.transitions += t; });
+        QObject::connect(&loop, &app::ControlLoop::episodeFinished,
+                         [&](const app::EpisodeRecord& e) { out.episodes.push_back(e); });
+        QObject::connect(&loop, &app::ControlLoop::eventOccurred,
+                         [&](const app::EventRecord& e) { out.events.push_back(e); });
+        auto person = std::make_shared<ScriptedPartner>();
+        person->action = std::move(action);
+        app::SegmentPlan plan;
+        plan.phase = app::Phase::Test;
+        plan.agentMode = app::AgentMode::Random;
+        plan.episodes = 2;
+        plan.episodeStepCap = kCap;
+        plan.person = person;
+        plan.rngSeed = 5;
+        out.result = loop.runSegment(plan);
+        for (auto& e : env->takeEvents()) {
+            out.safety.push_back(e);
+        }
+        env->setEventListener({});
+        return out;
+    }
+
+    // First URScript stop (stopl, or a zero speedl) the twin received at or after t.
+    double firstStopAfter(double t, bool stoplOnly) {
+        for (const auto& l : server().scriptLinesSince(t)) {
+            if (stoplOnly ? l.stopl : l.stop) {
+                return l.timeS;
+            }
+        }
+        return -1.0;
+    }
+    // First mocap frame at or after t with the arm at rest.
+    double armAtRestAfter(double t) {
+        for (const auto& f : server().truthSince(t)) {
+            if (f.armSpeed < 1e-9) {
+                return f.timeS;
+            }
+        }
+        return -1.0;
+    }
+};
+
+// What every fault must leave: the first episode whole, the second aborted
+// with the transitions before the fault, a "fault" event on it.
+void checkRecorded(const FaultRun& r, const char* expectInReason) {
+    QVERIFY(!r.result.completed);
+    QVERIFY2(r.result.error.contains(expectInReason), qPrintable(r.result.error));
+    QCOMPARE(r.episodes.size(), 2);
+    QCOMPARE(r.episodes[0].status, app::EpisodeStatus::Completed);
+    QCOMPARE(r.episodes[1].status, app::EpisodeStatus::Aborted);
+    const qint64 faulted = r.episodes[1].seq;
+    const auto fault = std::find_if(r.events.begin(), r.events.end(), [&](const auto& e) {
+        return e.type == "fault" && e.episodeSeq == faulted;
+    });
+    QVERIFY(fault != r.events.end());
+    QVERIFY2(fault->detail.contains(expectInReason), qPrintable(fault->detail));
+    int first = 0, second = 0;
+    for (const auto& t : r.transitions) {
+        if (t.episodeSeq == r.episodes[0].seq) {
+            QCOMPARE(t.t, first++);
+        } else {
+            QCOMPARE(t.episodeSeq, faulted);
+            QCOMPARE(t.t, second++);
+        }
+        for (float v : t.nextState) {
+            QVERIFY(std::isfinite(v));
+        }
+    }
+    QCOMPARE(first, r.episodes[0].steps);
+    // The step that faulted is counted in the episode's steps but has no transition.
+    QCOMPARE(second, r.episodes[1].steps - 1);
+    QVERIFY(second >= kFaultCall - kCap); // nothing before the fault is lost
+}
+
+} // namespace
+
+class TestTwinFaults : public QObject {
+    Q_OBJECT
+
+private slots:
+    void connectionDrop() {
+        Rig rig;
+        double t0 = -1;
+        const FaultRun r = rig.run([&] {
+            t0 = rig.server().nowS();
+            rig.server().inject({TwinFault::Kind::DropConnection});
+        });
+        checkRecorded(r, "connection_lost");
+        QVERIFY(r.hasSafety(SafetyEventType::ConnectionLost));
+        // No link to command over: the dead-man timer of the last speedl stops the arm.
+        QTRY_VERIFY_WITH_TIMEOUT(rig.armAtRestAfter(t0) >= 0, 2000);
+        const double rest = rig.armAtRestAfter(t0);
+        qInfo("twin arm at rest %.3f s after the fault was injected", rest - t0);
+        QVERIFY2(rest - t0 <= 0.2, qPrintable(QString::number(rest - t0)));
+    }
+
+    void stalledStateStream() {
+        Rig rig;
+        double t0 = -1;
+        const FaultRun r = rig.run([&] {
+            t0 = rig.server().nowS();
+            rig.server().inject({TwinFault::Kind::Stall});
+        });
+        checkRecorded(r, "robot_state_stale");
+        QVERIFY(r.hasSafety(SafetyEventType::RobotStateStale));
+        QTRY_VERIFY_WITH_TIMEOUT(rig.firstStopAfter(t0, true) >= 0, 2000);
+        const double stop = rig.firstStopAfter(t0, true);
+        qInfo("twin received the stop %.3f s after the fault was injected", stop - t0);
+        // The 0.1 s state timeout, then stopl at the next tick: well inside a period.
+        QVERIFY2(stop - t0 <= 0.1 + 0.2, qPrintable(QString::number(stop - t0)));
+    }
+
+    void staleAgentAction() {
+        Rig rig;
+        double t0 = -1;
+        // The control loop hangs for 0.8 s mid-episode (a blocked thread).
+        const FaultRun r = rig.run([&] {
+            t0 = rig.server().nowS();
+            std::this_thread::sleep_for(std::chrono::milliseconds(800));
+        });
+        checkRecorded(r, "stale");
+        QVERIFY(r.hasSafety(SafetyEventType::AgentStale));
+        // The last action was set before t0; 0.5 s later both axes ramp to zero.
+        QTRY_VERIFY_WITH_TIMEOUT(rig.armAtRestAfter(t0) >= 0, 2000);
+        const double rest = rig.armAtRestAfter(t0);
+        qInfo("twin arm at rest %.3f s after the fault was injected", rest - t0);
+        QVERIFY2(rest - t0 <= 0.5 + 0.2, qPrintable(QString::number(rest - t0)));
+    }
+
+    void mocapOcclusion() {
+        Rig rig;
+        double t0 = -1;
+        const FaultRun r = rig.run([&] {
+            t0 = rig.server().nowS();
+            rig.server().inject({TwinFault::Kind::Occlusion, 0.0, 1.0});
+        });
+        checkRecorded(r, "mocap_dropout_stop");
+        QVERIFY(r.hasSafety(SafetyEventType::MocapDropout));
+        QVERIFY(r.hasSafety(SafetyEventType::MocapDropoutStop));
+        // Held for the 0.25 s grace period, then stopped within a period.
+        QTRY_VERIFY_WITH_TIMEOUT(rig.firstStopAfter(t0 + 0.25, false) >= 0, 2000);
+        const double stop = rig.firstStopAfter(t0 + 0.25, false);
+        qInfo("twin received the stop %.3f s after the fault was injected", stop - t0);
+        QVERIFY2(stop - t0 <= 0.25 + 0.2, qPrintable(QString::number(stop - t0)));
+        QTRY_VERIFY_WITH_TIMEOUT(rig.firstStopAfter(t0, true) >= 0,
+                                 2000); // and the fault sent stopl
+    }
+
+    void protectiveStop() {
+        Rig rig;
+        double t0 = -1;
+        const FaultRun r = rig.run([&] {
+            t0 = rig.server().nowS();
+            rig.server().inject({TwinFault::Kind::ProtectiveStop});
+        });
+        checkRecorded(r, "robot_safety_stop");
+        QVERIFY(r.hasSafety(SafetyEventType::RobotSafetyStop));
+        QTRY_VERIFY_WITH_TIMEOUT(rig.firstStopAfter(t0, true) >= 0, 2000);
+        const double stop = rig.firstStopAfter(t0, true);
+        qInfo("twin received the stop %.3f s after the fault was injected", stop - t0);
+        QVERIFY2(stop - t0 <= 0.2, qPrintable(QString::number(stop - t0)));
+        QTRY_VERIFY_WITH_TIMEOUT(rig.armAtRestAfter(t0) >= 0, 2000);
+    }
+
+    void emergencyStop() {
+        Rig rig;
+        double t0 = -1;
+        const FaultRun r = rig.run([&] {
+            t0 = rig.server().nowS();
+            rig.env->emergencyStop("experimenter pressed the e-stop");
+        });
+        checkRecorded(r, "emergency stop");
+        QVERIFY(r.hasSafety(SafetyEventType::EmergencyStop));
+        QTRY_VERIFY_WITH_TIMEOUT(rig.firstStopAfter(t0, true) >= 0, 2000);
+        const double stop = rig.firstStopAfter(t0, true);
+        qInfo("twin received the stop %.3f s after the fault was injected", stop - t0);
+        QVERIFY2(stop - t0 <= 0.2, qPrintable(QString::number(stop - t0)));
+    }
+};
+
+QTEST_GUILESS_MAIN(TestTwinFaults)
+#include "test_twin_faults.moc"

@@ -1,0 +1,179 @@
+// Acceptance point 3 of issue 6: the smoke protocol's sequence (block 0
+// tests, a training block, tests, human–human trials) runs in real time
+// through the rig backend — the engine's ControlLoop on a RigEnvironment,
+// over sockets to an in-process cotilt-twin whose simulated person moves the
+// mocap hand tray — and the logged trajectory matches the twin's true one to
+// within the marker noise. Episodes are capped short so the test takes
+// seconds; the full protocol is `cotilt-run --backend rig` against
+// `cotilt-twin` (README, "The rig").
+
+#include "cotilt/app/control_loop.h"
+#include "cotilt/app/protocol.h"
+#include "cotilt/app/simulated_person.h"
+#include "test_twin_support.h"
+
+#include <QtTest>
+
+#include <cmath>
+
+using namespace cotilt;
+using namespace cotilt::testing;
+
+namespace {
+
+// The person's axis is the hand tray seen by mocap: the loop asks, the rig ignores.
+class MocapHandPartner : public app::Partner {
+public:
+    QString name() const override { return QStringLiteral("mocap"); }
+    app::TrayAxis axis() const override { return app::TrayAxis::Y; }
+    double command(const sim::Observation&, int) override { return 0.0; }
+};
+
+} // namespace
+
+class TestTwinRig : public QObject {
+    Q_OBJECT
+
+private slots:
+    void twinFramesDescribeTheTray() {
+        twin::TwinSettings s;
+        s.layout = paperLayout();
+        s.partner = "none";
+        s.markerNoiseM = 0.0;
+        s.urVersion = 3;
+        s.urRateHz = 500;
+        s.natnetMajor = 3;
+        InProcessTwin twin(s);
+        robot::RigEnvironment rig(twin.rigSettings(false), 5);
+        // At rest in the start region, level: the rig sees what the twin holds.
+        const sim::Observation o = rig.reset();
+        const auto truth = twin.server().truth(rig.lastFrameNumber());
+        QVERIFY(truth);
+        QVERIFY(std::abs(o.ballX - truth->ballX) < 1e-5);
+        QVERIFY(std::abs(o.ballY - truth->ballY) < 1e-5);
+        QVERIFY(std::abs(o.tiltX) < 0.005 && std::abs(o.tiltY) < 0.005);
+        // Tilt about y for a few steps: the arm follows, the ball rolls to +x.
+        sim::StepResult r;
+        for (int i = 0; i < 3; ++i) {
+            r = rig.step(0.0, 1.0);
+            QVERIFY2(!r.fault, r.faultReason.c_str());
+        }
+        QVERIFY2(r.observation.tiltY > 0.08, qPrintable(QString::number(r.observation.tiltY)));
+        QVERIFY(std::abs(r.observation.tiltX) < 0.005);
+        QVERIFY(r.observation.ballVx > 0.01);
+        QVERIFY(std::abs(r.observation.ballX - o.ballX) > 0.001);
+    }
+
+    void smokeProtocolEndToEndMatchesTheTwin() {
+        const app::Protocol protocol = app::loadProtocol("smoke", COTILT_RESOURCES_DIR);
+        QCOMPARE(protocol.name, QString("smoke"));
+        twin::TwinSettings s;
+        s.layout = paperLayout();
+        s.partner = "intermediate";
+        s.markerNoiseM = 0.0005;
+        s.seed = 3;
+        InProcessTwin twin(s);
+        robot::RigEnvironment rig(twin.rigSettings(true), 11);
+        std::vector<robot::SafetyEvent> safety;
+        rig.setEventListener([&](const robot::SafetyEvent& e) { safety.push_back(e); });
+        auto* noting = new FrameNotingEnvironment(&rig);
+        app::ControlLoopConfig cc;
+        cc.sessionId = 1;
+        // The rig keeps real time itself (one period per step).
+        cc.realTime = false;
+        app::ControlLoop loop(std::unique_ptr<sim::Environment>(noting),
+                              std::make_shared<app::PolicySlot>(), cc);
+        QVector<app::TransitionRecord> transitions;
+        QVector<app::EpisodeRecord> episodes;
+        QObject::connect(&loop, &app::ControlLoop::transitionsReady,
+                         [&](const QVector<app::TransitionRecord>& t) { transitions += t; });
+        QObject::connect(&loop, &app::ControlLoop::episodeFinished,
+                         [&](const app::EpisodeRecord& e) { episodes.push_back(e); });
+
+        auto person = std::make_shared<MocapHandPartner>();
+        constexpr int kCap = 6; // steps per episode here (the protocol's 200 take minutes)
+        std::vector<app::SegmentPlan> plans;
+        const auto plan = [&](int block, app::Phase phase, app::AgentMode mode, int episodes,
+                              int budget) {
+            app::SegmentPlan p;
+            p.block = block;
+            p.phase = phase;
+            p.agentMode = mode;
+            p.episodes = episodes;
+            p.stepBudget = budget;
+            p.episodeStepCap = std::min(kCap, protocol.episodeStepCap);
+            p.person = person;
+            p.rngSeed = 100 + plans.size();
+            if (mode == app::AgentMode::Partner) {
+                p.agentAxisPartner = std::make_shared<app::ExpertPartner>(s.layout, 9);
+            }
+            plans.push_back(p);
+        };
+        plan(0, app::Phase::Test, app::AgentMode::Random,
+             std::min(1, protocol.blocks[0].testTrials), 0);
+        plan(1, app::Phase::Train, app::AgentMode::Random, 0,
+             std::min(12, protocol.blocks[1].interactionSteps));
+        plan(1, app::Phase::Test, app::AgentMode::Mean, std::min(1, protocol.blocks[1].testTrials),
+             0);
+        plan(1, app::Phase::HumanHuman, app::AgentMode::Partner,
+             std::min(1, protocol.humanHumanTrials), 0);
+        int steps = 0;
+        for (const auto& p : plans) {
+            const app::SegmentResult r = loop.runSegment(p);
+            QVERIFY2(r.completed, qPrintable(r.error));
+            steps += r.steps;
+        }
+        QCOMPARE(transitions.size(), steps);
+        QCOMPARE(static_cast<int>(noting->stepFrames.size()), steps);
+        QCOMPARE(episodes.size(), 5);
+
+        // The logged trajectory against the twin's truth, frame by frame.
+        const double sigma = s.markerNoiseM;
+        double worstPos = 0, worstTilt = 0, worstVel = 0;
+        std::size_t resetIndex = 0;
+        std::int32_t previousFrame = -1;
+        for (int k = 0; k < transitions.size(); ++k) {
+            const auto& tr = transitions[k];
+            if (tr.t == 0) {
+                previousFrame = noting->resetFrames[resetIndex++];
+            }
+            const std::int32_t frame = noting->stepFrames[static_cast<std::size_t>(k)];
+            const auto truth = twin.server().truth(frame);
+            const auto before = twin.server().truth(previousFrame);
+            QVERIFY(truth && before);
+            const auto& o = tr.nextState;
+            // What mocap sent, exactly (float precision), and the truth within the noise.
+            QVERIFY(std::abs(o[0] - truth->markerX) < 2e-5 &&
+                    std::abs(o[1] - truth->markerY) < 2e-5);
+            worstPos =
+                std::max({worstPos, std::abs(o[0] - truth->ballX), std::abs(o[1] - truth->ballY)});
+            // Tilts from the arm: at most a state period and a tick apart from the frame.
+            worstTilt =
+                std::max({worstTilt, std::abs(o[4] - truth->tiltX), std::abs(o[5] - truth->tiltY)});
+            const double dt = truth->timeS - before->timeS;
+            const double vx = (truth->ballX - before->ballX) / dt;
+            const double vy = (truth->ballY - before->ballY) / dt;
+            worstVel = std::max({worstVel, std::abs(o[2] - vx), std::abs(o[3] - vy)});
+            previousFrame = frame;
+        }
+        qInfo("rig vs twin over %d steps: ball %.2f mm (noise σ %.2f mm), tilt %.4f rad, "
+              "velocity %.4f m/s",
+              steps, worstPos * 1e3, sigma * 1e3, worstTilt, worstVel);
+        QVERIFY(worstPos <= 4.5 * sigma);
+        QVERIFY(worstTilt <= 0.006);
+        // Two noisy positions over a period, and arrival jitter.
+        QVERIFY(worstVel <= 2 * 4.5 * sigma / s.layout.periodS + 0.01);
+        // The hand tray drove the person's axis: the tray tilted about y.
+        double maxTiltY = 0;
+        for (const auto& tr : transitions) {
+            maxTiltY = std::max(maxTiltY, std::abs(static_cast<double>(tr.nextState[5])));
+        }
+        QVERIFY(maxTiltY > 0.01);
+        for (const auto& e : safety) {
+            QVERIFY2(e.type != robot::SafetyEventType::EmergencyStop, e.detail.c_str());
+        }
+    }
+};
+
+QTEST_GUILESS_MAIN(TestTwinRig)
+#include "test_twin_rig.moc"
