@@ -6,3 +6,4 @@ cotilt_add_test(NAME test_agent_adam SOURCES test_adam.cpp LIBS cotilt_agent TIM
 cotilt_add_test(NAME test_agent_checkpoint SOURCES test_checkpoint.cpp LIBS cotilt_agent TIMEOUT 60)
 cotilt_add_test(NAME test_agent_learning SOURCES test_learning.cpp LIBS cotilt_agent TIMEOUT 60)
 cotilt_add_test(NAME test_agent_behaviour SOURCES test_behaviour.cpp LIBS cotilt_agent TIMEOUT 60)
+cotilt_add_test(NAME test_agent_allocation SOURCES test_allocation.cpp LIBS cotilt_agent TIMEOUT 60)
