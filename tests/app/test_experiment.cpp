@@ -193,7 +193,7 @@ private slots:
 
     void shortLearningRunDoublesTheTestScore() {
         // exp1 in small: block 0, then one block of 500 steps (random agent) and
-        // 10,000 updates. Seed 5's partner reaches the goal 5 times in that
+        // 10,000 updates. Seed 5's partner reaches the goal several times in that
         // block, the early successes the paper says learning needs; one burst
         // then at least doubles the team's test score. (The full exp1 run is
         // `cotilt-bench study --mode curve`.)

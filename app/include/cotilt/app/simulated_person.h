@@ -26,14 +26,17 @@
 
 namespace cotilt::app {
 
+// The defaults are the intermediate profile; its gains were tuned so that with
+// the random agent on the paper layout it reaches the goal a few times in a
+// 500-step block (README.md, "Calibration of the default layout").
 struct PersonProfile {
     QString name = "intermediate";
     int reactionDelaySteps = 1;    // control periods (200 ms each) between seeing and acting
     double motorNoiseRad = 0.02;   // std of the hand angle's noise at skill 0, rad
     double noiseCorrelation = 0.7; // AR(1) coefficient of the noise per period (hands drift)
-    double positionGainPerS = 2.0; // desired ball speed per metre to the waypoint, 1/s
+    double positionGainPerS = 3.0; // desired ball speed per metre to the waypoint, 1/s
     double maxSpeedMPerS = 0.20;   // cap of the desired speed
-    double velocityGainPerS = 3.0; // desired acceleration per m/s of speed error, 1/s
+    double velocityGainPerS = 4.0; // desired acceleration per m/s of speed error, 1/s
     double teleopGain = 5.0;       // tele-operation P gain on θ_hand − θ_tray (lab code: 5)
     double teleopClip = 0.99;      // the P-controller's output clip (lab code: 0.99)
     double initialSkill = 0.3;     // 0..1 at the first trial
