@@ -527,7 +527,11 @@ sim::Observation RigEnvironment::reset(const sim::ResetOptions& options) {
                                      L.start.halfExtents.x + m_settings.startToleranceM &&
                                  std::abs(obs.ballY - L.start.centre.y) <=
                                      L.start.halfExtents.y + m_settings.startToleranceM;
-            if (inStart && samples.size() >= 2 &&
+            // Judged only on a full velocity window: marker noise over a
+            // frame or two looks like motion.
+            const bool windowFull = samples.size() >= 2 &&
+                                    samples.back().t - samples.front().t >= 0.8 * velocityWindowS;
+            if (inStart && windowFull &&
                 std::hypot(obs.ballVx, obs.ballVy) < m_settings.settleSpeedMPerS) {
                 placing = false;
             }

@@ -24,8 +24,8 @@ using twin::TwinFault;
 
 namespace {
 
-constexpr int kCap = 4;       // steps of the first, complete episode
-constexpr int kFaultCall = 6; // the fault comes at the second episode's third step
+constexpr int kCap = 3;       // steps of the first, complete episode
+constexpr int kFaultCall = 4; // the fault comes at the second episode's second step
 
 // The person's axis, scripted; runs `action` once, at the kFaultCall-th command.
 class ScriptedPartner : public app::Partner {

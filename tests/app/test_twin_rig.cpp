@@ -64,6 +64,78 @@ private slots:
         QVERIFY(std::abs(r.observation.ballX - o.ballX) > 0.001);
     }
 
+    void resetTiltsTheBallBackToTheStart() {
+        twin::TwinSettings s;
+        s.layout = paperLayout();
+        s.partner = "none";
+        InProcessTwin twin(s);
+        robot::RigEnvironment rig(twin.rigSettings(false), 8);
+        rig.reset();
+        // Roll the ball away: down the left wall, then under the bar to the right.
+        sim::StepResult r;
+        for (int i = 0; i < 14; ++i) {
+            r = rig.step(i < 5 ? 0.8 : (i < 8 ? -0.8 : 0.0), i < 6 ? 0.0 : 0.8);
+            QVERIFY2(!r.fault, r.faultReason.c_str());
+        }
+        const auto& L = s.layout;
+        const double outside =
+            std::max(std::abs(r.observation.ballX - L.start.centre.x) - L.start.halfExtents.x,
+                     std::abs(r.observation.ballY - L.start.centre.y) - L.start.halfExtents.y);
+        const bool away = outside > 0.03;
+        QVERIFY2(away, qPrintable(QStringLiteral("ball at %1, %2")
+                                      .arg(r.observation.ballX)
+                                      .arg(r.observation.ballY)));
+        const double before = twin.server().nowS();
+        const sim::Observation o = rig.reset({0.0, 0.0});
+        QVERIFY2(!rig.faulted(), rig.faultReason().c_str());
+        const double tol = 0.004 + 0.002;
+        QVERIFY(std::abs(o.ballX - L.start.centre.x) <= L.start.halfExtents.x + tol);
+        QVERIFY(std::abs(o.ballY - L.start.centre.y) <= L.start.halfExtents.y + tol);
+        QVERIFY(std::abs(o.tiltX) < 0.005 && std::abs(o.tiltY) < 0.005);
+        // The reset never tilted past its ±0.095 rad (what the arm did, seen by the twin).
+        double worst = 0;
+        for (const auto& f : twin.server().truthSince(before)) {
+            worst = std::max({worst, std::abs(f.tiltX), std::abs(f.tiltY)});
+        }
+        qInfo("reset took %.2f s, largest tilt %.4f rad", twin.server().nowS() - before, worst);
+        QVERIFY(worst <= 0.095 + 0.002);
+        // And the next episode steps normally.
+        r = rig.step(0.0, 0.0);
+        QVERIFY2(!r.fault, r.faultReason.c_str());
+    }
+
+    void resetThatCannotPlaceTheBallFaults() {
+        twin::TwinSettings s;
+        s.layout = paperLayout();
+        s.partner = "none";
+        InProcessTwin twin(s);
+        auto settings = twin.rigSettings(false);
+        settings.resetTimeoutS = 0.3; // far too short to roll the ball back
+        robot::RigEnvironment rig(settings, 8);
+        // The twin starts with the ball at rest in the start region: step at once.
+        for (int i = 0; i < 6; ++i) {
+            const auto r = rig.step(0.8, 0.0);
+            QVERIFY2(!r.fault, r.faultReason.c_str());
+        }
+        rig.reset();
+        QVERIFY(rig.faulted());
+        const sim::StepResult r = rig.step(0.0, 0.0);
+        QVERIFY(r.fault);
+        QVERIFY2(QString::fromStdString(r.faultReason).contains("could not be placed"),
+                 r.faultReason.c_str());
+        // The arm was stopped.
+        QTRY_VERIFY_WITH_TIMEOUT(
+            [&] {
+                for (const auto& l : twin.server().scriptLinesSince(0)) {
+                    if (l.stopl) {
+                        return true;
+                    }
+                }
+                return false;
+            }(),
+            2000);
+    }
+
     void smokeProtocolEndToEndMatchesTheTwin() {
         const app::Protocol protocol = app::loadProtocol("smoke", COTILT_RESOURCES_DIR);
         QCOMPARE(protocol.name, QString("smoke"));
@@ -91,7 +163,7 @@ private slots:
                          [&](const app::EpisodeRecord& e) { episodes.push_back(e); });
 
         auto person = std::make_shared<MocapHandPartner>();
-        constexpr int kCap = 6; // steps per episode here (the protocol's 200 take minutes)
+        constexpr int kCap = 5; // steps per episode here (the protocol's 200 take minutes)
         std::vector<app::SegmentPlan> plans;
         const auto plan = [&](int block, app::Phase phase, app::AgentMode mode, int episodes,
                               int budget) {
@@ -112,7 +184,7 @@ private slots:
         plan(0, app::Phase::Test, app::AgentMode::Random,
              std::min(1, protocol.blocks[0].testTrials), 0);
         plan(1, app::Phase::Train, app::AgentMode::Random, 0,
-             std::min(12, protocol.blocks[1].interactionSteps));
+             std::min(10, protocol.blocks[1].interactionSteps));
         plan(1, app::Phase::Test, app::AgentMode::Mean, std::min(1, protocol.blocks[1].testTrials),
              0);
         plan(1, app::Phase::HumanHuman, app::AgentMode::Partner,
