@@ -415,14 +415,18 @@ void TwinServer::sendState(double t) {
     std::vector<std::uint8_t> bytes =
         encodeUrState(st, m_s.urVersion == 3 ? urLength3_2 : urLength5_9);
     qint64 length = static_cast<qint64>(bytes.size());
-    if (m_stateMessages % 25 == 0) {
-        if (m_corrupt) {
-            bytes[0] = 0x7f;
-            bytes[1] = 0xff;
-            bytes[2] = 0xff;
-            bytes[3] = 0xff;
-        } else if (m_truncate) {
-            length /= 2;
+    if (m_corrupt && m_stateMessages % 25 == 0) {
+        bytes[0] = 0x7f;
+        bytes[1] = 0xff;
+        bytes[2] = 0xff;
+        bytes[3] = 0xff;
+    } else if (m_truncate && m_stateMessages % 25 == 12) {
+        // A short message that says so: its length field matches the bytes
+        // sent, but no version's message is that short.
+        length /= 2;
+        for (int i = 0; i < 4; ++i) {
+            bytes[static_cast<std::size_t>(i)] =
+                static_cast<std::uint8_t>((static_cast<quint32>(length) >> (24 - 8 * i)) & 0xff);
         }
     }
     for (QTcpSocket* s : m_stateClients) {

@@ -50,8 +50,8 @@ struct TwinFault {
     enum class Kind {
         DropConnection, // close the state and script connections (the servers keep listening)
         Stall,          // stop sending robot state (for durationS, or until cleared)
-        Truncate,       // every 25th state message is cut to half its length
-        Corrupt,        // every 25th state message gets a garbage length field
+        Truncate,       // one state message in 25 is cut to half (its length field too)
+        Corrupt,        // one state message in 25 (another one) gets a garbage length field
         ProtectiveStop, // safety mode PROTECTIVE_STOP (back to NORMAL after durationS)
         EmergencyStop,  // safety mode ROBOT_EMERGENCY_STOP (the pendant's button)
         Occlusion,      // the ball is not tracked for durationS

@@ -64,6 +64,25 @@ private slots:
         QVERIFY(std::abs(r.observation.ballX - o.ballX) > 0.001);
     }
 
+    void truncatedAndCorruptStateMessagesCostOnlyThosePackets() {
+        twin::TwinSettings s;
+        s.layout = paperLayout();
+        s.partner = "none";
+        s.faults = {{twin::TwinFault::Kind::Truncate}, {twin::TwinFault::Kind::Corrupt}};
+        InProcessTwin twin(s);
+        robot::RigEnvironment rig(twin.rigSettings(false), 4);
+        rig.reset();
+        for (int i = 0; i < 5; ++i) {
+            const auto r = rig.step(i % 2 ? -0.5 : 0.5, 0.0);
+            QVERIFY2(!r.fault, r.faultReason.c_str());
+        }
+        // The framer resynchronised each time: the stream never went stale.
+        for (const auto& e : rig.takeEvents()) {
+            QVERIFY2(e.type != robot::SafetyEventType::RobotStateStale, e.detail.c_str());
+        }
+        QVERIFY(rig.snapshot().haveRobotState);
+    }
+
     void resetTiltsTheBallBackToTheStart() {
         twin::TwinSettings s;
         s.layout = paperLayout();
