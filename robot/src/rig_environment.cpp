@@ -291,19 +291,23 @@ void RigEnvironment::setFault(const std::string& why) {
                              .arg(QString::fromStdString(why)));
 }
 
+void RigEnvironment::record(const SafetyEvent& e) {
+    constexpr std::size_t kMaxKept = 10000; // a caller that never takes them loses the oldest
+    if (m_events.size() >= kMaxKept) {
+        m_events.erase(m_events.begin());
+    }
+    m_events.push_back(e);
+    if (m_listener) {
+        m_listener(e);
+    }
+}
+
 void RigEnvironment::collectEvents(std::string* faultOut) {
-    std::vector<SafetyEvent> fresh = m_rig->takeEvents();
-    constexpr std::size_t kMaxKept = 10000;
-    for (const SafetyEvent& e : fresh) {
+    for (const SafetyEvent& e : m_rig->takeEvents()) {
         if (faultOut && faultOut->empty() && isFaultEvent(e.type)) {
             *faultOut = describe(e);
         }
-        if (m_events.size() < kMaxKept) {
-            m_events.push_back(e);
-        }
-        if (m_listener) {
-            m_listener(e);
-        }
+        record(e);
     }
 }
 
@@ -399,10 +403,7 @@ sim::StepResult RigEnvironment::step(double rateCommandX, double rateCommandY) {
             if (why.empty() && isFaultEvent(e.type)) {
                 why = describe(e);
             }
-            m_events.push_back(e);
-            if (m_listener) {
-                m_listener(e);
-            }
+            record(e);
         }
         if (checkFault(snap, &why)) {
             break;
@@ -441,10 +442,7 @@ sim::Observation RigEnvironment::reset(const sim::ResetOptions& options) {
             if (first.empty() && isFaultEvent(e.type) && !isIdleEvent(e.type)) {
                 first = describe(e);
             }
-            m_events.push_back(e);
-            if (m_listener) {
-                m_listener(e);
-            }
+            record(e);
         }
         why = first;
     }
@@ -485,10 +483,7 @@ sim::Observation RigEnvironment::reset(const sim::ResetOptions& options) {
             if (hard.empty() && isFaultEvent(e.type) && !isIdleEvent(e.type)) {
                 hard = describe(e);
             }
-            m_events.push_back(e);
-            if (m_listener) {
-                m_listener(e);
-            }
+            record(e);
         }
         if (checkFault(snap, &hard)) {
             setFault("reset: " + hard);

@@ -105,6 +105,7 @@ public:
 private:
     class Io;
     double now() const;
+    void record(const SafetyEvent& e);
     void collectEvents(std::string* faultOut);
     bool checkFault(const RigSnapshot& snap, std::string* why);
     void setFault(const std::string& why);
