@@ -108,13 +108,13 @@ void TestClickThrough::studySubjectsSessionExport() {
     QVERIFY(curve.count() >= 2);
     QTRY_COMPARE(plots->learningCurvePoints(), 2);
     sampler.stop();
-    QVERIFY2(curveSizes.contains(1) && curveSizes.back() == 2,
-             qPrintable(QStringLiteral("series sizes seen: %1").arg([&] {
-                 QStringList l;
-                 for (int n : curveSizes)
-                     l << QString::number(n);
-                 return l.join(',');
-             }())));
+    curveSizes.append(plots->learningCurvePoints());
+    // The engine sent the curve with 1, then 2 points; the plot (redrawn at 5 Hz,
+    // so it may merge the two) only ever grew.
+    QCOMPARE(curve.first().first().value<std::vector<app::LearningCurvePoint>>().size(), 1u);
+    QCOMPARE(curve.last().first().value<std::vector<app::LearningCurvePoint>>().size(), 2u);
+    QVERIFY(std::is_sorted(curveSizes.begin(), curveSizes.end()));
+    QCOMPARE(curveSizes.back(), 2);
     QVERIFY(plots->trainingReturnPoints() > 0);
     QVERIFY(plots->lossPoints() > 0);
     QVERIFY(window.sessionPanel()->phaseLabel()->text().contains("completed"));
@@ -167,9 +167,9 @@ void TestClickThrough::studySubjectsSessionExport() {
     QVERIFY2(tray->renderError().isEmpty(), qPrintable(tray->renderError()));
     QVERIFY(tray->framesDrawn() > 1);
     const QImage frame = tray->grabFramebuffer();
-    const auto g = computeTrayGeometry(QSizeF(frame.size()) / tray->devicePixelRatioF(),
+    const auto g = computeTrayGeometry(QSizeF(frame.size()) / tray->framebufferPixelRatio(),
                                        tray->trayLayout(), true);
-    const QPointF goal = g.toPixel(tray->trayLayout().goal.centre) * tray->devicePixelRatioF();
+    const QPointF goal = g.toPixel(tray->trayLayout().goal.centre) * tray->framebufferPixelRatio();
     const QColor atGoal = frame.pixelColor(goal.toPoint());
     const TrayPalette& pal = TrayRenderer::palette();
     const bool goalColoured = (std::abs(atGoal.green() - pal.goal.green()) < 12 &&

@@ -121,6 +121,8 @@ void TestGuiResponsiveness::guiThreadNeverBlockedDuringSb3Updates() {
           seconds, updates, updates / seconds, maxGapMs, p99, gaps.size(), fps, frames, redraws,
           lossPointsBefore, window.plotsPanel()->lossPoints());
 
+    qInfo("tray view: %.2f ms in the renderer, %.2f ms in the text overlay per frame (GUI thread)",
+          tray->meanRenderMs(), tray->meanOverlayMs());
     QVERIFY2(stillInBurst, "the burst ended before the 10 s were up: give it more updates");
     QVERIFY(updates > 0);
     QVERIFY2(maxGapMs <= 50.0, qPrintable(QStringLiteral("max gap %1 ms").arg(maxGapMs)));

@@ -1,13 +1,15 @@
 #include "tray_view.h"
 
+#include <QGuiApplication>
+#include <QHBoxLayout>
 #include <QOpenGLContext>
 #include <QPainter>
 #include <QSurfaceFormat>
 
 namespace cotilt::ui {
 
-TrayView::TrayView(Mode mode, QWidget* parent)
-    : QOpenGLWidget(parent)
+TrayGlWindow::TrayGlWindow(Mode mode)
+    : QOpenGLWindow(QOpenGLWindow::NoPartialUpdate)
     , m_mode(mode) {
     QSurfaceFormat format;
     format.setVersion(3, 3);
@@ -16,22 +18,21 @@ TrayView::TrayView(Mode mode, QWidget* parent)
     format.setSamples(qEnvironmentVariableIntValue("COTILT_TRAY_SAMPLES"));
     setFormat(format);
     m_renderer.setShowGauges(mode == Mode::Experimenter);
-    setMinimumSize(minimumSizeHint());
 
     m_redrawTimer.setInterval(16); // ~60 Hz at most
     connect(&m_redrawTimer, &QTimer::timeout, this, [this] {
-        if (m_dirty && isVisible())
+        if (m_dirty && isExposed())
             update();
     });
     m_redrawTimer.start();
     m_fpsClock.start();
 }
 
-TrayView::~TrayView() {
+TrayGlWindow::~TrayGlWindow() {
     releaseGl();
 }
 
-void TrayView::releaseGl() {
+void TrayGlWindow::releaseGl() {
     if (!m_renderer.isInitialized() || !context())
         return;
     makeCurrent();
@@ -39,19 +40,19 @@ void TrayView::releaseGl() {
     doneCurrent();
 }
 
-void TrayView::setLayout(const sim::Layout& layout) {
+void TrayGlWindow::setLayout(const sim::Layout& layout) {
     m_renderer.setLayout(layout);
     clear();
 }
 
-void TrayView::setCaption(const QString& caption) {
+void TrayGlWindow::setCaption(const QString& caption) {
     if (caption == m_caption)
         return;
     m_caption = caption;
     m_dirty = true;
 }
 
-void TrayView::clear() {
+void TrayGlWindow::clear() {
     m_frame = TrayFrame{};
     m_frame.ball = m_renderer.layout().start.centre;
     m_trail.clear();
@@ -59,7 +60,7 @@ void TrayView::clear() {
     m_dirty = true;
 }
 
-void TrayView::showSnapshot(const app::TraySnapshot& s) {
+void TrayGlWindow::showSnapshot(const app::TraySnapshot& s) {
     const int key = (s.block * 8 + static_cast<int>(s.phase)) * 100000 + s.episodeIndex;
     const bool newEpisode = key != m_lastEpisodeKey || s.episodeStep < m_lastEpisodeStep;
     if (newEpisode)
@@ -80,10 +81,10 @@ void TrayView::showSnapshot(const app::TraySnapshot& s) {
     m_dirty = true;
 }
 
-void TrayView::initializeGL() {
+void TrayGlWindow::initializeGL() {
     // A context can be replaced (the widget re-parented into another window):
     // free our objects with the old one.
-    connect(context(), &QOpenGLContext::aboutToBeDestroyed, this, &TrayView::releaseGl,
+    connect(context(), &QOpenGLContext::aboutToBeDestroyed, this, &TrayGlWindow::releaseGl,
             Qt::UniqueConnection);
     QString error;
     if (!m_renderer.initialize(&error)) {
@@ -92,19 +93,24 @@ void TrayView::initializeGL() {
     }
 }
 
-void TrayView::paintGL() {
-    const qreal dpr = devicePixelRatioF();
+void TrayGlWindow::paintGL() {
+    const qreal dpr = devicePixelRatio();
     const QSize pixels(qRound(width() * dpr), qRound(height() * dpr));
     m_frame.trail.assign(m_trail.begin(), m_trail.end());
+    QElapsedTimer timer;
+    timer.start();
     m_renderer.render(m_frame, pixels);
+    m_renderNs += timer.nsecsElapsed();
     m_dirty = false;
+    timer.restart();
 
     QPainter painter(this);
     painter.setRenderHint(QPainter::Antialiasing);
     painter.setRenderHint(QPainter::TextAntialiasing);
     if (!m_renderError.isEmpty()) {
         painter.setPen(Qt::white);
-        painter.drawText(rect().adjusted(12, 12, -12, -12), Qt::AlignCenter | Qt::TextWordWrap,
+        painter.drawText(QRect(QPoint(0, 0), size()).adjusted(12, 12, -12, -12),
+                         Qt::AlignCenter | Qt::TextWordWrap,
                          tr("The tray cannot be drawn: %1\nThe session itself is not affected; "
                             "install the Mesa drivers (libgl1-mesa-dri) to see the tray.")
                              .arg(m_renderError));
@@ -112,6 +118,7 @@ void TrayView::paintGL() {
         drawLabels(painter, m_renderer.geometry(size()));
     }
     painter.end();
+    m_overlayNs += timer.nsecsElapsed();
 
     ++m_framesDrawn;
     ++m_framesThisSecond;
@@ -124,12 +131,12 @@ void TrayView::paintGL() {
     }
 }
 
-void TrayView::drawLabels(QPainter& painter, const TrayGeometry& g) {
+void TrayGlWindow::drawLabels(QPainter& painter, const TrayGeometry& g) {
     const TrayPalette& pal = TrayRenderer::palette();
     if (m_mode == Mode::Participant) {
         if (m_caption.isEmpty())
             return;
-        QFont f = font();
+        QFont f = QGuiApplication::font();
         f.setPointSizeF(std::max(14.0, height() / 22.0));
         f.setBold(true);
         painter.setFont(f);
@@ -139,7 +146,7 @@ void TrayView::drawLabels(QPainter& painter, const TrayGeometry& g) {
                          Qt::AlignHCenter | Qt::AlignVCenter, m_caption);
         return;
     }
-    QFont f = font();
+    QFont f = QGuiApplication::font();
     f.setPointSizeF(std::clamp(height() / 60.0, 8.0, 11.0));
     painter.setFont(f);
     const double limit = m_renderer.layout().tiltLimitRad;
@@ -173,6 +180,20 @@ void TrayView::drawLabels(QPainter& painter, const TrayGeometry& g) {
         painter.drawText(g.playArea.adjusted(8, 6, -8, -6), Qt::AlignRight | Qt::AlignTop,
                          m_caption);
     }
+}
+
+TrayView::TrayView(Mode mode, QWidget* parent)
+    : QWidget(parent)
+    , m_window(new TrayGlWindow(mode)) {
+    QWidget* container = QWidget::createWindowContainer(m_window, this);
+    container->setFocusPolicy(Qt::NoFocus);
+    auto* layout = new QHBoxLayout(this);
+    layout->setContentsMargins(0, 0, 0, 0);
+    layout->addWidget(container);
+    setMinimumSize(minimumSizeHint());
+    connect(m_window, &TrayGlWindow::framesPerSecondChanged, this,
+            &TrayView::framesPerSecondChanged);
+    connect(m_window, &TrayGlWindow::renderFailed, this, &TrayView::renderFailed);
 }
 
 } // namespace cotilt::ui

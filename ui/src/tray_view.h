@@ -1,9 +1,15 @@
 #pragma once
-// The live tray: a thin QOpenGLWidget around TrayRenderer. It keeps the latest
+// The live tray: a thin GL shell around TrayRenderer. It keeps the latest
 // snapshot from the control loop and a short trail of ball positions, and
 // redraws on its own timer (at most 60 Hz, only when something changed), never
 // per snapshot. Labels and the participant's score are painted over the GL
 // image with QPainter.
+//
+// The GL surface is a QOpenGLWindow in a window container rather than a
+// QOpenGLWidget: a QOpenGLWidget makes Qt compose the whole top-level window
+// through GL on every frame, which on a software renderer (Mesa llvmpipe, no
+// GPU) costs ~50-80 ms per frame at 1280×960 and stalls the GUI thread; a
+// native child window swaps only the tray's own pixels.
 
 #include "tray_renderer.h"
 
@@ -11,22 +17,26 @@
 #include "cotilt/sim/layout.h"
 
 #include <QElapsedTimer>
-#include <QOpenGLWidget>
+#include <QOpenGLWindow>
 #include <QTimer>
+#include <QWidget>
 
 #include <deque>
 
 namespace cotilt::ui {
 
-class TrayView : public QOpenGLWidget {
+enum class TrayViewMode {
+    Experimenter, // tray, gauges and their labels
+    Participant,  // tray and a large score only
+};
+
+// The GL window itself (see above); TrayView wraps it as a widget.
+class TrayGlWindow : public QOpenGLWindow {
     Q_OBJECT
 public:
-    enum class Mode {
-        Experimenter, // tray, gauges and their labels
-        Participant,  // tray and a large score only
-    };
-    explicit TrayView(Mode mode = Mode::Experimenter, QWidget* parent = nullptr);
-    ~TrayView() override;
+    using Mode = TrayViewMode;
+    explicit TrayGlWindow(Mode mode = Mode::Experimenter);
+    ~TrayGlWindow() override;
 
     void setLayout(const sim::Layout& layout);
     const sim::Layout& trayLayout() const { return m_renderer.layout(); }
@@ -36,14 +46,16 @@ public:
     // Frames drawn in the last full second.
     double framesPerSecond() const { return m_fps; }
     qint64 framesDrawn() const { return m_framesDrawn; }
+    // GUI-thread time inside paintGL, ms, averaged since construction (GL renderer, overlay).
+    double meanRenderMs() const { return m_framesDrawn ? m_renderNs * 1e-6 / m_framesDrawn : 0.0; }
+    double meanOverlayMs() const {
+        return m_framesDrawn ? m_overlayNs * 1e-6 / m_framesDrawn : 0.0;
+    }
     // The reason the GL renderer could not start, or empty.
     QString renderError() const { return m_renderError; }
     TrayFrame currentFrame() const { return m_frame; }
     // Ball positions kept for the trail.
     static constexpr int kTrailLength = 24;
-
-    QSize sizeHint() const override { return {560, 560}; }
-    QSize minimumSizeHint() const override { return {240, 240}; }
 
 public slots:
     void showSnapshot(const cotilt::app::TraySnapshot& snapshot);
@@ -77,6 +89,45 @@ private:
     int m_framesThisSecond = 0;
     double m_fps = 0.0;
     qint64 m_framesDrawn = 0;
+    qint64 m_renderNs = 0;  // in TrayRenderer::render
+    qint64 m_overlayNs = 0; // in the QPainter overlay
+};
+
+// The tray as a widget (docks, layouts): a container around TrayGlWindow.
+class TrayView : public QWidget {
+    Q_OBJECT
+public:
+    using Mode = TrayViewMode;
+    explicit TrayView(Mode mode = Mode::Experimenter, QWidget* parent = nullptr);
+
+    TrayGlWindow* glWindow() const { return m_window; }
+    void setLayout(const sim::Layout& layout) { m_window->setLayout(layout); }
+    const sim::Layout& trayLayout() const { return m_window->trayLayout(); }
+    void setCaption(const QString& caption) { m_window->setCaption(caption); }
+    double framesPerSecond() const { return m_window->framesPerSecond(); }
+    qint64 framesDrawn() const { return m_window->framesDrawn(); }
+    double meanRenderMs() const { return m_window->meanRenderMs(); }
+    double meanOverlayMs() const { return m_window->meanOverlayMs(); }
+    QString renderError() const { return m_window->renderError(); }
+    TrayFrame currentFrame() const { return m_window->currentFrame(); }
+    QImage grabFramebuffer() { return m_window->grabFramebuffer(); }
+    qreal framebufferPixelRatio() const { return m_window->devicePixelRatio(); }
+
+    QSize sizeHint() const override { return {560, 560}; }
+    QSize minimumSizeHint() const override { return {240, 240}; }
+
+public slots:
+    void showSnapshot(const cotilt::app::TraySnapshot& snapshot) {
+        m_window->showSnapshot(snapshot);
+    }
+    void clear() { m_window->clear(); }
+
+signals:
+    void framesPerSecondChanged(double fps);
+    void renderFailed(const QString& reason);
+
+private:
+    TrayGlWindow* m_window; // owned by its container
 };
 
 } // namespace cotilt::ui
