@@ -233,9 +233,15 @@ private slots:
             const auto before = twin.server().truth(previousFrame);
             QVERIFY(truth && before);
             const auto& o = tr.nextState;
-            // What mocap sent, exactly (float precision), and the truth within the noise.
-            QVERIFY(std::abs(o[0] - truth->markerX) < 2e-5 &&
-                    std::abs(o[1] - truth->markerY) < 2e-5);
+            // What mocap sent, up to float precision and the ball centre's
+            // height times the difference between the client's tilt (from the
+            // arm, a state message old, and up to a tick older than the
+            // observation's: 0.003 rad at the maximum rate) and the twin's.
+            const double tiltGap =
+                std::max(std::abs(o[4] - truth->tiltX), std::abs(o[5] - truth->tiltY));
+            const double sentTol = s.layout.ballRadiusM * (tiltGap + 0.003) + 2e-5;
+            QVERIFY(std::abs(o[0] - truth->markerX) <= sentTol &&
+                    std::abs(o[1] - truth->markerY) <= sentTol);
             worstPos =
                 std::max({worstPos, std::abs(o[0] - truth->ballX), std::abs(o[1] - truth->ballY)});
             // Tilts from the arm: at most a state period and a tick apart from the frame.
