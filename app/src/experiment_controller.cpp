@@ -228,7 +228,7 @@ qint64 ExperimentController::prepareSession(qint64 subjectId, const SessionSetup
     return s.id;
 }
 
-qint64 ExperimentController::prepareResume(qint64 sessionId) {
+qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Partner> person) {
     if (m_prepared)
         throw SessionError("this controller has already prepared a session; make a new one");
     if (!m_db)
@@ -255,6 +255,7 @@ qint64 ExperimentController::prepareResume(qint64 sessionId) {
                                .toStdString());
     }
     setup.partnerSpec = rec->partner;
+    setup.person = std::move(person);
     setup.preset = rec->preset;
     setup.seed = rec->seed;
     setup.backend = rec->backend;

@@ -112,8 +112,10 @@ public:
     qint64 prepareSession(qint64 subjectId, const SessionSetup& setup);
     // Prepares to continue an interrupted session (see above). Throws
     // SessionError (not resumable: completed, no checkpoint, a missing file)
-    // or StorageError.
-    qint64 prepareResume(qint64 sessionId);
+    // or StorageError. `person`: the partner for the y axis when the session
+    // had a person at this computer (the GUI's KeyboardPartner); empty: built
+    // from the session's partner spec.
+    qint64 prepareResume(qint64 sessionId, std::shared_ptr<Partner> person = nullptr);
 
     // Synchronous: runs the prepared session to its end in this thread.
     SessionOutcome run();
