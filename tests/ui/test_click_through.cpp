@@ -167,6 +167,7 @@ void TestClickThrough::studySubjectsSessionExport() {
     QVERIFY2(tray->renderError().isEmpty(), qPrintable(tray->renderError()));
     QVERIFY(tray->framesDrawn() > 1);
     const QImage frame = tray->grabFramebuffer();
+    const TrayFrame drawn = tray->lastDrawnFrame();
     const auto g = computeTrayGeometry(QSizeF(frame.size()) / tray->framebufferPixelRatio(),
                                        tray->trayLayout(), true);
     const QPointF goal = g.toPixel(tray->trayLayout().goal.centre) * tray->framebufferPixelRatio();
@@ -175,7 +176,7 @@ void TestClickThrough::studySubjectsSessionExport() {
     const bool goalColoured = (std::abs(atGoal.green() - pal.goal.green()) < 12 &&
                                std::abs(atGoal.red() - pal.goal.red()) < 12) ||
                               (std::abs(atGoal.green() - pal.goalReached.green()) < 12);
-    const QColor atBall = frame.pixelColor(g.toPixel(tray->currentFrame().ball).toPoint());
+    const QColor atBall = frame.pixelColor(g.toPixel(drawn.ball).toPoint());
     QVERIFY2(goalColoured || std::abs(atBall.blue() - pal.ball.blue()) < 12,
              qPrintable(QStringLiteral("goal pixel rgb(%1,%2,%3)")
                             .arg(atGoal.red())

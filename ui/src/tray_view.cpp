@@ -100,6 +100,7 @@ void TrayGlWindow::paintGL() {
     QElapsedTimer timer;
     timer.start();
     m_renderer.render(m_frame, pixels);
+    m_drawn = m_frame;
     m_renderNs += timer.nsecsElapsed();
     m_dirty = false;
     timer.restart();

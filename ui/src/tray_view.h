@@ -54,6 +54,8 @@ public:
     // The reason the GL renderer could not start, or empty.
     QString renderError() const { return m_renderError; }
     TrayFrame currentFrame() const { return m_frame; }
+    // What the last paintGL drew (the framebuffer shows this).
+    TrayFrame lastDrawnFrame() const { return m_drawn; }
     // Ball positions kept for the trail.
     static constexpr int kTrailLength = 24;
 
@@ -77,6 +79,7 @@ private:
     Mode m_mode;
     TrayRenderer m_renderer;
     TrayFrame m_frame;
+    TrayFrame m_drawn;
     std::deque<sim::Vec2> m_trail;
     int m_lastEpisodeKey = -1; // block·phase·episode of the last snapshot
     int m_lastEpisodeStep = 0;
@@ -110,6 +113,7 @@ public:
     double meanOverlayMs() const { return m_window->meanOverlayMs(); }
     QString renderError() const { return m_window->renderError(); }
     TrayFrame currentFrame() const { return m_window->currentFrame(); }
+    TrayFrame lastDrawnFrame() const { return m_window->lastDrawnFrame(); }
     QImage grabFramebuffer() { return m_window->grabFramebuffer(); }
     qreal framebufferPixelRatio() const { return m_window->devicePixelRatio(); }
 
