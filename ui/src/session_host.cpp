@@ -123,25 +123,35 @@ bool SessionHost::resumeSession(qint64 sessionId, QString* error) {
         if (!rec)
             throw app::SessionError(
                 tr("there is no session %1 in this study").arg(sessionId).toStdString());
-        if (rec->partner == QLatin1String("keyboard") || rec->partner == QLatin1String("gamepad"))
-            throw app::SessionError(
-                tr("session %1 had a person at this computer (%2); the engine resumes only "
-                   "sessions with a simulated partner. Start a new session for this subject.")
-                    .arg(sessionId)
-                    .arg(rec->partner)
-                    .toStdString());
+        // A person at this computer takes the same input again.
+        m_keyboard.reset();
+        m_gamepad.reset();
+        if (rec->partner == QLatin1String("keyboard") || rec->partner == QLatin1String("gamepad")) {
+            m_keyboard = std::make_shared<app::KeyboardPartner>(app::TrayAxis::Y, rec->partner);
+            if (rec->partner == QLatin1String("gamepad")) {
+                m_gamepad = std::make_unique<GamepadInput>(m_keyboard);
+                QString why;
+                if (!m_gamepad->open(&why))
+                    throw app::SessionError(why.toStdString());
+                connect(m_gamepad.get(), &GamepadInput::disconnected, this,
+                        [this](const QString& m) {
+                            pause();
+                            emit this->error(m);
+                        });
+            }
+        }
         m_protocol =
             app::parseProtocol(rec->protocolJson.toUtf8(), tr("session %1").arg(sessionId));
         m_layout = sim::parseLayout(rec->layoutJson.toStdString(), "session layout");
-        m_sessionId = controller->prepareResume(sessionId);
+        m_sessionId = controller->prepareResume(sessionId, m_keyboard);
     } catch (const std::exception& e) {
+        m_gamepad.reset();
+        m_keyboard.reset();
         if (error)
             *error = tr("Session %1 cannot be resumed: %2").arg(sessionId).arg(e.what());
         return false;
     }
-    m_keyboard.reset();
-    m_gamepad.reset();
-    m_realTime = false;
+    m_realTime = m_keyboard != nullptr; // a person in the loop: real time
     return launch(std::move(controller), true, error);
 }
 
