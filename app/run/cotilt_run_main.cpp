@@ -56,6 +56,7 @@ const char* kUsage =
     "  --seed S              seed of everything random; subject k (0-based) uses S + k [1]\n"
     "  --db FILE             the study database [<data dir>/cotilt/study.sqlite]\n"
     "  --csv-dir DIR         export every table as CSV there at the end\n"
+    "  --commit-interval-ms N  the recorder commits at least every N ms (10..1000) [1000]\n"
     "  --resume              continue the study in --db: resume its interrupted sessions from\n"
     "                        their last completed block, then run the subjects still missing\n"
     "  --help                this text\n\n"
@@ -79,6 +80,7 @@ struct Options {
     QString db;
     QString csvDir;
     bool resume = false;
+    int commitIntervalMs = 1000;
 };
 
 int fail(int code, const QString& message) {
@@ -136,7 +138,8 @@ int main(int argc, char** argv) {
         } else if (a == "--resume") {
             o.resume = true;
         } else if (a == "--protocol" || a == "--layout" || a == "--partner" || a == "--preset" ||
-                   a == "--db" || a == "--csv-dir" || a == "--subjects" || a == "--seed") {
+                   a == "--db" || a == "--csv-dir" || a == "--subjects" || a == "--seed" ||
+                   a == "--commit-interval-ms") {
             if (!value(&v))
                 return fail(kExitBadArguments,
                             QStringLiteral("%1 needs a value (see --help)").arg(a));
@@ -161,6 +164,14 @@ int main(int argc, char** argv) {
                         kExitBadArguments,
                         QStringLiteral("--subjects '%1': give a whole number from 1 to 1000")
                             .arg(v));
+            } else if (a == "--commit-interval-ms") {
+                bool ok = false;
+                o.commitIntervalMs = v.toInt(&ok);
+                if (!ok || o.commitIntervalMs < 10 || o.commitIntervalMs > 1000)
+                    return fail(kExitBadArguments,
+                                QStringLiteral("--commit-interval-ms '%1': give a whole number "
+                                               "of milliseconds from 10 to 1000")
+                                    .arg(v));
             } else {
                 bool ok = false;
                 o.seed = v.toULongLong(&ok);
@@ -274,6 +285,7 @@ int main(int argc, char** argv) {
     total.start();
     for (const Job& job : jobs) {
         ExperimentController controller(o.db);
+        controller.setRecorderCommitIntervalMs(o.commitIntervalMs);
         try {
             if (job.resumeSessionId != 0) {
                 controller.prepareResume(job.resumeSessionId);

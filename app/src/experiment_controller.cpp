@@ -165,6 +165,7 @@ void ExperimentController::buildObjects(const SessionSetup& setup, const Session
         return std::make_unique<sim::TrayWorld>(layout, s);
     });
     m_recorder = new Recorder(m_dbPath);
+    m_recorder->setCommitIntervalMs(m_commitIntervalMs);
 }
 
 qint64 ExperimentController::prepareSession(qint64 subjectId, const SessionSetup& setup) {

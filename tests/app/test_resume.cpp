@@ -9,11 +9,13 @@
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/study_database.h"
 
+#include <QElapsedTimer>
 #include <QProcess>
 #include <QSqlQuery>
 #include <QTemporaryDir>
 #include <QtTest>
 
+#include <algorithm>
 #include <map>
 #include <set>
 #include <signal.h>
@@ -23,29 +25,24 @@ using namespace cotilt::app;
 
 namespace {
 
-// Short enough for CI (a few seconds uninterrupted), long enough that every
-// kill lands mid-run: 10 blocks of training, updates, tests, then human–human.
-const char* kProtocol = R"({
-  "name": "resume-ci",
-  "description": "test_resume: ten short blocks, so that every kill lands mid-run",
-  "schedule": "offline",
-  "episodeStepCap": 120,
-  "blocks": [
-    {"interactionSteps": 0, "offlineUpdates": 0, "testTrials": 2, "probeTrials": 0, "randomAgent": true},
-    {"interactionSteps": 200, "offlineUpdates": 3000, "testTrials": 2, "probeTrials": 1, "randomAgent": true},
-    {"interactionSteps": 200, "offlineUpdates": 3000, "testTrials": 2, "probeTrials": 0, "randomAgent": false},
-    {"interactionSteps": 200, "offlineUpdates": 3000, "testTrials": 2, "probeTrials": 0, "randomAgent": false},
-    {"interactionSteps": 200, "offlineUpdates": 3000, "testTrials": 2, "probeTrials": 0, "randomAgent": false},
-    {"interactionSteps": 200, "offlineUpdates": 3000, "testTrials": 2, "probeTrials": 0, "randomAgent": false},
-    {"interactionSteps": 200, "offlineUpdates": 3000, "testTrials": 2, "probeTrials": 0, "randomAgent": false},
-    {"interactionSteps": 200, "offlineUpdates": 3000, "testTrials": 2, "probeTrials": 0, "randomAgent": false},
-    {"interactionSteps": 200, "offlineUpdates": 3000, "testTrials": 2, "probeTrials": 0, "randomAgent": false},
-    {"interactionSteps": 200, "offlineUpdates": 3000, "testTrials": 2, "probeTrials": 0, "randomAgent": false},
-    {"interactionSteps": 200, "offlineUpdates": 3000, "testTrials": 2, "probeTrials": 0, "randomAgent": false}
-  ],
-  "humanHumanTrials": 2,
-  "probePartner": "intermediate"
-})";
+// Short enough for CI (a few seconds uninterrupted), with many short blocks so
+// that the kills, each about one block's time apart, land in every phase
+// (training, updates, tests, checkpoints) across the protocol: block 0, then
+// 24 blocks of training, updates and a test, then human–human trials.
+constexpr int kTrainingBlocks = 24;
+
+QByteArray resumeProtocolJson() {
+    QByteArray blocks = R"({"interactionSteps": 0, "offlineUpdates": 0, "testTrials": 2,
+                            "probeTrials": 0, "randomAgent": true})";
+    for (int b = 1; b <= kTrainingBlocks; ++b)
+        blocks += QByteArray(R"(, {"interactionSteps": 100, "offlineUpdates": 1500,
+                            "testTrials": 1, "probeTrials": )") +
+                  (b == 1 ? "1" : "0") + R"(, "randomAgent": )" + (b == 1 ? "true" : "false") + "}";
+    return R"({"name": "resume-ci",
+               "description": "test_resume: many short blocks, so that kills land mid-run",
+               "schedule": "offline", "episodeStepCap": 120, "blocks": [)" +
+           blocks + R"(], "humanHumanTrials": 2, "probePartner": "intermediate"})";
+}
 
 qint64 scalar(QSqlDatabase db, const QString& sql) {
     QSqlQuery q(db);
@@ -65,12 +62,36 @@ private slots:
         {
             QFile f(protocolPath);
             QVERIFY(f.open(QIODevice::WriteOnly));
-            f.write(kProtocol);
+            f.write(resumeProtocolJson());
         }
         const Protocol protocol = loadProtocolFile(protocolPath);
         const QString dbPath = dir.filePath("study.sqlite");
-        const QStringList base = {"--protocol", protocolPath, "--partner", "intermediate",
-                                  "--seed",     "3",          "--db",      dbPath};
+        const QStringList base = {"--protocol", protocolPath, "--partner", "intermediate", "--seed",
+                                  "3", "--db", dbPath,
+                                  // Commits land inside blocks, so kills find
+                                  // committed rows of unfinished blocks to keep.
+                                  "--commit-interval-ms", "50"};
+
+        // The kill moments scale with an uninterrupted run of the same protocol
+        // on this machine, measured first, so that they land mid-run on a fast
+        // machine and a slow one alike: each run is killed after 0.4–1.6 of a
+        // block's mean time, so it finishes about one block at most (the
+        // block in flight runs again on resume) and 20 kills spread over the
+        // protocol without reaching its end.
+        qint64 wholeRunMs = 0;
+        {
+            QProcess reference;
+            reference.setStandardOutputFile(QProcess::nullDevice());
+            reference.setStandardErrorFile(QProcess::nullDevice());
+            QStringList args = base;
+            args[args.indexOf("--db") + 1] = dir.filePath("reference.sqlite");
+            QElapsedTimer clock;
+            clock.start();
+            reference.start(COTILT_RUN_BINARY, args);
+            QVERIFY(reference.waitForFinished(120000));
+            QCOMPARE(reference.exitCode(), 0);
+            wholeRunMs = clock.elapsed();
+        }
 
         agent::Rng rng(20261214); // the kill moments are seeded
         int killed = 0;
@@ -81,8 +102,9 @@ private slots:
             child.setStandardErrorFile(QProcess::nullDevice());
             child.start(COTILT_RUN_BINARY, i == 0 ? base : base + QStringList{"--resume"});
             QVERIFY2(child.waitForStarted(10000), qPrintable(child.errorString()));
-            // From start-up to well past the recorder's 1 s commit interval.
-            const int delayMs = 40 + static_cast<int>(rng.below(1000));
+            const double blockMs = static_cast<double>(wholeRunMs) / (kTrainingBlocks + 2);
+            const double fraction = 0.4 + 1.2 * (static_cast<double>(rng.below(1000)) / 1000.0);
+            const int delayMs = std::max(20, static_cast<int>(fraction * blockMs));
             if (child.waitForFinished(delayMs)) {
                 // It got to the end before this kill: the next run just finds
                 // nothing left to do.
@@ -95,7 +117,8 @@ private slots:
             QCOMPARE(child.exitStatus(), QProcess::CrashExit);
             ++killed;
         }
-        QVERIFY2(killed >= 15,
+        qInfo("uninterrupted run %lld ms; %d of 20 kills landed mid-run", wholeRunMs, killed);
+        QVERIFY2(killed >= 18,
                  qPrintable(QString("only %1 of 20 kills landed mid-run").arg(killed)));
 
         QProcess last;
@@ -111,7 +134,7 @@ private slots:
         QCOMPARE(sessions.size(), 1); // resumed every time, never started afresh
         const SessionRecord s = sessions.front();
         QCOMPARE(s.status, SessionStatus::Completed);
-        QCOMPARE(s.lastCompletedBlock, 10);
+        QCOMPARE(s.lastCompletedBlock, kTrainingBlocks);
         qInfo("%d kills mid-run, %d runs finished before their kill, %d attempts", killed,
               finishedEarly, s.attempt + 1);
         QVERIFY(s.attempt >= 1);
@@ -134,7 +157,7 @@ private slots:
             QCOMPARE(count[std::make_pair(b, Phase::Test)], blk.testTrials);
             QCOMPARE(count[std::make_pair(b, Phase::Probe)], blk.probeTrials);
         }
-        QCOMPARE(count[std::make_pair(11, Phase::HumanHuman)],
+        QCOMPARE(count[std::make_pair(kTrainingBlocks + 1, Phase::HumanHuman)],
                  protocol.humanHumanTrials); // one block after the last
         // Each block's counted episodes come from one attempt (the block ran
         // again whole after a kill, never stitched together).

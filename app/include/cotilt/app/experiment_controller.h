@@ -124,6 +124,10 @@ public:
     qint64 sessionId() const { return m_sessionId; }
     int attempt() const { return m_attempt; }
     bool isRunning() const { return m_running; }
+    // How often the recorder commits at the latest (default 1000 ms); call
+    // before prepareSession/prepareResume.
+    void setRecorderCommitIntervalMs(int ms) { m_commitIntervalMs = ms; }
+
     // For tests: called after each finished segment (synchronous mode) with
     // the number of segments finished so far.
     void setSegmentHook(std::function<void(int)> hook) { m_segmentHook = std::move(hook); }
@@ -168,6 +172,7 @@ private:
     double etaSeconds(int stepsLeftInSegment) const;
 
     QString m_dbPath;
+    int m_commitIntervalMs = 1000;
     std::unique_ptr<StudyDatabase> m_db; // this thread's connection
     SessionSetup m_setup;
     SessionRecord m_session;
