@@ -18,6 +18,11 @@
 
 #include <algorithm>
 #include <cmath>
+#ifdef __linux__
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
 #include <exception>
 
 namespace cotilt::app {
@@ -675,6 +680,18 @@ void ExperimentController::start() {
     connect(m_learnerThread, &QThread::finished, m_learner, &QObject::deleteLater);
     connect(m_recorderThread, &QThread::finished, m_recorder, &QObject::deleteLater);
     wire(true);
+    // QThread's priorities do nothing under Linux's normal scheduler, so the
+    // learner lowers its own nice value: an update burst then takes only the
+    // CPU the control loop and the GUI leave (threads the learner starts
+    // later inherit it).
+    connect(
+        m_learnerThread, &QThread::started, m_learnerThread,
+        [] {
+#ifdef __linux__
+            (void)setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), 10);
+#endif
+        },
+        Qt::DirectConnection);
     m_loopThread->start(QThread::TimeCriticalPriority);
     m_learnerThread->start(QThread::LowPriority);
     m_recorderThread->start();
