@@ -56,6 +56,7 @@ target_link_libraries(cotilt_app PUBLIC cotilt_sim cotilt_agent)
 # cotilt-run: the headless study runner.
 add_executable(cotilt-run run/cotilt_run_main.cpp)
 target_link_libraries(cotilt-run PRIVATE cotilt_app)
+target_link_libraries(cotilt-run PRIVATE cotilt_robot) # --backend rig
 target_compile_definitions(cotilt-run PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")
 
 add_subdirectory(bench)

@@ -9,6 +9,7 @@
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/statistics.h"
 #include "cotilt/app/study_database.h"
+#include "cotilt/robot/rig_environment.h"
 #include "cotilt/sim/layout.h"
 
 #include <QCoreApplication>
@@ -57,6 +58,11 @@ const char* kUsage =
     "  --db FILE             the study database [<data dir>/cotilt/study.sqlite]\n"
     "  --csv-dir DIR         export every table as CSV there at the end\n"
     "  --commit-interval-ms N  the recorder commits at least every N ms (10..1000) [1000]\n"
+    "  --backend sim|rig     the Box2D tray, or the UR arm and Motive (README, \"The rig\") [sim]\n"
+    "  --robot HOST          rig: the UR controller (state 30003, URScript 30002) [127.0.0.1]\n"
+    "  --mocap HOST          rig: the Motive machine (NatNet command port 1510) [127.0.0.1]\n"
+    "  --calibration FILE    rig: the study's rig calibration JSON [defaults]\n"
+    "  --partner mocap       rig: the person's hand tray, seen by mocap, drives the y axis\n"
     "  --resume              continue the study in --db: resume its interrupted sessions from\n"
     "                        their last completed block, then run the subjects still missing\n"
     "  --help                this text\n\n"
@@ -80,6 +86,10 @@ struct Options {
     QString db;
     QString csvDir;
     bool resume = false;
+    QString backend = "sim";
+    QString robotHost = "127.0.0.1";
+    QString mocapHost = "127.0.0.1";
+    QString calibration;
     int commitIntervalMs = 1000;
 };
 
@@ -116,6 +126,36 @@ QString subjectPartner(const Options& o, int k) {
     return PersonProfile::studySubjectSpec(k, o.subjects);
 }
 
+// The person on the rig: the hand tray seen by mocap drives the y axis inside
+// the rig's motion loop; the control loop's question is answered there.
+class MocapHandPartner : public Partner {
+public:
+    QString name() const override { return QStringLiteral("mocap"); }
+    TrayAxis axis() const override { return TrayAxis::Y; }
+    double command(const sim::Observation&, int) override { return 0.0; }
+};
+
+std::optional<robot::RigEnvironmentSettings> rigSettings(const Options& o,
+                                                         const sim::Layout& layout, QString* why) {
+    robot::RigEnvironmentSettings s;
+    s.layout = layout;
+    s.rig.robotHost = o.robotHost;
+    s.rig.mocap.server = QHostAddress(o.mocapHost);
+    if (s.rig.mocap.server.isNull()) {
+        *why =
+            QStringLiteral("--mocap '%1': give the Motive machine's IPv4 address").arg(o.mocapHost);
+        return std::nullopt;
+    }
+    s.rig.personFromMocap = o.partner == "mocap";
+    if (!o.calibration.isEmpty()) {
+        const auto c = robot::RigCalibration::load(o.calibration, why);
+        if (!c)
+            return std::nullopt;
+        s.rig.calibration = *c;
+    }
+    return s;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -139,7 +179,8 @@ int main(int argc, char** argv) {
             o.resume = true;
         } else if (a == "--protocol" || a == "--layout" || a == "--partner" || a == "--preset" ||
                    a == "--db" || a == "--csv-dir" || a == "--subjects" || a == "--seed" ||
-                   a == "--commit-interval-ms") {
+                   a == "--commit-interval-ms" || a == "--backend" || a == "--robot" ||
+                   a == "--mocap" || a == "--calibration") {
             if (!value(&v))
                 return fail(kExitBadArguments,
                             QStringLiteral("%1 needs a value (see --help)").arg(a));
@@ -154,6 +195,14 @@ int main(int argc, char** argv) {
                 o.preset = v;
             else if (a == "--db")
                 o.db = v;
+            else if (a == "--backend")
+                o.backend = v;
+            else if (a == "--robot")
+                o.robotHost = v;
+            else if (a == "--mocap")
+                o.mocapHost = v;
+            else if (a == "--calibration")
+                o.calibration = v;
             else if (a == "--csv-dir")
                 o.csvDir = v;
             else if (a == "--subjects") {
@@ -189,7 +238,7 @@ int main(int argc, char** argv) {
     // Everything that can be wrong with the arguments and files is checked
     // before the database is touched, so a bad run writes nothing.
     QString why;
-    if (o.partner != "random" && !PersonProfile::parse(o.partner, &why))
+    if (o.partner != "random" && o.partner != "mocap" && !PersonProfile::parse(o.partner, &why))
         return fail(kExitBadArguments, QStringLiteral("--partner: %1").arg(why));
     try {
         (void)agent::SacConfig::preset(o.preset.toStdString());
@@ -205,6 +254,11 @@ int main(int argc, char** argv) {
     } catch (const std::exception& e) {
         return fail(kExitBadFiles, QStringLiteral("protocol: %1").arg(e.what()));
     }
+    if (o.backend != "sim" && o.backend != "rig")
+        return fail(kExitBadArguments,
+                    QStringLiteral("--backend '%1': give sim or rig").arg(o.backend));
+    if (o.partner == "mocap" && o.backend != "rig")
+        return fail(kExitBadArguments, QStringLiteral("--partner mocap needs --backend rig"));
     try {
         layout = sim::resolveLayout(o.layout.toStdString(), resources.toStdString());
     } catch (const std::exception& e) {
@@ -299,6 +353,16 @@ int main(int argc, char** argv) {
                 setup.partnerSpec = subjectPartner(o, job.k);
                 setup.preset = o.preset;
                 setup.seed = o.seed + static_cast<quint64>(job.k);
+                if (o.backend == "rig") {
+                    QString why;
+                    const auto rig = rigSettings(o, layout, &why);
+                    if (!rig)
+                        return fail(kExitBadArguments, why);
+                    setup.backend = "rig";
+                    setup.environmentFactory = robot::rigEnvironmentFactory(*rig);
+                    if (o.partner == "mocap")
+                        setup.person = std::make_shared<MocapHandPartner>();
+                }
                 controller.prepareSession(job.subjectId, setup);
             }
         } catch (const StorageError& e) {

@@ -161,7 +161,7 @@ void ExperimentController::buildObjects(const SessionSetup& setup, const Session
     ControlLoopConfig cc;
     cc.sessionId = m_sessionId;
     cc.attempt = m_attempt;
-    cc.realTime = setup.realTime || m_person->isPerson();
+    cc.realTime = !setup.environmentFactory && (setup.realTime || m_person->isPerson());
     cc.tiltStart = setup.tiltStart;
     cc.startTiltsRad = setup.layout.startTiltsRad;
     m_loop = new ControlLoop(nullptr, m_slot, cc);
@@ -169,6 +169,8 @@ void ExperimentController::buildObjects(const SessionSetup& setup, const Session
     m_loop->setEnvironmentFactory([layout](quint64 s) -> std::unique_ptr<sim::Environment> {
         return std::make_unique<sim::TrayWorld>(layout, s);
     });
+    if (setup.environmentFactory)
+        m_loop->setEnvironmentFactory(setup.environmentFactory);
     m_recorder = new Recorder(m_dbPath);
     m_recorder->setCommitIntervalMs(m_commitIntervalMs);
 }
@@ -265,6 +267,12 @@ qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Par
     setup.preset = rec->preset;
     setup.seed = rec->seed;
     setup.backend = rec->backend;
+    if (setup.backend != "sim")
+        throw SessionError(QStringLiteral("session %1 ran on the '%2' backend; resuming it on "
+                                          "the rig is not supported yet (start a new session)")
+                               .arg(sessionId)
+                               .arg(setup.backend)
+                               .toStdString());
 
     const int last = rec->lastCompletedBlock;
     QString checkpointFile;

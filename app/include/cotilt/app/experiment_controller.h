@@ -68,6 +68,10 @@ struct SessionSetup {
     QString checkpointDir;
     bool realTime = false; // forced on when the person is a person at this computer
     QString backend = "sim";
+    // Builds each segment's world instead of the Box2D tray (the rig backend:
+    // robot::rigEnvironmentFactory). Such a world keeps real time itself, so
+    // the loop then runs with realTime off.
+    ControlLoop::EnvironmentFactory environmentFactory;
 };
 
 // Where a session is, for the GUI's progress bar and cotilt-run's line.
