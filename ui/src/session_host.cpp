@@ -51,8 +51,8 @@ bool SessionHost::start(const SessionRequest& request, QString* error) {
     if (request.subjectId <= 0)
         return fail(tr("Pick a subject for the session (add one under Subjects first)."));
     if (request.backend != QLatin1String("sim"))
-        return fail(tr("The rig backend is not available in this build: run on the simulated "
-                       "tray, or use the rig from cotilt-run once robot/ supports it."));
+        return fail(tr("The rig backend is not in the GUI yet: run on the simulated tray here, "
+                       "or run rig sessions with cotilt-run --backend rig."));
 
     app::SessionSetup setup;
     try {

@@ -54,7 +54,8 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
         rig->setEnabled(false);
         rig->setToolTip(rigReason);
     }
-    m_backendNote = new QLabel(tr("Rig: not available in this build (robot/ has no backend yet)."));
+    m_backendNote =
+        new QLabel(tr("Rig: not in the GUI yet; run rig sessions with cotilt-run --backend rig."));
     m_backendNote->setToolTip(rigReason);
     m_backendNote->setWordWrap(true);
     m_backendNote->setStyleSheet("color: palette(mid);");
