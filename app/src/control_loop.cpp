@@ -58,6 +58,7 @@ ControlLoop::ControlLoop(std::unique_ptr<sim::Environment> environment,
     qRegisterMetaType<SegmentPlan>();
     qRegisterMetaType<SegmentResult>();
     qRegisterMetaType<TraySnapshot>();
+    qRegisterMetaType<LoopTimingReport>();
 }
 
 ControlLoop::~ControlLoop() = default;

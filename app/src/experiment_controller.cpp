@@ -74,6 +74,7 @@ ExperimentController::ExperimentController(QString databasePath, QObject* parent
     qRegisterMetaType<SegmentPlan>();
     qRegisterMetaType<SegmentResult>();
     qRegisterMetaType<TraySnapshot>();
+    qRegisterMetaType<LoopTimingReport>();
     qRegisterMetaType<std::vector<LearningCurvePoint>>();
 }
 
@@ -445,6 +446,12 @@ void ExperimentController::wire(bool threaded) {
     connect(
         m_loop, &ControlLoop::episodeFinished, this,
         [this](const EpisodeRecord& e) { emit episodeFinished(e); }, q);
+    connect(
+        m_loop, &ControlLoop::eventOccurred, this,
+        [this](const EventRecord& e) { emit eventOccurred(e); }, q);
+    connect(
+        m_loop, &ControlLoop::loopTiming, this,
+        [this](const LoopTimingReport& r) { emit loopTiming(r); }, q);
     connect(
         m_loop, &ControlLoop::traySnapshot, this,
         [this](const TraySnapshot& s) {

@@ -256,7 +256,7 @@ void RigEnvironment::setEventListener(EventListener listener) {
     m_listener = std::move(listener);
 }
 
-std::vector<SafetyEvent> RigEnvironment::takeEvents() {
+std::vector<SafetyEvent> RigEnvironment::takeSafetyEvents() {
     collectEvents(nullptr);
     std::vector<SafetyEvent> out;
     out.swap(m_events);

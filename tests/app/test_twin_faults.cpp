@@ -94,7 +94,7 @@ struct Rig {
         plan.person = person;
         plan.rngSeed = 5;
         out.result = loop.runSegment(plan);
-        for (auto& e : env->takeEvents()) {
+        for (auto& e : env->takeSafetyEvents()) {
             out.safety.push_back(e);
         }
         env->setEventListener({});

@@ -77,7 +77,7 @@ private slots:
             QVERIFY2(!r.fault, r.faultReason.c_str());
         }
         // The framer resynchronised each time: the stream never went stale.
-        for (const auto& e : rig.takeEvents()) {
+        for (const auto& e : rig.takeSafetyEvents()) {
             QVERIFY2(e.type != robot::SafetyEventType::RobotStateStale, e.detail.c_str());
         }
         QVERIFY(rig.snapshot().haveRobotState);

@@ -122,6 +122,18 @@ struct LoopTiming {
     std::vector<double> stepWorkUs;    // time inside one step, µs (keepPeriodErrors)
 };
 
+// Timing as the loop itself measured it, for the GUI's status bar (at most
+// twice a second while a segment runs). The interval between step starts is
+// compared with the environment's period, whether the loop keeps the time
+// (realTime) or the environment does (the rig).
+struct LoopTimingReport {
+    qint64 periods = 0;            // step intervals measured since construction
+    qint64 overruns = 0;           // steps that finished after the next period began
+    double lastErrorUs = 0.0;      // |interval − period| of the last step
+    double windowMaxErrorUs = 0.0; // the largest since the previous report
+    bool realTimeScheduling = false;
+};
+
 class ControlLoop : public QObject {
     Q_OBJECT
 public:
@@ -168,6 +180,7 @@ signals:
     void eventOccurred(cotilt::app::EventRecord event);
     void traySnapshot(cotilt::app::TraySnapshot snapshot);
     void segmentFinished(cotilt::app::SegmentResult result);
+    void loopTiming(cotilt::app::LoopTimingReport report);
 
 private:
     struct Episode;
@@ -198,3 +211,4 @@ private:
 Q_DECLARE_METATYPE(cotilt::app::SegmentPlan)
 Q_DECLARE_METATYPE(cotilt::app::SegmentResult)
 Q_DECLARE_METATYPE(cotilt::app::TraySnapshot)
+Q_DECLARE_METATYPE(cotilt::app::LoopTimingReport)

@@ -153,6 +153,10 @@ signals:
     void learningCurveUpdated(std::vector<cotilt::app::LearningCurvePoint> curve);
     void updateMetrics(QVector<cotilt::app::UpdateRecord> updates);
     void traySnapshot(cotilt::app::TraySnapshot snapshot);
+    // Every event the loop records (pauses, overruns, faults, e-stops, the
+    // rig's safety interventions), as it is recorded.
+    void eventOccurred(cotilt::app::EventRecord event);
+    void loopTiming(cotilt::app::LoopTimingReport report);
     void sessionFinished(cotilt::app::SessionOutcome outcome);
     void error(QString message);
 

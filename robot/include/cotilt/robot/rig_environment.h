@@ -23,7 +23,7 @@
 // agent or person command ends the step with fault = true and the reason; the
 // arm is then stopped (stopl at once) and the environment stays faulted (every
 // later step reports the fault without moving) until it is rebuilt. Every
-// safety event is kept for recording: takeEvents(), or a listener called on
+// safety event is kept for recording: takeSafetyEvents(), or a listener called on
 // the caller's thread.
 //
 // reset() does what the lab code did: it tilts the tray (within ±resetTiltRad,
@@ -91,7 +91,7 @@ public:
     void emergencyStop(const std::string& reason);
 
     // Safety events since the last call, oldest first (the caller's thread).
-    std::vector<SafetyEvent> takeEvents();
+    std::vector<SafetyEvent> takeSafetyEvents();
     // Called for every safety event as step() or reset() collects it.
     void setEventListener(EventListener listener);
 

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 namespace cotilt::sim {
 
@@ -37,6 +38,15 @@ struct StepResult {
     std::string faultReason;   // what went wrong, for the experimenter
 };
 
+// Something the world did on its own that the experimenter should see and the
+// study should record: a safety intervention on the rig (a clamp, a halt, a
+// mocap dropout bridged), a link lost or regained. The Box2D tray has none.
+struct WorldEvent {
+    std::string type;   // short, stable: "safety-clamp", "safety-halt", "mocap-dropout", ...
+    std::string detail; // what happened, in words, with the numbers
+    double timeS = 0.0; // the world's clock (seconds since it was made)
+};
+
 class Environment {
 public:
     virtual ~Environment() = default;
@@ -50,6 +60,15 @@ public:
 
     // Length of one control period (0.2 s by default).
     virtual double periodSeconds() const = 0;
+
+    // Any thread, at any time (also while step() runs in another): stop all
+    // motion now and latch; later steps report a fault. The Box2D tray needs
+    // nothing (it moves only inside step()).
+    virtual void emergencyStop(const std::string& reason) { (void)reason; }
+
+    // The world's events since the last call, oldest first (the stepping
+    // thread, between steps).
+    virtual std::vector<WorldEvent> takeEvents() { return {}; }
 };
 
 } // namespace cotilt::sim
