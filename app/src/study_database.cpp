@@ -113,10 +113,28 @@ bool looksLikeSqlite(const QString& path) {
 }
 
 // Reads the schema version through a read-only connection, so a file this
-// build must refuse is never modified (not even switched to WAL).
+// build must refuse is never modified (not even switched to WAL). A reader of
+// a WAL-mode file makes an empty write-ahead log and a shared-memory index
+// beside it; if they were not there before and the log stayed empty, they are
+// removed again, so a refused file leaves no trace.
 int probeSchemaVersion(const QString& path) {
+    const QString walPath = path + QStringLiteral("-wal");
+    const QString shmPath = path + QStringLiteral("-shm");
+    const bool hadWal = QFileInfo::exists(walPath);
+    const bool hadShm = QFileInfo::exists(shmPath);
+    struct Tidy {
+        QString wal, shm;
+        bool hadWal, hadShm;
+        ~Tidy() {
+            if (hadWal || hadShm || !QFileInfo::exists(wal) || QFileInfo(wal).size() != 0)
+                return;
+            QFile::remove(wal);
+            QFile::remove(shm);
+        }
+    };
     const QString name = uniqueConnectionName();
     int version = 0;
+    Tidy tidy{walPath, shmPath, hadWal, hadShm}; // runs after the connection is gone
     {
         QSqlDatabase probe = QSqlDatabase::addDatabase(QStringLiteral("QSQLITE"), name);
         probe.setDatabaseName(path);

@@ -84,6 +84,7 @@ private slots:
     void subjectCodesAreUniqueAndSubjectsAreArchivedNotDeleted();
     void sessionsAreStoredAndFoundForResume();
     void newerSchemaIsRefusedAndTheFileIsUntouched();
+    void newerSchemaInWalModeLeavesNoLogBeside();
     void unwritablePathIsAnErrorAndCreatesNothing();
     void aFileThatIsNotADatabaseIsRefusedUntouched();
     void olderSchemaIsMigratedKeepingItsRows();
@@ -263,6 +264,29 @@ void TestStorage::newerSchemaIsRefusedAndTheFileIsUntouched() {
                         .arg(StudyDatabase::currentSchemaVersion()));
     QCOMPARE(bytesOf(path), before);
     QVERIFY(!QFile::exists(path + QStringLiteral("-wal")));
+}
+
+void TestStorage::newerSchemaInWalModeLeavesNoLogBeside() {
+    // The newer cotilt left its file in WAL mode (as this one does): reading
+    // its version makes SQLite create an empty log and an index beside it,
+    // which the refusal must not leave behind.
+    QTemporaryDir dir;
+    const QString path = dir.filePath(QStringLiteral("future-wal.sqlite"));
+    {
+        StudyDatabase db(path);
+        addSubject(db, QStringLiteral("S01"));
+    }
+    const int future = StudyDatabase::currentSchemaVersion() + 1;
+    rawExec(
+        path,
+        {QStringLiteral("UPDATE meta SET value = '%1' WHERE key = 'schema_version'").arg(future)});
+    QCOMPARE(QDir(dir.path()).entryList(QDir::Files), QStringList{"future-wal.sqlite"});
+    const QByteArray before = bytesOf(path);
+
+    const QString error = errorOpening(path);
+    QVERIFY2(error.contains(QStringLiteral("is newer than this cotilt")), qPrintable(error));
+    QCOMPARE(bytesOf(path), before);
+    QCOMPARE(QDir(dir.path()).entryList(QDir::Files), QStringList{"future-wal.sqlite"});
 }
 
 void TestStorage::unwritablePathIsAnErrorAndCreatesNothing() {
