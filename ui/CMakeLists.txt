@@ -1,4 +1,5 @@
-# ui/: every widget of the GUI (cotilt). Talks to app/ only.
+# ui/: every widget of the GUI (cotilt). Talks to app/, and to robot/ only to
+# build the rig backend's environments (robot/include/cotilt/robot/rig_setup.h).
 find_package(OpenGL REQUIRED COMPONENTS OpenGL)
 find_package(Qt6 REQUIRED COMPONENTS Svg)
 find_package(SDL2 REQUIRED CONFIG)
@@ -14,6 +15,11 @@ add_library(cotilt_ui STATIC
   src/subject_manager.cpp
   src/session_host.h
   src/session_host.cpp
+  src/hand_tray_partner.h
+  src/rig_setup_form.h
+  src/rig_setup_form.cpp
+  src/event_log_panel.h
+  src/event_log_panel.cpp
   src/gamepad_input.h
   src/gamepad_input.cpp
   src/session_panel.h
@@ -33,7 +39,7 @@ target_include_directories(cotilt_ui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # The renderer calls GL entry points directly (so it also draws into an OSMesa
 # context in tests); OpenGL::OpenGL is glvnd's libOpenGL.
 target_link_libraries(cotilt_ui
-  PUBLIC cotilt_app Qt6::Widgets Qt6::Charts Qt6::OpenGLWidgets Qt6::Svg OpenGL::OpenGL
+  PUBLIC cotilt_app cotilt_robot Qt6::Widgets Qt6::Charts Qt6::OpenGLWidgets Qt6::Svg OpenGL::OpenGL
   PRIVATE SDL2::SDL2)
 
 add_executable(cotilt src/main.cpp)

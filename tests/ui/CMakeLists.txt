@@ -33,3 +33,11 @@ add_executable(cotilt-ui-screenshot screenshot_main_window.cpp gui_test_support.
 target_link_libraries(cotilt-ui-screenshot PRIVATE cotilt_ui Qt6::Test)
 target_compile_definitions(cotilt-ui-screenshot PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")
 set_target_properties(cotilt-ui-screenshot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+
+# The rig backend through the GUI against an in-process cotilt-twin (real time,
+# loopback sockets): a short protocol, Space e-stop, an occlusion fault, the
+# Events log and banner, field validation, a rig that does not answer.
+cotilt_add_test(NAME test_ui_rig_twin
+  SOURCES test_rig_twin.cpp gui_test_support.h
+  LIBS cotilt_ui cotilt_twin TIMEOUT 120)
+target_include_directories(test_ui_rig_twin PRIVATE ${CMAKE_SOURCE_DIR}/tests/app)

@@ -1,8 +1,10 @@
 #include "main_window.h"
 
+#include "event_log_panel.h"
 #include "participant_window.h"
 #include "plots_panel.h"
 #include "results_view.h"
+#include "rig_setup_form.h"
 #include "session_host.h"
 #include "session_panel.h"
 #include "subject_manager.h"
@@ -24,10 +26,12 @@
 #include <QOffscreenSurface>
 #include <QOpenGLContext>
 #include <QPushButton>
+#include <QScrollArea>
 #include <QSettings>
 #include <QStandardPaths>
 #include <QStatusBar>
 #include <QTabWidget>
+#include <QVBoxLayout>
 
 namespace cotilt::ui {
 
@@ -72,6 +76,13 @@ MainWindow::MainWindow(const QString& resourcesDir, QWidget* parent)
     setDockOptions(AnimatedDocks | AllowTabbedDocks | AllowNestedDocks);
     m_host = new SessionHost(resourcesDir, this);
 
+    // The centre: the alert banner (hidden until a fault or an e-stop) over the tray.
+    auto* centre = new QWidget;
+    auto* centreLayout = new QVBoxLayout(centre);
+    centreLayout->setContentsMargins(0, 0, 0, 0);
+    centreLayout->setSpacing(0);
+    m_banner = new AlertBanner;
+    centreLayout->addWidget(m_banner);
     QString noGl;
     if (openGlWidgetsAvailable(&noGl)) {
         m_tray = new TrayView(TrayView::Mode::Experimenter);
@@ -80,10 +91,11 @@ MainWindow::MainWindow(const QString& resourcesDir, QWidget* parent)
         } catch (const std::exception&) {
             // Shown once a session starts with its own layout.
         }
-        setCentralWidget(m_tray);
+        centreLayout->addWidget(m_tray, 1);
     } else {
-        setCentralWidget(noGlNotice(noGl));
+        centreLayout->addWidget(noGlNotice(noGl), 1);
     }
+    setCentralWidget(centre);
 
     buildDocks();
     buildMenus();
@@ -105,6 +117,7 @@ void MainWindow::buildDocks() {
     m_subjects = new SubjectManager;
     m_plots = new PlotsPanel;
     m_results = new ResultsView;
+    m_eventLog = new EventLogPanel;
 
     auto dock = [this](QWidget* w, const QString& title, const QString& name) {
         auto* d = new QDockWidget(title, this);
@@ -114,15 +127,23 @@ void MainWindow::buildDocks() {
                        QDockWidget::DockWidgetClosable);
         return d;
     };
-    m_sessionDock = dock(m_sessionPanel, tr("Session"), "sessionDock");
+    // The panel grows with the rig's fields: it scrolls rather than squeeze.
+    auto* sessionScroll = new QScrollArea;
+    sessionScroll->setWidget(m_sessionPanel);
+    sessionScroll->setWidgetResizable(true);
+    sessionScroll->setFrameShape(QFrame::NoFrame);
+    sessionScroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+    m_sessionDock = dock(sessionScroll, tr("Session"), "sessionDock");
     m_subjectsDock = dock(m_subjects, tr("Subjects"), "subjectsDock");
     m_plotsDock = dock(m_plots, tr("Live plots"), "plotsDock");
     m_resultsDock = dock(m_results, tr("Results"), "resultsDock");
+    m_eventsDock = dock(m_eventLog, tr("Events"), "eventsDock");
 
     addDockWidget(Qt::LeftDockWidgetArea, m_sessionDock);
     addDockWidget(Qt::LeftDockWidgetArea, m_subjectsDock);
     splitDockWidget(m_sessionDock, m_subjectsDock, Qt::Vertical);
     addDockWidget(Qt::BottomDockWidgetArea, m_plotsDock);
+    splitDockWidget(m_plotsDock, m_eventsDock, Qt::Horizontal); // before tabifying
     addDockWidget(Qt::BottomDockWidgetArea, m_resultsDock);
     tabifyDockWidget(m_plotsDock, m_resultsDock);
     setTabPosition(Qt::LeftDockWidgetArea, QTabWidget::North);
@@ -134,6 +155,7 @@ void MainWindow::buildDocks() {
     resizeDocks({m_sessionDock}, {400}, Qt::Horizontal);
     resizeDocks({m_sessionDock, m_subjectsDock}, {500, 460}, Qt::Vertical);
     resizeDocks({m_plotsDock}, {340}, Qt::Vertical);
+    resizeDocks({m_plotsDock, m_eventsDock}, {560, 340}, Qt::Horizontal);
 }
 
 void MainWindow::buildMenus() {
@@ -163,7 +185,7 @@ void MainWindow::buildMenus() {
     estop->setToolTip(tr("Space also stops while a session runs"));
 
     QMenu* view = menuBar()->addMenu(tr("&View"));
-    for (QDockWidget* d : {m_sessionDock, m_subjectsDock, m_plotsDock, m_resultsDock})
+    for (QDockWidget* d : {m_sessionDock, m_subjectsDock, m_plotsDock, m_resultsDock, m_eventsDock})
         view->addAction(d->toggleViewAction());
     view->addSeparator();
     m_participantAction = view->addAction(tr("&Participant view"));
@@ -192,8 +214,10 @@ void MainWindow::buildStatusBar() {
     m_backendStatus = new QLabel(tr("Simulated tray: idle"));
     m_periodStatus = new QLabel(tr("Loop period error: —"));
     m_periodStatus->setToolTip(
-        tr("Real-time sessions (a person in the loop): the largest "
-           "deviation of a step from its 200 ms schedule in the last second"));
+        tr("Measured inside the control loop (real-time sessions: a person in the loop, or the "
+           "rig): the largest deviation of a step's interval from the 200 ms period since the "
+           "last report, the steps that overran their period, and whether the loop thread got "
+           "real-time scheduling"));
     m_fpsStatus = new QLabel(m_tray ? tr("Tray view: — fps") : tr("Tray view: off (no OpenGL)"));
     statusBar()->addWidget(m_studyStatus, 1);
     statusBar()->addPermanentWidget(m_backendStatus);
@@ -220,7 +244,7 @@ void MainWindow::wire() {
             });
     connect(panel, &SessionPanel::resumeSessionRequested, this, [host, panel](qint64 id) {
         QString why;
-        if (!host->resumeSession(id, &why))
+        if (!host->resumeSession(id, &why, panel->rigForm()->connection()))
             panel->showMessage(why, true);
     });
     connect(panel, &SessionPanel::pauseRequested, host, &SessionHost::pause);
@@ -231,26 +255,14 @@ void MainWindow::wire() {
 
     // What the session reports.
     connect(host, &SessionHost::stateChanged, panel, &SessionPanel::setHostState);
+    connect(host, &SessionHost::backendStatusChanged, this,
+            [this](const QString& text, bool faulted) {
+                m_backendStatus->setText(text);
+                m_backendStatus->setStyleSheet(faulted ? "color: #c9302c; font-weight: bold;"
+                                                       : QString());
+            });
     connect(host, &SessionHost::stateChanged, this, [this, host](SessionHost::State s) {
-        const QString backend = tr("Simulated tray");
-        switch (s) {
-        case SessionHost::State::Idle:
-            m_backendStatus->setText(tr("%1: idle").arg(backend));
-            break;
-        case SessionHost::State::Running:
-            m_backendStatus->setText(tr("%1: running session %2%3")
-                                         .arg(backend)
-                                         .arg(host->sessionId())
-                                         .arg(host->realTime() ? tr(" (real time)") : QString()));
-            break;
-        case SessionHost::State::Paused:
-            m_backendStatus->setText(tr("%1: paused").arg(backend));
-            break;
-        case SessionHost::State::Stopping:
-            m_backendStatus->setText(tr("%1: stopping").arg(backend));
-            break;
-        }
-        if (!host->realTime())
+        if (s == SessionHost::State::Running && !host->realTime())
             m_periodStatus->setText(tr("Loop period error: — (not real time)"));
     });
     connect(host, &SessionHost::sessionStarted, this,
@@ -262,6 +274,9 @@ void MainWindow::wire() {
                     m_participant->trayView()->setLayout(layout);
                 m_plots->reset(protocol.totalInteractionSteps());
                 panel->sessionStarted(id, layout, protocol, resumed);
+                m_eventLog->sessionStarted(id);
+                if (m_host->realTime())
+                    m_periodStatus->setText(tr("Loop period error: waiting for the loop…"));
                 m_plotsDock->raise();
             });
     connect(host, &SessionHost::progress, panel, &SessionPanel::showProgress);
@@ -269,9 +284,26 @@ void MainWindow::wire() {
     connect(host, &SessionHost::learningCurveUpdated, m_plots, &PlotsPanel::setLearningCurve);
     connect(host, &SessionHost::updateMetrics, m_plots, &PlotsPanel::addUpdates);
     connect(host, &SessionHost::periodError, m_plots, &PlotsPanel::addPeriodError);
-    connect(host, &SessionHost::periodError, this, [this](double, double ms) {
-        m_periodStatus->setText(tr("Loop period error: %1 ms").arg(ms, 0, 'f', 1));
+    connect(host, &SessionHost::loopTiming, this, [this](const app::LoopTimingReport& r) {
+        m_periodStatus->setText(tr("Loop period error (in loop): %1 ms max · %2 overruns / %3")
+                                    .arg(r.windowMaxErrorUs * 1e-3, 0, 'f', 1)
+                                    .arg(r.overruns)
+                                    .arg(r.periods));
+        m_periodStatus->setStyleSheet(r.overruns > 0 ? "color: #a66f00;" : QString());
+        m_periodStatus->setToolTip(
+            tr("Measured inside the control loop: the largest deviation of a step's interval "
+               "from the period since the last report (%1 ms), the last step's (%2 ms), the "
+               "steps that overran (%3 of %4 periods); real-time scheduling: %5")
+                .arg(r.windowMaxErrorUs * 1e-3, 0, 'f', 2)
+                .arg(r.lastErrorUs * 1e-3, 0, 'f', 2)
+                .arg(r.overruns)
+                .arg(r.periods)
+                .arg(r.realTimeScheduling ? tr("yes (SCHED_FIFO)") : tr("no")));
     });
+    connect(host, &SessionHost::eventOccurred, m_eventLog, &EventLogPanel::addEvent);
+    connect(host, &SessionHost::episodeFinished, m_eventLog, &EventLogPanel::noteEpisode);
+    connect(m_eventLog, &EventLogPanel::alertRaised, m_banner, &AlertBanner::raiseAlert);
+    connect(m_eventLog, &EventLogPanel::alertRaised, this, [this] { m_eventsDock->raise(); });
     if (m_tray) {
         connect(host, &SessionHost::traySnapshot, m_tray, &TrayView::showSnapshot);
         connect(m_tray, &TrayView::framesPerSecondChanged, this, [this](double fps) {
@@ -285,6 +317,7 @@ void MainWindow::wire() {
     }
     connect(host, &SessionHost::sessionFinished, this, [this, panel](const app::SessionOutcome& o) {
         panel->sessionFinished(o);
+        m_eventLog->sessionFinished();
         m_results->reload();
         if (m_participant)
             m_participant->sessionEnded();
@@ -353,11 +386,14 @@ bool MainWindow::openStudy(const QString& path, bool create, QString* error) {
     m_subjects->setDatabase(nullptr);
     m_sessionPanel->setDatabase(nullptr);
     m_results->setDatabase(nullptr);
+    m_eventLog->setDatabase(nullptr);
+    m_banner->acknowledge();
     m_db = std::move(db);
     m_host->setStudyPath(m_db->path());
     m_subjects->setDatabase(m_db.get());
     m_sessionPanel->setDatabase(m_db.get());
     m_results->setDatabase(m_db.get());
+    m_eventLog->setDatabase(m_db.get());
     rememberStudy(m_db->path());
     updateTitle();
     m_studyStatus->setText(tr("Study: %1").arg(QDir::toNativeSeparators(m_db->path())));

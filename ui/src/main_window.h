@@ -2,8 +2,10 @@
 // The experimenter's main window and the one place that builds the GUI's
 // objects and connects them (wire()): the tray view in the centre; the session
 // panel and the subjects on the left; the live plots and the results below;
-// the participant's window on request; the status bar. Layout and geometry are
-// remembered with QSettings, as are the recent studies.
+// the session's events beside the plots, with a banner over the tray for a
+// fault or an e-stop until acknowledged; the participant's window on request;
+// the status bar (the backend's state, the loop's own timing, the tray's fps). Layout and geometry
+// are remembered with QSettings, as are the recent studies.
 
 #include <QMainWindow>
 #include <QPointer>
@@ -21,6 +23,8 @@ class StudyDatabase;
 
 namespace cotilt::ui {
 
+class AlertBanner;
+class EventLogPanel;
 class ParticipantWindow;
 class PlotsPanel;
 class ResultsView;
@@ -48,9 +52,11 @@ public:
     PlotsPanel* plotsPanel() const { return m_plots; }
     ResultsView* resultsView() const { return m_results; }
     TrayView* trayView() const { return m_tray; }
+    EventLogPanel* eventLog() const { return m_eventLog; }
+    AlertBanner* alertBanner() const { return m_banner; }
     ParticipantWindow* participantWindow() const { return m_participant; }
     QLabel* backendStatus() const { return m_backendStatus; }
-    QLabel* periodStatus() const { return m_periodStatus; }
+    QLabel* periodStatus() const { return m_periodStatus; } // the loop's own timing
     QLabel* fpsStatus() const { return m_fpsStatus; }
     // Whether this platform can show OpenGL widgets (the offscreen, minimal and
     // vnc platforms cannot); without, the tray views say so instead.
@@ -84,11 +90,14 @@ private:
     SubjectManager* m_subjects;
     PlotsPanel* m_plots;
     ResultsView* m_results;
+    EventLogPanel* m_eventLog;
+    AlertBanner* m_banner;
     ParticipantWindow* m_participant = nullptr;
     QDockWidget* m_sessionDock;
     QDockWidget* m_subjectsDock;
     QDockWidget* m_plotsDock;
     QDockWidget* m_resultsDock;
+    QDockWidget* m_eventsDock;
     QMenu* m_recentMenu = nullptr;
     QAction* m_participantAction = nullptr;
     QAction* m_exportCsvAction = nullptr;

@@ -1,6 +1,7 @@
 #include "session_host.h"
 
 #include "gamepad_input.h"
+#include "hand_tray_partner.h"
 
 #include "cotilt/app/keyboard_partner.h"
 #include "cotilt/app/study_database.h"
@@ -8,8 +9,10 @@
 #include <QCoreApplication>
 #include <QDateTime>
 #include <QEventLoop>
+#include <QFutureWatcher>
 #include <QKeyEvent>
 #include <QTimer>
+#include <QtConcurrent/QtConcurrentRun>
 
 namespace cotilt::ui {
 
@@ -35,7 +38,70 @@ void SessionHost::setState(State state) {
     if (state == m_state)
         return;
     m_state = state;
+    updateBackendStatus();
     emit stateChanged(state);
+}
+
+namespace {
+
+// Detects ExperimentController::prepareResume(id, person, environmentFactory)
+// (resuming rig sessions); older engines take (id, person) only.
+template <typename C>
+concept ResumesWithFactory = requires(C& c, qint64 id, std::shared_ptr<app::Partner> p,
+                                      app::ControlLoop::EnvironmentFactory f) {
+    c.prepareResume(id, p, f);
+};
+
+template <typename C>
+qint64 prepareResumeOn(C& controller, qint64 id, std::shared_ptr<app::Partner> person,
+                       app::ControlLoop::EnvironmentFactory factory) {
+    if constexpr (ResumesWithFactory<C>)
+        return controller.prepareResume(id, std::move(person), std::move(factory));
+    else
+        return controller.prepareResume(id, std::move(person));
+}
+
+QString endpoints(const robot::RigEnvironmentSettings& s) {
+    const auto& r = s.rig;
+    return QObject::tr("robot %1:%2/%3, Motive %4:%5%6")
+        .arg(r.robotHost)
+        .arg(r.statePort)
+        .arg(r.motionPort)
+        .arg(r.mocap.server.toString())
+        .arg(r.mocap.commandPort)
+        .arg(r.mocap.multicast
+                 ? QObject::tr(" (multicast %1)").arg(r.mocap.multicastGroup.toString())
+                 : QString());
+}
+
+} // namespace
+
+bool SessionHost::canResumeRigSessions() {
+    return ResumesWithFactory<app::ExperimentController>;
+}
+
+bool SessionHost::openPersonInput(const QString& partner, QString* error) {
+    m_keyboard.reset();
+    m_gamepad.reset();
+    if (partner != QLatin1String("keyboard") && partner != QLatin1String("gamepad"))
+        return true;
+    m_keyboard = std::make_shared<app::KeyboardPartner>(app::TrayAxis::Y, partner);
+    if (partner == QLatin1String("gamepad")) {
+        m_gamepad = std::make_unique<GamepadInput>(m_keyboard);
+        QString why;
+        if (!m_gamepad->open(&why)) {
+            m_gamepad.reset();
+            m_keyboard.reset();
+            if (error)
+                *error = why;
+            return false;
+        }
+        connect(m_gamepad.get(), &GamepadInput::disconnected, this, [this](const QString& m) {
+            pause();
+            emit this->error(m);
+        });
+    }
+    return true;
 }
 
 bool SessionHost::start(const SessionRequest& request, QString* error) {
@@ -50,9 +116,13 @@ bool SessionHost::start(const SessionRequest& request, QString* error) {
         return fail(tr("No study is open: create or open one from the File menu."));
     if (request.subjectId <= 0)
         return fail(tr("Pick a subject for the session (add one under Subjects first)."));
-    if (request.backend != QLatin1String("sim"))
-        return fail(tr("The rig backend is not in the GUI yet: run on the simulated tray here, "
-                       "or run rig sessions with cotilt-run --backend rig."));
+    const bool rig = request.backend == QLatin1String("rig");
+    if (!rig && request.backend != QLatin1String("sim"))
+        return fail(
+            tr("Unknown backend '%1': choose the simulated tray or the rig.").arg(request.backend));
+    if (!rig && request.partner == QLatin1String("mocap"))
+        return fail(tr("The hand tray partner needs the rig: choose the Rig backend, or another "
+                       "partner for the simulated tray."));
 
     app::SessionSetup setup;
     try {
@@ -69,90 +139,168 @@ bool SessionHost::start(const SessionRequest& request, QString* error) {
     setup.preset = request.preset;
     setup.seed = request.seed;
     setup.backend = request.backend;
+    setup.partnerSpec = request.partner;
 
-    m_keyboard.reset();
-    m_gamepad.reset();
-    if (request.partner == QLatin1String("keyboard") ||
-        request.partner == QLatin1String("gamepad")) {
-        m_keyboard = std::make_shared<app::KeyboardPartner>(app::TrayAxis::Y, request.partner);
-        if (request.partner == QLatin1String("gamepad")) {
-            m_gamepad = std::make_unique<GamepadInput>(m_keyboard);
-            QString why;
-            if (!m_gamepad->open(&why)) {
-                m_gamepad.reset();
-                m_keyboard.reset();
-                return fail(why);
-            }
-            connect(m_gamepad.get(), &GamepadInput::disconnected, this, [this](const QString& m) {
-                pause();
-                emit this->error(m);
-            });
-        }
-        setup.person = m_keyboard;
-        setup.partnerSpec = request.partner;
-        setup.realTime = true; // a person in the loop: 200 ms periods
-    } else {
-        setup.partnerSpec = request.partner;
+    std::optional<robot::RigEnvironmentSettings> rigSettings;
+    if (rig) {
+        robot::RigConnection connection = request.rig;
+        connection.personFromMocap = request.partner == QLatin1String("mocap");
+        robot::RigSetupError e;
+        rigSettings = robot::rigEnvironmentSettings(connection, setup.layout, &e);
+        if (!rigSettings)
+            return fail(tr("Rig: %1").arg(e.message));
+        rigSettings->connectTimeoutS = m_rigConnectTimeoutS;
+        setup.environmentFactory = robot::rigEnvironmentFactory(*rigSettings);
     }
 
+    QString why;
+    if (!openPersonInput(request.partner, &why))
+        return fail(why);
+    if (m_keyboard) {
+        setup.person = m_keyboard;
+        setup.realTime = true; // a person in the loop: 200 ms periods (the rig keeps its own)
+    } else if (request.partner == QLatin1String("mocap")) {
+        setup.person = std::make_shared<HandTrayPartner>();
+    }
+
+    m_backend = request.backend;
+    m_rigFault.clear();
+    if (!rig)
+        return createSession(request.subjectId, setup, error);
+    m_rigEndpoints = endpoints(*rigSettings);
+    const qint64 subjectId = request.subjectId;
+    checkRigThen(*rigSettings, [this, subjectId, setup](QString* err) {
+        return createSession(subjectId, setup, err);
+    });
+    return true;
+}
+
+bool SessionHost::createSession(qint64 subjectId, const app::SessionSetup& setup, QString* error) {
     auto controller = std::make_unique<app::ExperimentController>(m_studyPath);
     try {
-        m_sessionId = controller->prepareSession(request.subjectId, setup);
+        m_sessionId = controller->prepareSession(subjectId, setup);
     } catch (const std::exception& e) {
         m_keyboard.reset();
         m_gamepad.reset();
-        return fail(tr("The session could not be prepared: %1").arg(e.what()));
+        if (error)
+            *error = tr("The session could not be prepared: %1").arg(e.what());
+        return false;
     }
     m_layout = setup.layout;
     m_protocol = setup.protocol;
-    m_realTime = setup.realTime;
+    m_realTime = setup.realTime || setup.environmentFactory != nullptr;
     return launch(std::move(controller), false, error);
 }
 
-bool SessionHost::resumeSession(qint64 sessionId, QString* error) {
+void SessionHost::checkRigThen(const robot::RigEnvironmentSettings& settings,
+                               std::function<bool(QString*)> next) {
+    m_rigCheckCancelled = false;
+    setState(State::Connecting);
+    auto* watcher = new QFutureWatcher<QString>(this);
+    connect(watcher, &QFutureWatcher<QString>::finished, this,
+            [this, watcher, next = std::move(next)] {
+                const QString why = watcher->result();
+                watcher->deleteLater();
+                QString err;
+                if (m_rigCheckCancelled) {
+                    err = tr("The rig check was cancelled; no session was created.");
+                } else if (!why.isEmpty()) {
+                    m_rigFault = tr("not connected");
+                    err = tr("The rig's links did not come up, so no session was created "
+                             "(nothing was recorded): %1")
+                              .arg(why);
+                } else if (next(&err)) {
+                    return; // launched: Running
+                }
+                m_gamepad.reset();
+                m_keyboard.reset();
+                setState(State::Idle);
+                emit error(err);
+            });
+    // The same path a segment takes: links up, a first robot state, a tracked
+    // ball (and hand tray); the environment is dropped at once (stopl).
+    watcher->setFuture(QtConcurrent::run([settings]() -> QString {
+        try {
+            robot::RigEnvironment probe(settings, 1);
+            return {};
+        } catch (const std::exception& e) {
+            return QString::fromUtf8(e.what());
+        }
+    }));
+}
+
+bool SessionHost::resumeSession(qint64 sessionId, QString* error,
+                                const robot::RigConnection& rigConnection) {
+    auto fail = [error, sessionId](const QString& why) {
+        if (error)
+            *error = tr("Session %1 cannot be resumed: %2").arg(sessionId).arg(why);
+        return false;
+    };
     if (isActive()) {
         if (error)
             *error = tr("A session is already running; stop it first.");
         return false;
     }
-    auto controller = std::make_unique<app::ExperimentController>(m_studyPath);
+    std::optional<app::SessionRecord> rec;
     try {
         // Read what the session ran with before the controller marks anything.
         app::StudyDatabase db(m_studyPath);
-        const auto rec = db.session(sessionId);
+        rec = db.session(sessionId);
         if (!rec)
-            throw app::SessionError(
-                tr("there is no session %1 in this study").arg(sessionId).toStdString());
-        // A person at this computer takes the same input again.
-        m_keyboard.reset();
-        m_gamepad.reset();
-        if (rec->partner == QLatin1String("keyboard") || rec->partner == QLatin1String("gamepad")) {
-            m_keyboard = std::make_shared<app::KeyboardPartner>(app::TrayAxis::Y, rec->partner);
-            if (rec->partner == QLatin1String("gamepad")) {
-                m_gamepad = std::make_unique<GamepadInput>(m_keyboard);
-                QString why;
-                if (!m_gamepad->open(&why))
-                    throw app::SessionError(why.toStdString());
-                connect(m_gamepad.get(), &GamepadInput::disconnected, this,
-                        [this](const QString& m) {
-                            pause();
-                            emit this->error(m);
-                        });
-            }
-        }
+            return fail(tr("there is no session %1 in this study").arg(sessionId));
         m_protocol =
             app::parseProtocol(rec->protocolJson.toUtf8(), tr("session %1").arg(sessionId));
         m_layout = sim::parseLayout(rec->layoutJson.toStdString(), "session layout");
-        m_sessionId = controller->prepareResume(sessionId, m_keyboard);
     } catch (const std::exception& e) {
-        m_gamepad.reset();
-        m_keyboard.reset();
-        if (error)
-            *error = tr("Session %1 cannot be resumed: %2").arg(sessionId).arg(e.what());
-        return false;
+        return fail(QString::fromUtf8(e.what()));
     }
-    m_realTime = m_keyboard != nullptr; // a person in the loop: real time
-    return launch(std::move(controller), true, error);
+    const bool rig = rec->backend == QLatin1String("rig");
+    if (rig && !canResumeRigSessions())
+        return fail(tr("it ran on the rig, and this build's engine cannot resume rig sessions "
+                       "yet. Its data are kept; start a new session for the subject."));
+    app::ControlLoop::EnvironmentFactory factory;
+    std::optional<robot::RigEnvironmentSettings> rigSettings;
+    if (rig) {
+        robot::RigConnection connection = rigConnection;
+        connection.personFromMocap = rec->partner == QLatin1String("mocap");
+        robot::RigSetupError e;
+        rigSettings = robot::rigEnvironmentSettings(connection, m_layout, &e);
+        if (!rigSettings)
+            return fail(
+                tr("it ran on the rig: %1 (set the rig's fields in the Setup box)").arg(e.message));
+        rigSettings->connectTimeoutS = m_rigConnectTimeoutS;
+        factory = robot::rigEnvironmentFactory(*rigSettings);
+    }
+    // A person at this computer takes the same input again.
+    QString why;
+    if (!openPersonInput(rec->partner, &why))
+        return fail(why);
+    std::shared_ptr<app::Partner> person = m_keyboard;
+    if (rec->partner == QLatin1String("mocap"))
+        person = std::make_shared<HandTrayPartner>();
+
+    auto prepare = [this, sessionId, person, factory](QString* err) {
+        auto controller = std::make_unique<app::ExperimentController>(m_studyPath);
+        try {
+            m_sessionId = prepareResumeOn(*controller, sessionId, person, factory);
+        } catch (const std::exception& e) {
+            m_gamepad.reset();
+            m_keyboard.reset();
+            if (err)
+                *err = tr("Session %1 cannot be resumed: %2").arg(sessionId).arg(e.what());
+            return false;
+        }
+        // A person here, or the rig (which keeps its own time): real time.
+        m_realTime = m_keyboard != nullptr || factory != nullptr;
+        return launch(std::move(controller), true, err);
+    };
+    m_backend = rec->backend;
+    m_rigFault.clear();
+    if (!rig)
+        return prepare(error);
+    m_rigEndpoints = endpoints(*rigSettings);
+    checkRigThen(*rigSettings, prepare);
+    return true;
 }
 
 bool SessionHost::launch(std::unique_ptr<app::ExperimentController> controller, bool resumed,
@@ -160,10 +308,6 @@ bool SessionHost::launch(std::unique_ptr<app::ExperimentController> controller, 
     m_controller = std::move(controller);
     m_attempt = m_controller->attempt();
     m_estopPressed = false;
-    m_lastSnapshotNs = -1;
-    m_lastStep = -1;
-    m_windowMaxMs = 0.0;
-    m_windowStartNs = 0;
     m_sessionClock.start();
     app::ExperimentController* c = m_controller.get();
     connect(c, &app::ExperimentController::progress, this, &SessionHost::progress);
@@ -171,7 +315,9 @@ bool SessionHost::launch(std::unique_ptr<app::ExperimentController> controller, 
     connect(c, &app::ExperimentController::learningCurveUpdated, this,
             &SessionHost::learningCurveUpdated);
     connect(c, &app::ExperimentController::updateMetrics, this, &SessionHost::updateMetrics);
-    connect(c, &app::ExperimentController::traySnapshot, this, &SessionHost::onSnapshot);
+    connect(c, &app::ExperimentController::traySnapshot, this, &SessionHost::traySnapshot);
+    connect(c, &app::ExperimentController::eventOccurred, this, &SessionHost::onEvent);
+    connect(c, &app::ExperimentController::loopTiming, this, &SessionHost::onLoopTiming);
     connect(c, &app::ExperimentController::error, this, &SessionHost::error);
     connect(c, &app::ExperimentController::sessionFinished, this, &SessionHost::onFinished);
     setState(State::Running);
@@ -180,33 +326,60 @@ bool SessionHost::launch(std::unique_ptr<app::ExperimentController> controller, 
     return true;
 }
 
-void SessionHost::onSnapshot(const app::TraySnapshot& snapshot) {
-    emit traySnapshot(snapshot);
-    if (!m_realTime || m_state != State::Running)
+void SessionHost::onEvent(const app::EventRecord& event) {
+    if (m_backend == QLatin1String("rig")) {
+        if (event.type == QLatin1String("fault"))
+            m_rigFault = event.detail;
+        else if (event.type == QLatin1String("e-stop") && m_rigFault.isEmpty())
+            m_rigFault = tr("emergency stop (arm stopped)");
+        updateBackendStatus();
+    }
+    emit eventOccurred(event);
+}
+
+void SessionHost::onLoopTiming(const app::LoopTimingReport& report) {
+    emit loopTiming(report);
+    emit periodError(m_sessionClock.isValid() ? m_sessionClock.nsecsElapsed() * 1e-9 : 0.0,
+                     report.windowMaxErrorUs * 1e-3);
+}
+
+void SessionHost::updateBackendStatus() {
+    const bool rig = m_backend == QLatin1String("rig");
+    const QString name = rig ? tr("Rig") : tr("Simulated tray");
+    QString what;
+    switch (m_state) {
+    case State::Idle:
+        what = tr("idle");
+        break;
+    case State::Connecting:
+        what = tr("connecting to %1…").arg(m_rigEndpoints);
+        break;
+    case State::Running:
+        what = rig ? tr("connected · running session %1").arg(m_sessionId)
+                   : tr("running session %1%2")
+                         .arg(m_sessionId)
+                         .arg(m_realTime ? tr(" (real time)") : QString());
+        break;
+    case State::Paused:
+        what = rig ? tr("connected · paused") : tr("paused");
+        break;
+    case State::Stopping:
+        what = tr("stopping");
+        break;
+    }
+    if (rig && !m_rigFault.isEmpty() && m_state != State::Connecting)
+        what = tr("faulted: %1").arg(m_rigFault);
+    const QString text = tr("%1: %2").arg(name, what);
+    if (text == m_backendStatus)
         return;
-    // In real time every step reaches us (5 Hz < the 60 Hz snapshot cap): the
-    // deviation of the gap between consecutive steps from the period.
-    const qint64 now = m_sessionClock.nsecsElapsed();
-    const bool consecutive = snapshot.episodeStep == m_lastStep + 1 && m_lastSnapshotNs >= 0;
-    if (consecutive) {
-        const double periodMs = m_layout.periodS * 1000.0;
-        const double errorMs = std::abs((now - m_lastSnapshotNs) * 1e-6 - periodMs);
-        m_windowMaxMs = std::max(m_windowMaxMs, errorMs);
-    }
-    m_lastSnapshotNs = now;
-    m_lastStep = snapshot.episodeStep;
-    if (now - m_windowStartNs >= 1'000'000'000LL) {
-        emit periodError(now * 1e-9, m_windowMaxMs);
-        m_windowMaxMs = 0.0;
-        m_windowStartNs = now;
-    }
+    m_backendStatus = text;
+    emit backendStatusChanged(text, rig && !m_rigFault.isEmpty());
 }
 
 void SessionHost::pause() {
     if (m_state != State::Running || !m_controller)
         return;
     m_controller->pause();
-    m_lastSnapshotNs = -1;
     setState(State::Paused);
 }
 
@@ -218,6 +391,10 @@ void SessionHost::resume() {
 }
 
 void SessionHost::abort() {
+    if (m_state == State::Connecting) {
+        m_rigCheckCancelled = true; // the check ends by itself (connect timeout at most)
+        return;
+    }
     if (!m_controller || (m_state != State::Running && m_state != State::Paused))
         return;
     const bool paused = m_state == State::Paused;
@@ -228,6 +405,10 @@ void SessionHost::abort() {
 }
 
 void SessionHost::emergencyStop() {
+    if (m_state == State::Connecting) {
+        m_rigCheckCancelled = true; // nothing moves yet: no session is created
+        return;
+    }
     if (!m_controller || m_state == State::Idle)
         return;
     if (m_keyboard)
@@ -250,6 +431,10 @@ bool SessionHost::stopAndWait(int timeoutMs) {
     timeout.setSingleShot(true);
     connect(&timeout, &QTimer::timeout, &loop, &QEventLoop::quit);
     connect(this, &SessionHost::sessionFinished, &loop, &QEventLoop::quit);
+    connect(this, &SessionHost::stateChanged, &loop, [&loop](State s) {
+        if (s == State::Idle)
+            loop.quit();
+    });
     timeout.start(timeoutMs);
     if (isActive())
         loop.exec();
@@ -273,6 +458,7 @@ void SessionHost::recordEmergencyStopIfMissing() {
         e.detail = QStringLiteral("emergency stop pressed in the GUI between segments");
         batch.events.append(e);
         db.writeBatch(batch);
+        emit eventOccurred(e);
     } catch (const std::exception& e) {
         emit error(
             tr("The emergency stop could not be recorded in %1: %2").arg(m_studyPath, e.what()));

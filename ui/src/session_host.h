@@ -5,10 +5,18 @@
 // the GUI thread), the person's input at this computer (keyboard, gamepad) and
 // the Space-key emergency stop, and passes the controller's values on. No
 // widgets here; the main window connects its signals to the views.
+//
+// The rig backend: the links are checked first (a RigEnvironment is built and
+// dropped on a worker thread, state Connecting, the GUI stays live); only when
+// they are up is the session created, so a rig that is off or a wrong address
+// leaves nothing in the study. Each segment then builds its own RigEnvironment
+// (robot::rigEnvironmentFactory).
 
 #include "cotilt/app/control_loop.h"
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/protocol.h"
+#include "cotilt/app/records.h"
+#include "cotilt/robot/rig_setup.h"
 #include "cotilt/sim/layout.h"
 
 #include <QElapsedTimer>
@@ -16,6 +24,7 @@
 #include <QPointer>
 #include <QString>
 
+#include <functional>
 #include <memory>
 
 namespace cotilt::app {
@@ -31,17 +40,20 @@ struct SessionRequest {
     qint64 subjectId = 0;
     QString protocol = "exp2"; // shipped name or a file
     QString layout = "paper";  // shipped name or a file
-    QString backend = "sim";   // "sim"; "rig" once robot/ provides it
-    // "novice", "intermediate", "expert" (simulated), "keyboard" or "gamepad" (a person here)
+    QString backend = "sim";   // "sim" or "rig"
+    // "novice", "intermediate", "expert" (simulated), "keyboard" or "gamepad" (a person
+    // here), "mocap" (the rig only: the person's hand tray seen by Motive)
     QString partner = "intermediate";
     QString preset = "paper";
     quint64 seed = 1;
+    robot::RigConnection rig; // backend "rig": the links and the calibration
 };
 
 class SessionHost : public QObject {
     Q_OBJECT
 public:
-    enum class State { Idle, Running, Paused, Stopping };
+    // Connecting: the rig's links are being checked; no session exists yet.
+    enum class State { Idle, Connecting, Running, Paused, Stopping };
     Q_ENUM(State)
 
     explicit SessionHost(QString resourcesDir, QObject* parent = nullptr);
@@ -56,13 +68,25 @@ public:
     const sim::Layout& layout() const { return m_layout; }
     const app::Protocol& protocol() const { return m_protocol; }
     bool realTime() const { return m_realTime; }
+    QString backend() const { return m_backend; } // of the session in flight (or the last)
+    // The status bar's words for the backend ("Rig: running session 3", ...).
+    QString backendStatus() const { return m_backendStatus; }
+    bool backendFaulted() const { return !m_rigFault.isEmpty(); }
+    // How long the rig's links get to come up (the check and each segment's).
+    void setRigConnectTimeoutS(double seconds) { m_rigConnectTimeoutS = seconds; }
     // The person's partner when one sits at this computer (keyboard or gamepad).
     std::shared_ptr<app::KeyboardPartner> personInput() const { return m_keyboard; }
 
     // Start a new session / continue an interrupted one. On failure returns
-    // false with the reason for the experimenter in *error (nothing runs).
+    // false with the reason for the experimenter in *error (nothing runs). On
+    // the rig, true means the links are being checked: sessionStarted() follows
+    // once they are up, or error() says which did not come up (no session).
+    // `rig`: the links for resuming a rig session (the panel's current fields).
     bool start(const SessionRequest& request, QString* error);
-    bool resumeSession(qint64 sessionId, QString* error);
+    bool resumeSession(qint64 sessionId, QString* error,
+                       const robot::RigConnection& rig = robot::RigConnection());
+    // Whether this build's engine can resume a session that ran on the rig.
+    static bool canResumeRigSessions();
 
     // Ends the session in flight (the episode in flight is marked aborted, the
     // session is left resumable) and returns once the loop has stopped and the
@@ -89,9 +113,14 @@ signals:
     void learningCurveUpdated(const std::vector<cotilt::app::LearningCurvePoint>& curve);
     void updateMetrics(const QVector<cotilt::app::UpdateRecord>& updates);
     void traySnapshot(const cotilt::app::TraySnapshot& snapshot);
-    // Real time only: the largest deviation of a step's start from its 200 ms
-    // schedule over the last second, as the GUI receives the steps.
+    // The loop's own timing (measured in the loop, ≤ 2 Hz): the report, and
+    // its largest period error since the last one against the session's time.
+    void loopTiming(const cotilt::app::LoopTimingReport& report);
     void periodError(double secondsSinceStart, double maxErrorMs);
+    // Every event the session records (pause, overrun, fault, e-stop, the
+    // rig's safety interventions), as it is recorded.
+    void eventOccurred(const cotilt::app::EventRecord& event);
+    void backendStatusChanged(const QString& text, bool faulted);
     void sessionFinished(const cotilt::app::SessionOutcome& outcome);
     void emergencyStopped(qint64 sessionId);
     void error(const QString& message);
@@ -99,9 +128,17 @@ signals:
 private:
     bool launch(std::unique_ptr<app::ExperimentController> controller, bool resumed,
                 QString* error);
+    bool createSession(qint64 subjectId, const app::SessionSetup& setup, QString* error);
+    // Builds a RigEnvironment on a worker thread; when its links are up, runs
+    // `next` (which creates and launches the session), else reports the reason.
+    void checkRigThen(const robot::RigEnvironmentSettings& settings,
+                      std::function<bool(QString*)> next);
+    bool openPersonInput(const QString& partner, QString* error);
     void onFinished(const app::SessionOutcome& outcome);
-    void onSnapshot(const app::TraySnapshot& snapshot);
+    void onEvent(const app::EventRecord& event);
+    void onLoopTiming(const app::LoopTimingReport& report);
     void setState(State state);
+    void updateBackendStatus();
     void recordEmergencyStopIfMissing();
 
     QString m_resourcesDir;
@@ -114,16 +151,17 @@ private:
     app::Protocol m_protocol;
     bool m_realTime = false;
     bool m_estopPressed = false;
+    QString m_backend = "sim";
+    QString m_backendStatus;
+    QString m_rigEndpoints; // "robot H:P/P, Motive M:P" of the rig session
+    QString m_rigFault;     // the fault that stopped the rig session; empty: none
+    double m_rigConnectTimeoutS = 5.0;
+    bool m_rigCheckCancelled = false;
     std::shared_ptr<app::KeyboardPartner> m_keyboard;
     std::unique_ptr<GamepadInput> m_gamepad;
     bool m_leftHeld = false, m_rightHeld = false;
 
-    // Period error as received (real time only).
-    QElapsedTimer m_sessionClock;
-    qint64 m_lastSnapshotNs = -1;
-    int m_lastStep = -1;
-    double m_windowMaxMs = 0.0;
-    qint64 m_windowStartNs = 0;
+    QElapsedTimer m_sessionClock; // since the session (or its resume) started
 };
 
 } // namespace cotilt::ui

@@ -1,5 +1,7 @@
 #include "session_panel.h"
 
+#include "rig_setup_form.h"
+
 #include "cotilt/app/study_database.h"
 #include "cotilt/sim/layout.h"
 
@@ -11,6 +13,7 @@
 #include <QLabel>
 #include <QProgressBar>
 #include <QPushButton>
+#include <QSettings>
 #include <QSpinBox>
 #include <QStandardItemModel>
 #include <QVBoxLayout>
@@ -47,18 +50,13 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     m_backend = new QComboBox;
     m_backend->addItem(tr("Simulated tray (Box2D)"), "sim");
     m_backend->addItem(tr("Rig (UR arm + OptiTrack)"), "rig");
-    const QString rigReason = tr("The rig is not available yet: this build's robot/ module has no "
-                                 "backend for the engine. Use the simulated tray.");
-    if (auto* model = qobject_cast<QStandardItemModel*>(m_backend->model())) {
-        QStandardItem* rig = model->item(1);
-        rig->setEnabled(false);
-        rig->setToolTip(rigReason);
-    }
-    m_backendNote =
-        new QLabel(tr("Rig: not in the GUI yet; run rig sessions with cotilt-run --backend rig."));
-    m_backendNote->setToolTip(rigReason);
+    m_backend->setToolTip(tr("Where the session runs: the Box2D tray on this computer, or the UR "
+                             "arm with the ball and the person's hand tray seen by Motive "
+                             "(cotilt-twin stands in for both on 127.0.0.1)."));
+    m_backendNote = new QLabel;
     m_backendNote->setWordWrap(true);
     m_backendNote->setStyleSheet("color: palette(mid);");
+    m_rigForm = new RigSetupForm;
 
     m_partner = new QComboBox;
     m_partner->addItem(tr("Simulated person: novice"), "novice");
@@ -66,9 +64,13 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     m_partner->addItem(tr("Simulated person: expert"), "expert");
     m_partner->addItem(tr("Person at the keyboard (← → keys)"), "keyboard");
     m_partner->addItem(tr("Person with a gamepad (left stick)"), "gamepad");
+    m_partner->addItem(tr("Person's hand tray (OptiTrack, rig)"), "mocap");
     selectData(m_partner, "intermediate");
     m_partner->setToolTip(tr("Who tilts the person's axis (about y). A person here makes the "
                              "loop run in real time (200 ms per step)."));
+    m_partnerNote = new QLabel;
+    m_partnerNote->setWordWrap(true);
+    m_partnerNote->setStyleSheet("color: palette(mid);");
     m_preset = new QComboBox;
     m_preset->addItem(tr("paper (2×32 tanh, SAC as in the paper)"), "paper");
     m_preset->addItem(tr("sb3 (2×256 ReLU, Stable-Baselines3)"), "sb3");
@@ -88,7 +90,12 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     backendBox->addWidget(m_backend);
     backendBox->addWidget(m_backendNote);
     form->addRow(tr("Backend"), backendBox);
-    form->addRow(tr("Partner input"), m_partner);
+    form->addRow(m_rigForm);
+    auto* partnerBox = new QVBoxLayout;
+    partnerBox->setSpacing(1);
+    partnerBox->addWidget(m_partner);
+    partnerBox->addWidget(m_partnerNote);
+    form->addRow(tr("Partner input"), partnerBox);
     form->addRow(tr("Agent preset"), m_preset);
     form->addRow(tr("Seed"), m_seed);
     m_setupGroup = new QGroupBox(tr("Setup"));
@@ -168,8 +175,21 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
 
     connect(m_start, &QPushButton::clicked, this, [this] {
         showMessage({}, false);
-        emit startRequested(request());
+        const SessionRequest r = request();
+        if (r.backend == QLatin1String("rig")) {
+            if (!m_rigForm->check()) {
+                showMessage(tr("Check the rig's fields: what is wrong is written under each."),
+                            true);
+                return;
+            }
+            m_rigForm->remember();
+        }
+        QSettings().setValue("session/backend", r.backend);
+        emit startRequested(r);
     });
+    connect(m_backend, &QComboBox::currentIndexChanged, this, &SessionPanel::updateBackend);
+    connect(m_partner, &QComboBox::currentIndexChanged, this, &SessionPanel::updatePartnerNote);
+    connect(m_partner, &QComboBox::activated, this, [this] { m_partnerChosen = true; });
     connect(m_pause, &QPushButton::clicked, this, &SessionPanel::pauseRequested);
     connect(m_resume, &QPushButton::clicked, this, &SessionPanel::resumeRequested);
     connect(m_abort, &QPushButton::clicked, this, &SessionPanel::abortRequested);
@@ -179,7 +199,44 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
         if (id > 0)
             emit resumeSessionRequested(id);
     });
+    selectData(m_backend, QSettings().value("session/backend", "sim").toString());
+    updateBackend();
     setHostState(SessionHost::State::Idle);
+}
+
+void SessionPanel::updateBackend() {
+    const bool rig = m_backend->currentData().toString() == QLatin1String("rig");
+    m_rigForm->setVisible(rig);
+    m_backendNote->setText(
+        rig ? tr("The arm moves: keep the workspace clear and the pendant's stop at hand. The "
+                 "links are checked before the session is created.")
+            : tr("Runs on this computer; nothing moves."));
+    if (auto* model = qobject_cast<QStandardItemModel*>(m_partner->model())) {
+        QStandardItem* mocap = model->item(m_partner->findData("mocap"));
+        mocap->setEnabled(rig);
+        mocap->setToolTip(rig ? QString() : tr("Only on the rig: choose the Rig backend first."));
+    }
+    const QString partner = m_partner->currentData().toString();
+    if (rig && partner == QLatin1String("intermediate") && !m_partnerChosen)
+        selectData(m_partner, "mocap"); // the rig's usual person
+    else if (!rig && partner == QLatin1String("mocap"))
+        selectData(m_partner, "intermediate");
+    updatePartnerNote();
+}
+
+void SessionPanel::updatePartnerNote() {
+    const bool rig = m_backend->currentData().toString() == QLatin1String("rig");
+    const QString partner = m_partner->currentData().toString();
+    QString note;
+    if (rig && partner == QLatin1String("mocap"))
+        note = tr("The subject holds the hand tray (its rigid body in the calibration); the arm "
+                  "follows its tilt about y.");
+    else if (rig && (partner == QLatin1String("keyboard") || partner == QLatin1String("gamepad")))
+        note = tr("Piloting: the y axis from this computer's keys or stick, not the hand tray.");
+    else if (rig)
+        note = tr("Piloting without a subject: a simulated person tilts y from the real ball.");
+    m_partnerNote->setText(note);
+    m_partnerNote->setVisible(!note.isEmpty());
 }
 
 bool SessionPanel::selectData(QComboBox* box, const QString& value) {
@@ -200,6 +257,8 @@ bool SessionPanel::selectSubjectCode(const QString& code) {
 
 void SessionPanel::setDatabase(app::StudyDatabase* db) {
     m_db = db;
+    if (db)
+        m_rigForm->setStudyPath(db->path());
     reloadSubjects();
     reloadInterruptedSessions();
     setHostState(m_state);
@@ -214,6 +273,8 @@ SessionRequest SessionPanel::request() const {
     r.partner = m_partner->currentData().toString();
     r.preset = m_preset->currentData().toString();
     r.seed = static_cast<quint64>(m_seed->value());
+    r.rig = m_rigForm->connection();
+    r.rig.personFromMocap = r.partner == QLatin1String("mocap");
     return r;
 }
 
@@ -277,13 +338,19 @@ void SessionPanel::setHostState(SessionHost::State state) {
     m_pause->setEnabled(state == SessionHost::State::Running);
     m_resume->setEnabled(state == SessionHost::State::Paused);
     m_abort->setEnabled(state == SessionHost::State::Running ||
-                        state == SessionHost::State::Paused);
+                        state == SessionHost::State::Paused ||
+                        state == SessionHost::State::Connecting);
     m_estop->setEnabled(!idle);
     m_resumeSession->setEnabled(idle && m_interrupted->count() > 0);
     if (state == SessionHost::State::Paused)
         m_phaseLabel->setText(tr("Paused: the tray holds still. Resume to go on."));
     if (state == SessionHost::State::Stopping)
         m_phaseLabel->setText(tr("Stopping: ending the episode in flight and saving…"));
+    if (state == SessionHost::State::Connecting)
+        m_phaseLabel->setText(tr("Connecting to the rig: checking the robot's and Motive's "
+                                 "links… (Abort cancels; no session exists yet)"));
+    if (state == SessionHost::State::Idle && m_phaseLabel->text().startsWith(tr("Connecting")))
+        m_phaseLabel->setText(tr("No session running."));
 }
 
 void SessionPanel::sessionStarted(qint64 sessionId, const sim::Layout&,

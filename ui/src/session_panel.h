@@ -25,6 +25,8 @@ class StudyDatabase;
 
 namespace cotilt::ui {
 
+class RigSetupForm;
+
 class SessionPanel : public QWidget {
     Q_OBJECT
 public:
@@ -37,6 +39,8 @@ public:
     QComboBox* protocolBox() const { return m_protocol; }
     QComboBox* layoutBox() const { return m_layout; }
     QComboBox* backendBox() const { return m_backend; }
+    RigSetupForm* rigForm() const { return m_rigForm; }
+    QLabel* partnerNote() const { return m_partnerNote; }
     QComboBox* partnerBox() const { return m_partner; }
     QComboBox* presetBox() const { return m_preset; }
     QSpinBox* seedBox() const { return m_seed; }
@@ -78,6 +82,8 @@ signals:
 
 private:
     static QString formatDuration(double seconds);
+    void updateBackend();
+    void updatePartnerNote();
 
     QString m_resourcesDir;
     app::StudyDatabase* m_db = nullptr;
@@ -90,7 +96,10 @@ private:
     QComboBox* m_layout;
     QComboBox* m_backend;
     QLabel* m_backendNote;
+    RigSetupForm* m_rigForm;
     QComboBox* m_partner;
+    QLabel* m_partnerNote;
+    bool m_partnerChosen = false; // the experimenter picked a partner (not switched for them)
     QComboBox* m_preset;
     QSpinBox* m_seed;
     QPushButton* m_start;
