@@ -64,7 +64,24 @@ ControlLoop::ControlLoop(std::unique_ptr<sim::Environment> environment,
 ControlLoop::~ControlLoop() = default;
 
 void ControlLoop::setEnvironment(std::unique_ptr<sim::Environment> environment) {
+    installEnvironment(std::move(environment));
+}
+
+void ControlLoop::installEnvironment(std::unique_ptr<sim::Environment> environment) {
+    std::unique_ptr<sim::Environment> old;
+    {
+        std::lock_guard lock(m_envMutex);
+        old = std::move(m_env);
+    }
+    // The old world goes before the new one is made (the rig: stopl, links
+    // closed), outside the lock, so an e-stop never waits for it.
+    old.reset();
+    if (!environment)
+        return;
+    std::lock_guard lock(m_envMutex);
     m_env = std::move(environment);
+    if (m_estop.load())
+        m_env->emergencyStop("emergency stop (requested while the environment was being made)");
 }
 
 void ControlLoop::requestPause() {
@@ -87,8 +104,16 @@ void ControlLoop::requestAbort() {
     m_pauseCv.notify_all();
 }
 
-void ControlLoop::emergencyStop() {
+void ControlLoop::emergencyStop(const QString& reason) {
     m_estop.store(true);
+    {
+        // At once, from this thread: the rig sends stopl now, whatever the
+        // loop's thread is doing (a step in flight, a reset).
+        std::lock_guard lock(m_envMutex);
+        if (m_env)
+            m_env->emergencyStop(reason.isEmpty() ? std::string("emergency stop (experimenter)")
+                                                  : reason.toStdString());
+    }
     requestAbort();
 }
 
@@ -165,6 +190,42 @@ void ControlLoop::emitEvent(const QString& type, const QString& detail, qint64 e
     emit eventOccurred(e);
 }
 
+void ControlLoop::drainWorldEvents(qint64 episodeSeq) {
+    if (!m_env)
+        return;
+    for (const sim::WorldEvent& w : m_env->takeEvents())
+        emitEvent(QString::fromStdString(w.type), QString::fromStdString(w.detail), episodeSeq);
+}
+
+void ControlLoop::noteStepInterval(double intervalS, double periodS, bool realTimeOverrunCounted) {
+    const double errorUs = std::abs(intervalS - periodS) * 1e6;
+    ++m_report.periods;
+    m_report.lastErrorUs = errorUs;
+    m_report.lastIntervalUs = intervalS * 1e6;
+    m_report.periodS = periodS;
+    m_report.loopKeepsTime = m_config.realTime;
+    m_reportWindowMaxUs = std::max(m_reportWindowMaxUs, errorUs);
+    if (m_config.realTime) {
+        if (realTimeOverrunCounted)
+            ++m_report.overruns;
+    } else if (intervalS > 1.5 * periodS) {
+        ++m_report.overruns;
+    }
+    const auto now = Clock::now();
+    if (m_reported && now - m_lastReport < std::chrono::milliseconds(500))
+        return;
+    m_reported = true;
+    m_lastReport = now;
+    {
+        std::lock_guard lock(m_timingMutex);
+        m_report.realTimeScheduling = m_timing.realTimeScheduling;
+    }
+    LoopTimingReport r = m_report;
+    r.windowMaxErrorUs = m_reportWindowMaxUs;
+    m_reportWindowMaxUs = 0.0;
+    emit loopTiming(r);
+}
+
 void ControlLoop::flush(QVector<TransitionRecord>& pending, bool feedLearner) {
     if (pending.isEmpty())
         return;
@@ -179,8 +240,9 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
     result.block = plan.block;
     result.phase = plan.phase;
     if (m_factory && plan.environmentSeed != 0) {
+        installEnvironment(nullptr); // the previous segment's world goes first
         try {
-            m_env = m_factory(plan.environmentSeed);
+            installEnvironment(m_factory(plan.environmentSeed));
         } catch (const std::exception& e) {
             result.error =
                 QStringLiteral("control loop: the tray could not be built: %1").arg(e.what());
@@ -205,6 +267,7 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
         emitEvent(QStringLiteral("realtime"), realTime.describe(), -1);
     }
 
+    const bool timed = m_config.realTime || m_config.environmentKeepsTime;
     const bool budgeted = plan.phase == Phase::Train;
     const int cap = std::max(plan.episodeStepCap, 1);
     const int planned = budgeted ? plan.stepBudget : plan.episodes * cap;
@@ -218,6 +281,7 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
 
     int segmentStep = 0;
     int index = plan.firstIndex;
+    qint64 inFlight = -1; // the episode an e-stop interrupts
     QVector<TransitionRecord> pending;
     pending.reserve(batch);
 
@@ -250,6 +314,8 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
         ep.partner = plan.person->name();
         ep.agentMode = agentModeName(plan.agentMode);
         emit episodeStarted(ep);
+        inFlight = ep.seq;
+        drainWorldEvents(ep.seq); // what the reset did (the rig: clamps on the way back)
 
         plan.person->beginEpisode(obs);
         if (plan.agentMode == AgentMode::Partner)
@@ -261,6 +327,8 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
         int t = 0;
         const int episodeCap = budgeted ? std::min(cap, plan.stepBudget - segmentStep) : cap;
         auto nextDeadline = Clock::now();
+        bool havePreviousStart = false; // intervals are measured within an episode
+        Clock::time_point previousStart{};
         while (t < episodeCap) {
             if (m_paused.load()) {
                 emitEvent(QStringLiteral("pause"), {}, ep.seq);
@@ -268,6 +336,7 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
                 if (!m_abort.load())
                     emitEvent(QStringLiteral("resume"), {}, ep.seq);
                 nextDeadline = Clock::now(); // a new schedule after a pause
+                havePreviousStart = false;
             }
             if (m_abort.load()) {
                 aborted = true;
@@ -283,6 +352,17 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
                 }
             }
             const auto stepStart = Clock::now();
+            // The interval from the previous step's start, once that step's
+            // real-time overrun (if any) has been counted below.
+            const double intervalS =
+                havePreviousStart ? std::chrono::duration<double>(stepStart - previousStart).count()
+                                  : -1.0;
+            previousStart = stepStart;
+            havePreviousStart = true;
+            bool lastStepOverran = false;
+            std::swap(lastStepOverran, m_lastStepOverran);
+            if (timed && intervalS >= 0.0)
+                noteStepInterval(intervalS, periodS, lastStepOverran);
 
             float agentAction = 0.f;
             const std::array<float, 6> state = toFloats(obs);
@@ -311,6 +391,7 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
             ++t;
             ++segmentStep;
             ++result.steps;
+            drainWorldEvents(ep.seq);
             if (step.fault) {
                 emitEvent(QStringLiteral("fault"), QString::fromStdString(step.faultReason),
                           ep.seq);
@@ -379,6 +460,7 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
                 if (end > nextDeadline) {
                     ++m_timing.overruns;
                     ++result.overruns;
+                    m_lastStepOverran = true;
                     const double lateMs =
                         std::chrono::duration<double, std::milli>(end - nextDeadline).count();
                     emitEvent(QStringLiteral("overrun"),
@@ -408,12 +490,18 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
             result.scores.push_back(ep.score);
         }
         emit episodeFinished(ep);
+        if (!aborted)
+            inFlight = -1;
         if (aborted)
             break;
     }
+    m_lastStepOverran = false;
+    drainWorldEvents(-1); // what happened after the last step (and ended clamps)
     if (m_estop.exchange(false)) {
-        emitEvent(QStringLiteral("e-stop"), QStringLiteral("emergency stop: the segment was ended"),
-                  -1);
+        emitEvent(QStringLiteral("e-stop"),
+                  QStringLiteral("emergency stop: the environment was told to stop at once and "
+                                 "the segment was ended"),
+                  inFlight);
         if (result.error.isEmpty())
             result.error = QStringLiteral("emergency stop");
     }

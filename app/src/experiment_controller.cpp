@@ -52,6 +52,19 @@ int phaseNumber(Phase p) {
     return static_cast<int>(p);
 }
 
+// The person on the rig as the hand tray Motive sees: tele-operated inside
+// the rig's motion loop, so the control loop's question is answered there.
+class MocapHandPartner : public Partner {
+public:
+    QString name() const override { return QStringLiteral("mocap"); }
+    TrayAxis axis() const override { return TrayAxis::Y; }
+    double command(const sim::Observation&, int) override { return 0.0; }
+};
+
+QJsonObject parseObject(const QString& json) {
+    return QJsonDocument::fromJson(json.toUtf8()).object();
+}
+
 } // namespace
 
 struct ExperimentController::Stage {
@@ -139,6 +152,8 @@ void ExperimentController::buildObjects(const SessionSetup& setup, const Session
         m_person = std::make_shared<RandomPartner>(TrayAxis::Y, mixSeed(seed, kTagPerson));
     } else if (setup.partnerSpec == "keyboard") {
         m_person = std::make_shared<KeyboardPartner>(TrayAxis::Y);
+    } else if (setup.partnerSpec == "mocap" && setup.environmentFactory) {
+        m_person = std::make_shared<MocapHandPartner>();
     } else {
         QString why;
         const auto profile = PersonProfile::parse(setup.partnerSpec, &why);
@@ -163,6 +178,7 @@ void ExperimentController::buildObjects(const SessionSetup& setup, const Session
     cc.sessionId = m_sessionId;
     cc.attempt = m_attempt;
     cc.realTime = !setup.environmentFactory && (setup.realTime || m_person->isPerson());
+    cc.environmentKeepsTime = static_cast<bool>(setup.environmentFactory);
     cc.tiltStart = setup.tiltStart;
     cc.startTiltsRad = setup.layout.startTiltsRad;
     m_loop = new ControlLoop(nullptr, m_slot, cc);
@@ -190,7 +206,10 @@ qint64 ExperimentController::prepareSession(qint64 subjectId, const SessionSetup
                                .toStdString());
 
     // Check everything that can be wrong before the session row exists.
-    if (!setup.person && setup.partnerSpec != "random" && setup.partnerSpec != "keyboard") {
+    if (setup.partnerSpec == "mocap" && !setup.person && !setup.environmentFactory)
+        throw SessionError("--partner mocap: the hand tray needs the rig (--backend rig)");
+    if (!setup.person && setup.partnerSpec != "random" && setup.partnerSpec != "keyboard" &&
+        setup.partnerSpec != "mocap") {
         QString why;
         if (!PersonProfile::parse(setup.partnerSpec, &why))
             throw SessionError(QStringLiteral("--partner: %1").arg(why).toStdString());
@@ -232,12 +251,47 @@ qint64 ExperimentController::prepareSession(qint64 subjectId, const SessionSetup
                                .toStdString());
 
     buildObjects(setup, s);
+    if (!setup.backendConfig.isEmpty()) {
+        EventRecord e;
+        e.sessionId = s.id;
+        e.attempt = s.attempt;
+        e.type = QStringLiteral("backend-config");
+        e.detail = setup.backendConfig;
+        m_startEvents.push_back(e);
+    }
     buildStages(0);
     m_prepared = true;
     return s.id;
 }
 
-qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Partner> person) {
+QJsonObject ExperimentController::recordedBackendConfig(const StudyDatabase& db, qint64 sessionId) {
+    QJsonObject found;
+    for (const EventRecord& e : db.events(sessionId)) {
+        if (e.type == QLatin1String("backend-config")) {
+            const QJsonObject o = parseObject(e.detail);
+            if (!o.isEmpty())
+                found = o; // by time: the newest wins
+        }
+    }
+    return found;
+}
+
+void ExperimentController::recordStartEvents() {
+    const QDateTime now = QDateTime::currentDateTimeUtc();
+    for (EventRecord e : m_startEvents) {
+        e.time = now;
+        if (m_threaded)
+            QMetaObject::invokeMethod(
+                m_recorder, [r = m_recorder, e] { r->recordEvent(e); }, Qt::QueuedConnection);
+        else
+            m_recorder->recordEvent(e);
+        emit eventOccurred(e);
+    }
+    m_startEvents.clear();
+}
+
+qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Partner> person,
+                                           ControlLoop::EnvironmentFactory environmentFactory) {
     if (m_prepared)
         throw SessionError("this controller has already prepared a session; make a new one");
     if (!m_db)
@@ -268,12 +322,74 @@ qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Par
     setup.preset = rec->preset;
     setup.seed = rec->seed;
     setup.backend = rec->backend;
-    if (setup.backend != "sim")
-        throw SessionError(QStringLiteral("session %1 ran on the '%2' backend; resuming it on "
-                                          "the rig is not supported yet (start a new session)")
+    // The world the session ran in, and only that one.
+    if (setup.backend == QLatin1String("rig")) {
+        if (!environmentFactory)
+            throw SessionError(
+                QStringLiteral(
+                    "session %1 ran on the rig: resume it with the rig's links, e.g. cotilt-run "
+                    "--resume --backend rig --robot HOST --mocap HOST [--calibration FILE] (the "
+                    "GUI: choose the rig backend and its settings)")
+                    .arg(sessionId)
+                    .toStdString());
+        setup.environmentFactory = std::move(environmentFactory);
+    } else if (setup.backend == QLatin1String("sim")) {
+        if (environmentFactory)
+            throw SessionError(
+                QStringLiteral("session %1 ran on the simulated tray (backend 'sim'): it cannot "
+                               "continue on the rig; resume it without the rig (no --backend rig)")
+                    .arg(sessionId)
+                    .toStdString());
+    } else {
+        throw SessionError(QStringLiteral("session %1 ran on the unknown backend '%2'; this "
+                                          "build resumes 'sim' and 'rig' sessions")
                                .arg(sessionId)
                                .arg(setup.backend)
                                .toStdString());
+    }
+    QVector<EventRecord> startEvents;
+    if (setup.backend == QLatin1String("rig")) {
+        const QJsonObject before = recordedBackendConfig(*m_db, sessionId);
+        const QJsonObject now = parseObject(m_resumeBackendConfig);
+        const QString hashBefore = before.value("calibrationSha256").toString();
+        const QString hashNow = now.value("calibrationSha256").toString();
+        auto event = [&](const QString& type, const QString& detail) {
+            EventRecord e;
+            e.sessionId = sessionId;
+            e.type = type;
+            e.detail = detail;
+            startEvents.push_back(e);
+        };
+        if (now.isEmpty()) {
+            QJsonObject o;
+            o["unchecked"] = QStringLiteral(
+                "resumed without a description of the rig: its calibration was not checked");
+            event(QStringLiteral("backend-config"),
+                  QString::fromUtf8(QJsonDocument(o).toJson(QJsonDocument::Compact)));
+        } else {
+            if (!before.isEmpty() && hashBefore != hashNow) {
+                const QString what =
+                    QStringLiteral("session %1 ran with the calibration %2 (sha256 %3); the rig "
+                                   "now has %4 (sha256 %5)")
+                        .arg(sessionId)
+                        .arg(before.value("calibration").toString(QStringLiteral("(defaults)")),
+                             hashBefore,
+                             now.value("calibration").toString(QStringLiteral("(defaults)")),
+                             hashNow);
+                if (!m_acceptCalibrationChange)
+                    throw SessionError(
+                        (what +
+                         QStringLiteral(": the tray frame, and so every recorded tilt and ball "
+                                        "position, would change mid-session. Resume with the "
+                                        "session's calibration file, or accept the change "
+                                        "explicitly (cotilt-run --accept-calibration-change; it is "
+                                        "recorded)"))
+                            .toStdString());
+                event(QStringLiteral("calibration-changed"), what + QStringLiteral(" (accepted)"));
+            }
+            event(QStringLiteral("backend-config"), m_resumeBackendConfig);
+        }
+    }
 
     const int last = rec->lastCompletedBlock;
     QString checkpointFile;
@@ -299,6 +415,10 @@ qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Par
 
     const SessionRecord resumed = m_db->beginResume(sessionId);
     buildObjects(setup, resumed);
+    for (EventRecord& e : startEvents) {
+        e.attempt = resumed.attempt;
+        m_startEvents.push_back(e);
+    }
     if (!checkpointFile.isEmpty()) {
         QString failure;
         auto c = connect(m_learner, &LearnerWorker::failed, this,
@@ -651,6 +771,7 @@ SessionOutcome ExperimentController::run() {
     wire(false);
     m_session.status = SessionStatus::Running;
     m_recorder->recordSessionState(m_session);
+    recordStartEvents();
     QElapsedTimer sinceFlush;
     sinceFlush.start();
     // Without an event loop the recorder's timer cannot fire: commit here
@@ -714,6 +835,7 @@ void ExperimentController::start() {
     QMetaObject::invokeMethod(
         m_recorder, [r = m_recorder, s = m_session] { r->recordSessionState(s); },
         Qt::QueuedConnection);
+    recordStartEvents();
     dispatchStage();
 }
 
@@ -854,7 +976,7 @@ void ExperimentController::abort() {
 void ExperimentController::emergencyStop() {
     m_stopRequested = true;
     if (m_loop)
-        m_loop->emergencyStop();
+        m_loop->emergencyStop(QStringLiteral("emergency stop from the experimenter"));
     if (m_learner)
         m_learner->requestAbort();
 }

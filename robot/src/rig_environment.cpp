@@ -3,13 +3,19 @@
 #include "cotilt/sim/path.h"
 #include "cotilt/sim/tray_world.h"
 
+#include <QCryptographicHash>
 #include <QElapsedTimer>
+#include <QFile>
+#include <QFileInfo>
+#include <QJsonDocument>
+#include <QJsonObject>
 #include <QThread>
 #include <QTimer>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <stdexcept>
 #include <thread>
@@ -140,6 +146,29 @@ private:
     double m_lastHandTimeS = -1.0;
 };
 
+QString rigDescription(const RigEnvironmentSettings& settings, const QString& calibrationPath) {
+    const RigSettings& r = settings.rig;
+    QJsonObject o;
+    o["robot"] = QStringLiteral("%1:%2/%3").arg(r.robotHost).arg(r.statePort).arg(r.motionPort);
+    o["mocap"] =
+        r.useMocap ? QStringLiteral("%1:%2").arg(r.mocap.server.toString()).arg(r.mocap.commandPort)
+                   : QStringLiteral("none");
+    o["personFromMocap"] = r.personFromMocap;
+    if (calibrationPath.isEmpty()) {
+        o["calibration"] = QString();
+        o["calibrationSha256"] = QStringLiteral("defaults");
+    } else {
+        o["calibration"] = QFileInfo(calibrationPath).absoluteFilePath();
+        QFile f(calibrationPath);
+        o["calibrationSha256"] =
+            f.open(QIODevice::ReadOnly)
+                ? QString::fromLatin1(
+                      QCryptographicHash::hash(f.readAll(), QCryptographicHash::Sha256).toHex())
+                : QStringLiteral("unreadable");
+    }
+    return QString::fromUtf8(QJsonDocument(o).toJson(QJsonDocument::Compact));
+}
+
 std::function<std::unique_ptr<sim::Environment>(quint64)>
 rigEnvironmentFactory(const RigEnvironmentSettings& settings) {
     return [settings](quint64 seed) -> std::unique_ptr<sim::Environment> {
@@ -256,10 +285,15 @@ void RigEnvironment::setEventListener(EventListener listener) {
     m_listener = std::move(listener);
 }
 
-std::vector<SafetyEvent> RigEnvironment::takeSafetyEvents() {
+std::vector<sim::WorldEvent> RigEnvironment::takeEvents() {
     collectEvents(nullptr);
-    std::vector<SafetyEvent> out;
-    out.swap(m_events);
+    // A drain with nothing stepped since the previous one: the segment is
+    // over, so whatever has ended is reported now rather than after the
+    // coalescing window.
+    flushOpen(now(), !m_activeSinceTake);
+    m_activeSinceTake = false;
+    std::vector<sim::WorldEvent> out;
+    out.swap(m_world);
     return out;
 }
 
@@ -291,14 +325,135 @@ void RigEnvironment::setFault(const std::string& why) {
                              .arg(QString::fromStdString(why)));
 }
 
-void RigEnvironment::record(const SafetyEvent& e) {
+void RigEnvironment::queue(const std::string& type, const std::string& text, double timeS) {
     constexpr std::size_t kMaxKept = 10000; // a caller that never takes them loses the oldest
-    if (m_events.size() >= kMaxKept) {
-        m_events.erase(m_events.begin());
+    if (m_world.size() >= kMaxKept) {
+        m_world.erase(m_world.begin());
     }
-    m_events.push_back(e);
+    char clock[48];
+    std::snprintf(clock, sizeof clock, " [rig t=%.3f s]", timeS);
+    m_world.push_back({type, text + clock, timeS});
+}
+
+void RigEnvironment::begin(const std::string& key, const std::string& type,
+                           const std::string& endType, const SafetyEvent& e, bool oneShot) {
+    for (Open& o : m_open) {
+        if (o.key == key) {
+            // Again within the coalescing window: one intervention, counted.
+            ++o.onsets;
+            o.active = !oneShot;
+            if (oneShot) {
+                o.offAtS = e.timeS;
+            }
+            return;
+        }
+    }
+    queue(type, safetyEventName(e.type) + ": " + e.detail, e.timeS);
+    Open o;
+    o.key = key;
+    o.type = type;
+    o.endType = endType;
+    o.sinceS = e.timeS;
+    o.offAtS = e.timeS;
+    o.active = !oneShot;
+    o.onsets = 1;
+    m_open.push_back(std::move(o));
+}
+
+void RigEnvironment::end(const std::string& key, const SafetyEvent& e) {
+    for (Open& o : m_open) {
+        if (o.key == key && o.active) {
+            o.active = false;
+            o.offAtS = e.timeS;
+            o.endDetail = e.detail;
+        }
+    }
+}
+
+void RigEnvironment::flushOpen(double nowS, bool force) {
+    for (auto it = m_open.begin(); it != m_open.end();) {
+        if (it->active || (!force && nowS - it->offAtS < kCoalesceS)) {
+            ++it;
+            continue;
+        }
+        char span[96];
+        std::snprintf(span, sizeof span, "%d onset%s in %.3f s", it->onsets,
+                      it->onsets == 1 ? "" : "s", it->offAtS - it->sinceS);
+        if (!it->endType.empty()) {
+            queue(it->endType, it->key + ": " + it->endDetail + " (" + span + ")", it->offAtS);
+        } else if (it->onsets > 1) {
+            queue(it->type, it->key + ": repeated, " + span + " (coalesced)", it->offAtS);
+        }
+        it = m_open.erase(it);
+    }
+}
+
+void RigEnvironment::record(const SafetyEvent& e) {
     if (m_listener) {
         m_listener(e);
+    }
+    const std::string name = safetyEventName(e.type);
+    // The first word of the detail names the axis ("tilt about x") or the
+    // command's source ("agent command ...").
+    auto firstWord = [&](std::size_t skip) {
+        const std::string rest = e.detail.substr(std::min(skip, e.detail.size()));
+        return rest.substr(0, rest.find_first_of(" :"));
+    };
+    switch (e.type) {
+    case SafetyEventType::TiltLimit:
+        begin("tilt_limit " + firstWord(11), "safety-clamp", "safety-clamp-end", e, false);
+        break;
+    case SafetyEventType::TiltLimitCleared:
+        end("tilt_limit " + firstWord(11), e);
+        break;
+    case SafetyEventType::CommandClipped:
+    case SafetyEventType::NonFiniteCommand:
+        begin(name + " " + firstWord(0), "safety-clamp", {}, e, true);
+        break;
+    case SafetyEventType::MocapDropout:
+        begin("mocap_dropout", "mocap-dropout", "mocap-dropout-end", e, false);
+        break;
+    case SafetyEventType::MocapTrackingRestored:
+        end("mocap_dropout", e);
+        break;
+    case SafetyEventType::ConnectionLost:
+        begin(name, "link-lost", {}, e, true);
+        break;
+    case SafetyEventType::BadInput:
+        begin(name, "safety-input", {}, e, true);
+        break;
+    case SafetyEventType::EmergencyStopReleased:
+    case SafetyEventType::RobotFaultAcknowledged:
+        queue("safety-release", name + ": " + e.detail, e.timeS);
+        break;
+    case SafetyEventType::MotionResumed:
+        if (!m_motionSeen) {
+            m_motionSeen = true; // the start-up halts are over
+        } else if (m_halted) {
+            char held[64];
+            std::snprintf(held, sizeof held, " after %.3f s halted", e.timeS - m_haltedSinceS);
+            queue("safety-resume", name + ": " + e.detail + held, e.timeS);
+        }
+        m_halted = false;
+        break;
+    case SafetyEventType::AgentStale:
+    case SafetyEventType::PersonStale:
+    case SafetyEventType::MocapStale:
+    case SafetyEventType::MocapDropoutStop:
+    case SafetyEventType::RobotStateStale:
+    case SafetyEventType::RobotNotRunning:
+    case SafetyEventType::RobotSafetyStop:
+    case SafetyEventType::EmergencyStop:
+    case SafetyEventType::TiltImplausible:
+        if (!m_motionSeen) {
+            break; // a new environment's state before anything moved
+        }
+        if (!m_halted) {
+            m_halted = true;
+            m_haltedSinceS = e.timeS;
+        }
+        queue("safety-halt", name + ": " + e.detail, e.timeS);
+        break;
     }
 }
 
@@ -352,6 +507,7 @@ sim::Observation RigEnvironment::observationFrom(const RigSnapshot& snap, double
 }
 
 sim::StepResult RigEnvironment::step(double rateCommandX, double rateCommandY) {
+    m_activeSinceTake = true;
     sim::StepResult r;
     r.nonFiniteCommands =
         (std::isfinite(rateCommandX) ? 0 : 1) + (std::isfinite(rateCommandY) ? 0 : 1);
@@ -432,6 +588,7 @@ sim::Observation RigEnvironment::reset(const sim::ResetOptions& options) {
         throw std::invalid_argument("rig reset: start tilts must be finite and within ±" +
                                     std::to_string(limit) + " rad");
     }
+    m_activeSinceTake = true;
     m_io->teleopActive.store(false);
     m_scheduled = false;
     std::string why;

@@ -108,6 +108,10 @@ std::string safetyEventName(SafetyEventType type) {
         return "tilt_implausible";
     case SafetyEventType::ConnectionLost:
         return "connection_lost";
+    case SafetyEventType::TiltLimitCleared:
+        return "tilt_limit_cleared";
+    case SafetyEventType::MocapTrackingRestored:
+        return "mocap_tracking_restored";
     }
     return "unknown";
 }
@@ -289,10 +293,15 @@ double SafetySupervisor::stepAxis(Axis& axis, double target, bool hardStop, doub
 
     const bool limiting = std::abs(rate - wanted) > 1e-12 && std::abs(wanted) > std::abs(rate);
     if (limiting && !axis.limiting) {
+        axis.limitingSinceS = nowS;
         record(SafetyEventType::TiltLimit, nowS,
                std::string("tilt about ") + name + " at " + radians(axis.tilt) +
                    ": rate toward the limit ±" + radians(m_config.tiltLimitRad) + " (margin " +
                    radians(m_config.tiltMarginRad) + ") reduced");
+    } else if (!limiting && axis.limiting) {
+        record(SafetyEventType::TiltLimitCleared, nowS,
+               std::string("tilt about ") + name + " at " + radians(axis.tilt) +
+                   ": rate no longer reduced after " + seconds(nowS - axis.limitingSinceS));
     }
     axis.limiting = limiting;
     axis.rate = rate;
@@ -381,6 +390,12 @@ SafetyOutput SafetySupervisor::update(double nowS) {
                                              " (timeout " + seconds(m_config.mocapTimeoutS) + ")"
                                        : "no mocap frame yet");
     });
+    if (!dropout && (m_active & kMocapDropout) != 0) {
+        const bool bridged = (m_active & kMocapDropoutStop) == 0;
+        record(SafetyEventType::MocapTrackingRestored, nowS,
+               "tracked again after " + seconds(nowS - m_dropoutSinceS) +
+                   (bridged ? ", bridged by the grace period" : ", after the halt"));
+    }
     condition(kMocapDropout, dropout, SafetyEventType::MocapDropout, nowS, [&] {
         return std::string(
             "ball or hand tray not tracked; holding the last good values for up to " +

@@ -94,9 +94,7 @@ struct Rig {
         plan.person = person;
         plan.rngSeed = 5;
         out.result = loop.runSegment(plan);
-        for (auto& e : env->takeSafetyEvents()) {
-            out.safety.push_back(e);
-        }
+        (void)env->takeEvents(); // whatever the loop's last drain left (the listener sees it)
         env->setEventListener({});
         return out;
     }

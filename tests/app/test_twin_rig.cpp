@@ -71,13 +71,16 @@ private slots:
         s.faults = {{twin::TwinFault::Kind::Truncate}, {twin::TwinFault::Kind::Corrupt}};
         InProcessTwin twin(s);
         robot::RigEnvironment rig(twin.rigSettings(false), 4);
+        std::vector<robot::SafetyEvent> safety;
+        rig.setEventListener([&](const robot::SafetyEvent& e) { safety.push_back(e); });
         rig.reset();
         for (int i = 0; i < 5; ++i) {
             const auto r = rig.step(i % 2 ? -0.5 : 0.5, 0.0);
             QVERIFY2(!r.fault, r.faultReason.c_str());
         }
         // The framer resynchronised each time: the stream never went stale.
-        for (const auto& e : rig.takeSafetyEvents()) {
+        (void)rig.takeEvents();
+        for (const auto& e : safety) {
             QVERIFY2(e.type != robot::SafetyEventType::RobotStateStale, e.detail.c_str());
         }
         QVERIFY(rig.snapshot().haveRobotState);

@@ -93,6 +93,8 @@ public:
         return r;
     }
     double periodSeconds() const override { return m_rig->periodSeconds(); }
+    void emergencyStop(const std::string& reason) override { m_rig->emergencyStop(reason); }
+    std::vector<sim::WorldEvent> takeEvents() override { return m_rig->takeEvents(); }
 
     std::vector<std::int32_t> resetFrames;
     std::vector<std::int32_t> stepFrames; // -1: the step faulted

@@ -27,6 +27,7 @@
 #include <QVector>
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <functional>
 #include <memory>
@@ -109,6 +110,10 @@ struct ControlLoopConfig {
     int transitionBatchSteps = 50; // transitions leave at least this often (and at episode end)
     double snapshotMaxHz = 60.0;
     bool keepPeriodErrors = false; // keep each real-time start error (benchmarks)
+    // The environment keeps real time itself (the rig: each step() lasts one
+    // period on its own schedule), so the loop does not, but its timing is
+    // still measured and reported (loopTiming).
+    bool environmentKeepsTime = false;
 };
 
 // Real-time timing since construction.
@@ -123,15 +128,23 @@ struct LoopTiming {
 };
 
 // Timing as the loop itself measured it, for the GUI's status bar (at most
-// twice a second while a segment runs). The interval between step starts is
+// twice a second while a segment runs; the first as soon as one interval is
+// measured). The interval between consecutive step starts of an episode is
 // compared with the environment's period, whether the loop keeps the time
-// (realTime) or the environment does (the rig).
+// (realTime) or the environment does (the rig, environmentKeepsTime). A loop
+// that keeps no time (a simulation as fast as it goes) reports nothing.
 struct LoopTimingReport {
-    qint64 periods = 0;            // step intervals measured since construction
-    qint64 overruns = 0;           // steps that finished after the next period began
+    qint64 periods = 0; // step intervals measured since construction
+    // Loop-timed: steps that finished after the next period began.
+    // Environment-timed: step intervals longer than 1.5 periods (a step began
+    // nearer the period after next than the next).
+    qint64 overruns = 0;
     double lastErrorUs = 0.0;      // |interval − period| of the last step
     double windowMaxErrorUs = 0.0; // the largest since the previous report
     bool realTimeScheduling = false;
+    double periodS = 0.0;        // the environment's period
+    double lastIntervalUs = 0.0; // the last interval between step starts
+    bool loopKeepsTime = false;  // true: realTime (the loop's timer); false: the environment
 };
 
 class ControlLoop : public QObject {
@@ -157,11 +170,14 @@ public:
 
     // Any thread. Pause holds the episode in flight (the world is not stepped);
     // abort ends the segment, marking the episode in flight aborted; an
-    // emergency stop also records an "e-stop" event.
+    // emergency stop also records an "e-stop" event, and first of all tells
+    // the environment (sim::Environment::emergencyStop: the rig sends stopl
+    // at once, without waiting for the step in flight). Safe against the
+    // environment being replaced between segments (m_envMutex).
     void requestPause();
     void requestResume();
     void requestAbort();
-    void emergencyStop();
+    void emergencyStop(const QString& reason = {});
     bool isPaused() const { return m_paused.load(); }
     // Clears an abort, so the next segment can run (e.g. after a resume).
     void clearAbort() { m_abort.store(false); }
@@ -187,7 +203,13 @@ private:
     void waitWhilePaused();
     void flush(QVector<TransitionRecord>& pending, bool feedLearner);
     void emitEvent(const QString& type, const QString& detail, qint64 episodeSeq);
+    // The environment's own events (the rig's safety interventions) as EventRecords.
+    void drainWorldEvents(qint64 episodeSeq);
+    void installEnvironment(std::unique_ptr<sim::Environment> environment);
+    // One measured interval between step starts; emits loopTiming when due.
+    void noteStepInterval(double intervalS, double periodS, bool realTimeOverrunCounted);
 
+    mutable std::mutex m_envMutex; // guards m_env (the pointer) against emergencyStop()
     std::unique_ptr<sim::Environment> m_env;
     EnvironmentFactory m_factory;
     std::shared_ptr<PolicySlot> m_policy;
@@ -204,6 +226,12 @@ private:
 
     mutable std::mutex m_timingMutex; // guards m_timing
     LoopTiming m_timing;
+    // loopTiming reports (the loop's thread only).
+    LoopTimingReport m_report;
+    double m_reportWindowMaxUs = 0.0;
+    std::chrono::steady_clock::time_point m_lastReport{};
+    bool m_reported = false;
+    bool m_lastStepOverran = false; // the previous real-time step finished late
 };
 
 } // namespace cotilt::app

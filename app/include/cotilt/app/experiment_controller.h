@@ -36,6 +36,7 @@
 #include "cotilt/sim/layout.h"
 
 #include <QElapsedTimer>
+#include <QJsonObject>
 #include <QObject>
 #include <QString>
 #include <QVector>
@@ -72,6 +73,11 @@ struct SessionSetup {
     // robot::rigEnvironmentFactory). Such a world keeps real time itself, so
     // the loop then runs with realTime off.
     ControlLoop::EnvironmentFactory environmentFactory;
+    // What the rig ran with, a JSON object as text (robot::rigDescription():
+    // hosts, ports, the calibration file and its sha256). Recorded as a
+    // "backend-config" event at the start of every attempt, and checked on
+    // resume (see prepareResume).
+    QString backendConfig;
 };
 
 // Where a session is, for the GUI's progress bar and cotilt-run's line.
@@ -118,8 +124,29 @@ public:
     // SessionError (not resumable: completed, no checkpoint, a missing file)
     // or StorageError. `person`: the partner for the y axis when the session
     // had a person at this computer (the GUI's KeyboardPartner); empty: built
-    // from the session's partner spec.
-    qint64 prepareResume(qint64 sessionId, std::shared_ptr<Partner> person = nullptr);
+    // from the session's partner spec ("mocap": the hand tray, on the rig).
+    //
+    // `environmentFactory`: the world of a session whose backend is "rig"
+    // (robot::rigEnvironmentFactory); required for such a session (refused
+    // without one, naming cotilt-run's flags), and refused for a "sim"
+    // session (a simulated study must not continue on the arm). Before a rig
+    // resume, setResumeBackendConfig() gives what the rig runs with now: a
+    // calibration whose sha256 differs from the one the session last ran
+    // with is refused (the tray frame, and so every recorded tilt and ball
+    // position, would change mid-session), unless accepted, which is recorded
+    // as a "calibration-changed" event. Nothing is written when refused.
+    qint64 prepareResume(qint64 sessionId, std::shared_ptr<Partner> person = nullptr,
+                         ControlLoop::EnvironmentFactory environmentFactory = {});
+    // Before prepareResume of a rig session: the rig's description now (as
+    // SessionSetup::backendConfig); without it the calibration cannot be
+    // checked, which the attempt's "backend-config" event then says.
+    void setResumeBackendConfig(const QString& backendConfig,
+                                bool acceptCalibrationChange = false) {
+        m_resumeBackendConfig = backendConfig;
+        m_acceptCalibrationChange = acceptCalibrationChange;
+    }
+    // The newest "backend-config" event of a session, parsed ({} if none).
+    static QJsonObject recordedBackendConfig(const StudyDatabase& db, qint64 sessionId);
 
     // Synchronous: runs the prepared session to its end in this thread.
     SessionOutcome run();
@@ -144,7 +171,8 @@ public slots:
     // Ends the run after the episode in flight (marked aborted); the session
     // stays resumable (status "interrupted").
     void abort();
-    // Like abort, at once, with an "e-stop" event.
+    // Like abort, at once, with an "e-stop" event: the environment is told
+    // first (the rig sends stopl now, not after the step in flight).
     void emergencyStop();
 
 signals:
@@ -179,8 +207,13 @@ private:
     void onLearnerFailed(const QString& message);
     double etaSeconds(int stepsLeftInSegment) const;
 
+    void recordStartEvents();
+
     QString m_dbPath;
     int m_commitIntervalMs = 1000;
+    QString m_resumeBackendConfig;
+    bool m_acceptCalibrationChange = false;
+    QVector<EventRecord> m_startEvents;  // recorded when the run starts
     std::unique_ptr<StudyDatabase> m_db; // this thread's connection
     SessionSetup m_setup;
     SessionRecord m_session;

@@ -23,8 +23,43 @@
 // agent or person command ends the step with fault = true and the reason; the
 // arm is then stopped (stopl at once) and the environment stays faulted (every
 // later step reports the fault without moving) until it is rebuilt. Every
-// safety event is kept for recording: takeSafetyEvents(), or a listener called on
-// the caller's thread.
+// safety event is kept for recording (takeEvents(), see below), and a
+// listener, if set, sees each SafetyEvent as it is collected, on the caller's
+// thread.
+//
+// Events for the study (takeEvents()): one queue. Each SafetyEvent collected
+// from the RigController (by step(), reset() and takeEvents() itself) is
+// turned into a sim::WorldEvent at once and queued; takeEvents() drains the
+// queue. The listener observes and takes nothing, so tests that watch the
+// SafetyEvents do not steal rows from the recorder. The types are stable:
+//
+//   safety-clamp       a clamp began: tilt_limit (per axis), command_clipped,
+//                      non_finite_command (per source)
+//   safety-clamp-end   a tilt-limit clamp ended: how long, how many onsets
+//   mocap-dropout      ball or hand tray lost, held by the grace period
+//   mocap-dropout-end  tracked again: how long, bridged or after a halt
+//   safety-halt        a halting rule fired: agent_stale, person_stale,
+//                      mocap_stale, mocap_dropout_stop, robot_state_stale,
+//                      robot_not_running, robot_safety_stop,
+//                      tilt_implausible, emergency_stop
+//   safety-resume      motion allowed again after a halt, and after how long
+//   safety-release     emergency_stop_released, robot_fault_acknowledged
+//   link-lost          connection_lost (robot state, script or mocap link)
+//   safety-input       bad_input (a non-finite time or tilt was ignored)
+//
+// The detail starts with the supervisor's rule name ("tilt_limit: ...") and
+// ends with the rig clock ("[rig t=12.345 s]").
+//
+// Rates: the supervisor is edge-triggered, and clamps and dropouts are also
+// coalesced here: a clamp that ends and begins again within kCoalesceS
+// (0.5 s) counts as one, so its end row comes once it has stayed off for
+// 0.5 s (counting the onsets), and repeats of a one-shot rule (clipping,
+// link-lost, bad input) within 0.5 s are counted into one summary row. A
+// takeEvents() with no step() or reset() since the previous one (the loop's
+// drain at a segment's end) flushes whatever has ended. The halts a new
+// environment starts in (no agent action, no mocap frame yet...) are not
+// interventions and are not queued: halts are queued only once motion has
+// been allowed for the first time.
 //
 // reset() does what the lab code did: it tilts the tray (within ±resetTiltRad,
 // inside the supervisor's limit − margin) to roll the ball back along the
@@ -71,6 +106,14 @@ struct RigEnvironmentSettings {
 std::function<std::unique_ptr<sim::Environment>(quint64)>
 rigEnvironmentFactory(const RigEnvironmentSettings& settings);
 
+// What a rig session runs with, as a compact JSON object for the study's
+// record (app::SessionSetup::backendConfig): the robot host and ports, the
+// mocap server and port, whether the person is the mocap hand tray, and the
+// calibration file (absolute path) with the sha256 of its bytes
+// ("calibrationSha256"; "defaults" when no file is given, "unreadable" when
+// it cannot be read).
+QString rigDescription(const RigEnvironmentSettings& settings, const QString& calibrationPath);
+
 class RigEnvironment : public sim::Environment {
 public:
     using EventListener = std::function<void(const SafetyEvent&)>;
@@ -88,12 +131,17 @@ public:
     double periodSeconds() const override;
 
     // Any thread: stopl at once, latched; the next step reports the fault.
-    void emergencyStop(const std::string& reason);
+    void emergencyStop(const std::string& reason) override;
 
-    // Safety events since the last call, oldest first (the caller's thread).
-    std::vector<SafetyEvent> takeSafetyEvents();
-    // Called for every safety event as step() or reset() collects it.
+    // The study's events since the last call, oldest first (the caller's
+    // thread; see above for the types and the coalescing).
+    std::vector<sim::WorldEvent> takeEvents() override;
+    // Called for every SafetyEvent as step(), reset() or takeEvents()
+    // collects it (observes; takes nothing from takeEvents()).
     void setEventListener(EventListener listener);
+
+    // Clamps and dropouts that end and begin again within this count as one.
+    static constexpr double kCoalesceS = 0.5;
 
     bool faulted() const;
     std::string faultReason() const;
@@ -119,8 +167,29 @@ private:
     Io* m_io = nullptr;
     RigController* m_rig = nullptr; // lives on m_thread, owned by m_io
 
+    // The study's events (one queue) and the coalescing of clamps and dropouts.
+    struct Open {
+        std::string key;     // "tilt_limit x", "mocap_dropout", "command_clipped agent"
+        std::string endType; // the row when it ends ("" for one-shot rules)
+        std::string type;    // the row it began with
+        double sinceS = 0.0;
+        double offAtS = 0.0; // when it last ended (one-shot: its last onset)
+        bool active = false;
+        int onsets = 0;
+        std::string endDetail;
+    };
+    void queue(const std::string& type, const std::string& text, double timeS);
+    void begin(const std::string& key, const std::string& type, const std::string& endType,
+               const SafetyEvent& e, bool oneShot);
+    void end(const std::string& key, const SafetyEvent& e);
+    void flushOpen(double nowS, bool force);
     EventListener m_listener;
-    std::vector<SafetyEvent> m_events; // not yet taken
+    std::vector<sim::WorldEvent> m_world; // not yet taken
+    std::vector<Open> m_open;
+    bool m_motionSeen = false; // motion allowed once (before: the start-up halts)
+    bool m_halted = false;
+    double m_haltedSinceS = 0.0;
+    bool m_activeSinceTake = false; // a step or reset since the last takeEvents()
 
     mutable std::mutex m_faultMutex; // guards m_fault
     std::string m_fault;             // empty: not faulted

@@ -18,7 +18,9 @@
 //    emergency stop: hard stop (stopl). Protective/safety stops and the
 //    e-stop latch until the experimenter releases them.
 // Every intervention becomes a SafetyEvent when it starts (and when motion
-// resumes), for the engine to record and the GUI to show.
+// resumes; a tilt-limit clamp and a mocap dropout also when they end), for
+// the engine to record and the GUI to show. Events are edge-triggered: one
+// per onset of a rule, never one per tick.
 
 #include "cotilt/robot/tray_geometry.h"
 
@@ -66,10 +68,12 @@ enum class SafetyEventType {
     EmergencyStop,
     EmergencyStopReleased,
     RobotFaultAcknowledged,
-    MotionResumed,   // every rule satisfied again (also the first time)
-    BadInput,        // an input with a non-finite time or tilt was ignored
-    TiltImplausible, // measured tilt beyond implausibleTiltRad: check the calibration
-    ConnectionLost,  // a link to the robot or the mocap system went down (RigController)
+    MotionResumed,         // every rule satisfied again (also the first time)
+    BadInput,              // an input with a non-finite time or tilt was ignored
+    TiltImplausible,       // measured tilt beyond implausibleTiltRad: check the calibration
+    ConnectionLost,        // a link to the robot or the mocap system went down (RigController)
+    TiltLimitCleared,      // the rate toward a tilt limit is no longer reduced (per axis)
+    MocapTrackingRestored, // ball and hand tray tracked again after a dropout
 };
 
 std::string safetyEventName(SafetyEventType type);
@@ -125,6 +129,7 @@ private:
         double filtered = 0.0; // low-pass state of the target
         double tilt = 0.0;     // predicted commanded tilt, rad
         bool limiting = false; // TiltLimit active (edge-triggered event)
+        double limitingSinceS = 0.0;
     };
     struct Command {
         double value = 0.0;
