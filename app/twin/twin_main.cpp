@@ -3,13 +3,23 @@
 // `cotilt-run --backend rig` runs without a robot. Options: --help and
 // README.md, "The rig".
 
+#include "keyboard_hand.h"
+#include "raw_terminal.h"
 #include "twin_server.h"
 
 #include <QCoreApplication>
 #include <QSocketNotifier>
+#include <QTimer>
 
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <fcntl.h>
+#include <optional>
+#include <set>
+#include <sys/ioctl.h>
 #include <unistd.h>
 
 using namespace cotilt;
@@ -23,23 +33,46 @@ const char* kUsage =
     "  --layout NAME|FILE     the tray [paper]\n"
     "  --seed S               start position, marker noise, the person's noise [1]\n"
     "  --host ADDRESS         address to serve on [127.0.0.1]\n"
-    "  --ur-port P            realtime state stream [30003]\n"
+    "  --ur-port P            realtime state stream; 0: any free port [30003]\n"
     "  --script-port P        URScript lines (speedl, stopl) [30002]\n"
     "  --ur-rate 125|500      state messages per second [125]\n"
     "  --ur-version 3|5       3: 1060-byte messages (3.2-3.4), 5: 1116 (5.x) [5]\n"
     "  --natnet 3|4           NatNet 3.1 or 4.1 frames [4]\n"
     "  --natnet-port P        NatNet command port; frames go to each client [1510]\n"
-    "  --mocap-rate HZ        frames per second [120]\n"
+    "  --mocap-rate HZ        frames per second, 120..1000 [120]\n"
     "  --noise M              std of the ball marker's noise, m [0.0005]\n"
-    "  --partner SPEC|none    the simulated person moving the hand tray [intermediate]\n"
+    "  --partner WHO          who moves the hand tray: a simulated person (novice,\n"
+    "                         intermediate, expert, level-X, or key=value parameters), keyboard\n"
+    "                         (below) or none (held level) [intermediate]\n"
     "  --calibration FILE     a rig calibration JSON (as cotilt-run's) [defaults]\n"
     "  --fault SPEC           scheduled fault, repeatable: drop-connection@T, stall@T[+D],\n"
     "                         truncate[@T], corrupt[@T], protective-stop@T[+D], estop@T[+D],\n"
     "                         occlusion@T+D (T, D in seconds from start)\n"
     "  --trace FILE           the true state of every mocap frame as CSV\n"
-    "  --help                 this text\n\n"
+    "  --help                 this text\n"
+    "Options take their value as the next argument or after '=' (--seed=3).\n\n"
     "Commands on stdin, one a line: drop | stall [D] | truncate | corrupt | protective-stop [D]\n"
-    "| estop [D] | occlude D | clear | quit\n";
+    "| estop [D] | occlude D | clear | quit (not with --partner keyboard: stdin is keys then).\n\n"
+    "--partner keyboard: you are the person. Keys on stdin (a terminal is put in raw mode and\n"
+    "put back on exit; from a pipe the same bytes are read):\n"
+    "  <- or a, -> or d   the hand tray's target tilt about y one step down / up\n"
+    "                     (up: the ball rolls to +x)\n"
+    "  space              target level\n"
+    "  + / -              a larger / smaller step: 1/40, 1/20, 1/10, 1/5 (the start), 1/2\n"
+    "                     of the layout's tilt limit\n"
+    "  q, Ctrl-C          quit\n"
+    "A terminal sends no key-up, so a key moves the target, not a rate: the hand turns towards\n"
+    "the target no faster than the layout's max tilt rate and never past its tilt limit (paper:\n"
+    "0.2 rad/s, 0.1 rad; from level to the limit in 0.5 s). Holding a key walks the target to\n"
+    "the limit. On a terminal a status line on stderr shows the hand, its target and step, the\n"
+    "ball, the connections and the tray, 4 times a second.\n";
+
+// Options that take a value.
+const std::set<QString> kValueOptions{
+    "--layout",  "--seed",       "--host",        "--ur-port",     "--script-port",
+    "--ur-rate", "--ur-version", "--natnet",      "--natnet-port", "--mocap-rate",
+    "--noise",   "--partner",    "--calibration", "--fault",       "--trace",
+};
 
 QString resourcesDir() {
     const QByteArray env = qgetenv("COTILT_RESOURCES");
@@ -51,8 +84,87 @@ int fail(const QString& message) {
     return 2;
 }
 
-void onSignal(int) {
-    QMetaObject::invokeMethod(QCoreApplication::instance(), "quit", Qt::QueuedConnection);
+// Signals. SIGINT, SIGTERM (and SIGHUP on a raw terminal) ask the event loop
+// to quit through a pipe; a second one, if the loop does not answer, ends the
+// process the default way. Fatal signals and stops put the terminal back
+// first (RawTerminal's async-signal-safe calls).
+int g_signalPipe[2] = {-1, -1};
+volatile std::sig_atomic_t g_quitRequested = 0;
+
+void onQuitSignal(int sig) {
+    if (g_quitRequested) {
+        twin::RawTerminal::restoreFromSignal();
+        std::signal(sig, SIG_DFL);
+        std::raise(sig);
+        return;
+    }
+    g_quitRequested = 1;
+    const char byte = static_cast<char>(sig);
+    [[maybe_unused]] const ssize_t n = ::write(g_signalPipe[1], &byte, 1);
+}
+
+void onFatalSignal(int sig) {
+    twin::RawTerminal::restoreFromSignal();
+    std::signal(sig, SIG_DFL);
+    std::raise(sig); // delivered when the handler returns
+}
+
+// SIGTSTP (from kill: Ctrl-Z is a byte in raw mode): the terminal back, then
+// stop (SIGSTOP: a SIGTSTP would be discarded in an orphaned process group);
+// SIGCONT: raw again.
+void onStopSignal(int) {
+    twin::RawTerminal::restoreFromSignal();
+    std::raise(SIGSTOP);
+}
+
+void onContinueSignal(int) {
+    twin::RawTerminal::reapplyFromSignal();
+}
+
+std::terminate_handler g_previousTerminate = nullptr;
+
+void onTerminate() {
+    twin::RawTerminal::restoreFromSignal();
+    if (g_previousTerminate) {
+        g_previousTerminate();
+    }
+    std::abort();
+}
+
+void restoreAtExit() {
+    twin::RawTerminal::restoreFromSignal();
+}
+
+// stderr while a status line may stand on it: the line is cleared first and
+// redrawn by the next status tick.
+bool g_statusShown = false;
+
+void printLine(const QString& message) {
+    std::fprintf(stderr, "%scotilt-twin: %s\n", g_statusShown ? "\r\033[K" : "",
+                 qPrintable(message));
+}
+
+QString statusLine(const twin::TwinStatus& s) {
+    const auto num = [](double v, int decimals = 3) {
+        return QStringLiteral("%1%2").arg(v < 0 ? "" : "+").arg(v, 0, 'f', decimals);
+    };
+    const QString ball = s.ballTracked ? QStringLiteral("%1,%2 m").arg(num(s.ballX), num(s.ballY))
+                                       : QStringLiteral("occluded");
+    return QStringLiteral("hand %1 -> %2 rad (step %3) | ball %4 | UR %5/%6 NatNet %7 | tray "
+                          "%8,%9 | %10 s")
+        .arg(num(s.handTiltY), num(s.handTargetY))
+        .arg(s.handStepRad, 0, 'f', 4)
+        .arg(ball)
+        .arg(s.stateClients)
+        .arg(s.scriptClients)
+        .arg(s.mocapClients)
+        .arg(num(s.tiltX), num(s.tiltY))
+        .arg(s.timeS, 0, 'f', 1);
+}
+
+int terminalColumns(int fd) {
+    winsize w{};
+    return ::ioctl(fd, TIOCGWINSZ, &w) == 0 && w.ws_col > 0 ? w.ws_col : 80;
 }
 
 } // namespace
@@ -63,15 +175,31 @@ int main(int argc, char** argv) {
     QString layout = "paper";
     const QStringList args = app.arguments().mid(1);
     for (int i = 0; i < args.size(); ++i) {
-        const QString& a = args[i];
+        QString a = args[i];
         if (a == "--help" || a == "-h") {
             std::fputs(kUsage, stdout);
             return 0;
         }
-        if (i + 1 >= args.size()) {
-            return fail(QStringLiteral("%1 needs a value (see --help)").arg(a));
+        QString v;
+        bool inlineValue = false;
+        if (a.startsWith("--") && a.contains('=')) {
+            v = a.mid(a.indexOf('=') + 1);
+            a = a.left(a.indexOf('='));
+            inlineValue = true;
         }
-        const QString v = args[++i];
+        if (!a.startsWith('-')) {
+            return fail(QStringLiteral("unexpected argument '%1' (see --help)").arg(a));
+        }
+        if (!kValueOptions.contains(a)) {
+            return fail(QStringLiteral("unknown option %1 (see --help)").arg(a));
+        }
+        if (!inlineValue) {
+            if (i + 1 >= args.size() || kValueOptions.contains(args[i + 1]) ||
+                args[i + 1] == "--help") {
+                return fail(QStringLiteral("%1 needs a value (see --help)").arg(a));
+            }
+            v = args[++i];
+        }
         bool ok = true;
         auto port = [&](quint16& out) {
             const uint p = v.toUInt(&ok);
@@ -109,7 +237,7 @@ int main(int argc, char** argv) {
             QString why;
             const auto c = robot::RigCalibration::load(v, &why);
             if (!c) {
-                return fail(why);
+                return fail(QStringLiteral("--calibration %1: %2").arg(v, why));
             }
             s.calibration = *c;
         } else if (a == "--fault") {
@@ -121,8 +249,6 @@ int main(int argc, char** argv) {
             s.faults.push_back(*f);
         } else if (a == "--trace") {
             s.tracePath = v;
-        } else {
-            return fail(QStringLiteral("unknown option %1 (see --help)").arg(a));
         }
         if (!ok) {
             return fail(QStringLiteral("%1: bad value '%2' (see --help)").arg(a, v));
@@ -131,7 +257,7 @@ int main(int argc, char** argv) {
     try {
         s.layout = sim::resolveLayout(layout.toStdString(), resourcesDir().toStdString());
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "cotilt-twin: %s\n", e.what());
+        std::fprintf(stderr, "cotilt-twin: --layout %s: %s\n", qPrintable(layout), e.what());
         return 3;
     }
 
@@ -141,7 +267,7 @@ int main(int argc, char** argv) {
         return fail(error);
     }
     QObject::connect(&server, &twin::TwinServer::faultStarted, [](const QString& name, double t) {
-        std::fprintf(stderr, "cotilt-twin: fault %s at %.3f s\n", qPrintable(name), t);
+        printLine(QStringLiteral("fault %1 at %2 s").arg(name).arg(t, 0, 'f', 3));
     });
     std::fprintf(stderr,
                  "cotilt-twin: layout %s; UR state %s:%u (%d Hz, %s layout), URScript %u, NatNet "
@@ -150,39 +276,116 @@ int main(int argc, char** argv) {
                  s.urRateHz, s.urVersion == 3 ? "3.x 1060-byte" : "5.x 1116-byte",
                  server.scriptPort(), s.natnetMajor, server.natnetPort(), qPrintable(s.partner));
 
-    QSocketNotifier input(STDIN_FILENO, QSocketNotifier::Read);
-    QObject::connect(&input, &QSocketNotifier::activated, [&] {
-        char buffer[256];
-        const ssize_t n = ::read(STDIN_FILENO, buffer, sizeof buffer - 1);
-        if (n <= 0) {
-            input.setEnabled(false); // stdin closed: keep serving
-            return;
+    // Signals reach the event loop through a pipe.
+    if (::pipe2(g_signalPipe, O_CLOEXEC | O_NONBLOCK) != 0) {
+        return fail(QStringLiteral("cannot create the signal pipe"));
+    }
+    QSocketNotifier signalNotifier(g_signalPipe[0], QSocketNotifier::Read);
+    QObject::connect(&signalNotifier, &QSocketNotifier::activated, [] {
+        char byte = 0;
+        while (::read(g_signalPipe[0], &byte, 1) > 0) {
         }
-        buffer[n] = '\0';
-        for (const QString& line : QString::fromLocal8Bit(buffer).split('\n', Qt::SkipEmptyParts)) {
-            const QStringList w = line.simplified().split(' ');
-            const QString cmd = w.value(0);
-            if (cmd == "quit") {
-                QCoreApplication::quit();
+        QCoreApplication::quit();
+    });
+    std::signal(SIGINT, onQuitSignal);
+    std::signal(SIGTERM, onQuitSignal);
+
+    const bool keyboard = s.partner == "keyboard";
+    // Declared before everything that may throw below, so that unwinding
+    // puts the terminal back; the handlers cover the ways out that do not
+    // unwind (fatal signals, std::terminate, exit()).
+    std::optional<twin::RawTerminal> terminal;
+    if (keyboard) {
+        terminal.emplace(STDIN_FILENO);
+    }
+    const bool raw = terminal && terminal->active();
+    if (raw) {
+        for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) {
+            std::signal(sig, onFatalSignal);
+        }
+        std::signal(SIGHUP, onQuitSignal);
+        std::signal(SIGTSTP, onStopSignal);
+        std::signal(SIGCONT, onContinueSignal);
+        g_previousTerminate = std::set_terminate(onTerminate);
+        std::atexit(restoreAtExit);
+    }
+
+    try {
+        twin::KeyDecoder decoder;
+        QSocketNotifier input(STDIN_FILENO, QSocketNotifier::Read);
+        QObject::connect(&input, &QSocketNotifier::activated, [&] {
+            char buffer[4096];
+            const ssize_t n = ::read(STDIN_FILENO, buffer, sizeof buffer);
+            if (n < 0 && (errno == EINTR || errno == EAGAIN)) {
                 return;
             }
-            if (cmd == "clear") {
-                server.clearFaults();
-                continue;
+            if (n <= 0) {
+                input.setEnabled(false); // stdin closed: keep serving
+                return;
             }
-            QString spec = cmd == "occlude" ? QStringLiteral("occlusion") : cmd;
-            if (w.size() > 1) {
-                spec += QStringLiteral("@0+%1").arg(w[1]);
+            if (keyboard) {
+                for (const twin::HandKey key :
+                     decoder.feed(std::string_view(buffer, static_cast<std::size_t>(n)))) {
+                    if (key == twin::HandKey::Quit) {
+                        QCoreApplication::quit();
+                        return;
+                    }
+                    server.pressKey(key);
+                }
+                return;
             }
-            QString why;
-            if (const auto f = twin::parseTwinFault(spec, &why)) {
-                server.inject(*f);
-            } else {
-                std::fprintf(stderr, "cotilt-twin: %s\n", qPrintable(why));
+            const QString text = QString::fromLocal8Bit(buffer, static_cast<qsizetype>(n));
+            for (const QString& line : text.split('\n', Qt::SkipEmptyParts)) {
+                const QStringList w = line.simplified().split(' ');
+                const QString cmd = w.value(0);
+                if (cmd == "quit") {
+                    QCoreApplication::quit();
+                    return;
+                }
+                if (cmd == "clear") {
+                    server.clearFaults();
+                    continue;
+                }
+                QString spec = cmd == "occlude" ? QStringLiteral("occlusion") : cmd;
+                if (w.size() > 1) {
+                    spec += QStringLiteral("@0+%1").arg(w[1]);
+                }
+                QString why;
+                if (const auto f = twin::parseTwinFault(spec, &why)) {
+                    server.inject(*f);
+                } else {
+                    printLine(why);
+                }
             }
+        });
+
+        // The status line, on a terminal.
+        QTimer statusTimer;
+        if (raw && ::isatty(STDERR_FILENO)) {
+            std::fputs("cotilt-twin: keys: <- or a, -> or d tilt; space level; + - step; q quit\n",
+                       stderr);
+            QObject::connect(&statusTimer, &QTimer::timeout, [&server] {
+                QString line = statusLine(server.status());
+                line.truncate(terminalColumns(STDERR_FILENO) - 1);
+                std::fprintf(stderr, "\r%s\033[K", qPrintable(line));
+                std::fflush(stderr);
+                g_statusShown = true;
+            });
+            statusTimer.start(250);
         }
-    });
-    std::signal(SIGINT, onSignal);
-    std::signal(SIGTERM, onSignal);
-    return app.exec();
+
+        const int code = app.exec();
+        if (g_statusShown) {
+            std::fputs("\n", stderr);
+            g_statusShown = false;
+        }
+        server.stop();
+        return code;
+    } catch (const std::exception& e) {
+        if (terminal) {
+            terminal->restore();
+        }
+        std::fprintf(stderr, "\ncotilt-twin: error: %s\n", e.what());
+        return 1;
+    }
 }

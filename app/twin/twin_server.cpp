@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 namespace cotilt::twin {
 
@@ -39,6 +40,27 @@ std::array<double, 6> levelToolVector(const ToolTrayCalibration& c) {
     const Mat3 trayInTool = rotationFromVector(c.trayRotationInTool);
     const Vec3 rv = rotationToVector(multiply(level, transpose(trayInTool)));
     return {0.4, 0.0, 0.5, rv[0], rv[1], rv[2]};
+}
+
+// Listens (TCP) or binds (UDP) on address:port; false with a reason naming
+// what the port is for and the option that sets it.
+template <typename Socket>
+bool openPort(Socket* socket, const QHostAddress& address, quint16 port, const char* what,
+              const char* option, QString* error) {
+    constexpr bool udp = std::is_same_v<Socket, QUdpSocket>;
+    bool ok = false;
+    if constexpr (udp) {
+        ok = socket->bind(address, port);
+    } else {
+        ok = socket->listen(address, port);
+    }
+    if (!ok) {
+        *error = QStringLiteral("cannot %1 %2:%3 for %4 (%5): %6")
+                     .arg(QLatin1String(udp ? "bind" : "listen on"), address.toString())
+                     .arg(port)
+                     .arg(QLatin1String(what), QLatin1String(option), socket->errorString());
+    }
+    return ok;
 }
 
 } // namespace
@@ -150,11 +172,15 @@ bool TwinServer::start(const TwinSettings& settings, QString* error) {
     }
     m_world->reset();
     m_person.reset();
-    if (m_s.partner != "none") {
+    m_keyboard.reset();
+    m_handTiltY = 0.0;
+    if (m_s.partner == "keyboard") {
+        m_keyboard.emplace(m_s.layout.tiltLimitRad, m_s.layout.maxTiltRateRadPerS);
+    } else if (m_s.partner != "none") {
         QString why;
         const auto profile = app::PersonProfile::parse(m_s.partner, &why);
         if (!profile) {
-            *error = QStringLiteral("--partner: %1").arg(why);
+            *error = QStringLiteral("--partner %1: %2; or keyboard, or none").arg(m_s.partner, why);
             return false;
         }
         m_person = std::make_unique<app::SimulatedPerson>(*profile, m_s.layout, app::TrayAxis::Y,
@@ -166,27 +192,11 @@ bool TwinServer::start(const TwinSettings& settings, QString* error) {
     m_urServer = new QTcpServer(this);
     m_scriptServer = new QTcpServer(this);
     m_natnet = new QUdpSocket(this);
-    if (!m_urServer->listen(m_s.address, m_s.urPort)) {
-        *error = QStringLiteral("cannot listen on %1:%2 for the UR state stream: %3")
-                     .arg(m_s.address.toString())
-                     .arg(m_s.urPort)
-                     .arg(m_urServer->errorString());
-        stop();
-        return false;
-    }
-    if (!m_scriptServer->listen(m_s.address, m_s.scriptPort)) {
-        *error = QStringLiteral("cannot listen on %1:%2 for URScript: %3")
-                     .arg(m_s.address.toString())
-                     .arg(m_s.scriptPort)
-                     .arg(m_scriptServer->errorString());
-        stop();
-        return false;
-    }
-    if (!m_natnet->bind(m_s.address, m_s.natnetPort)) {
-        *error = QStringLiteral("cannot bind %1:%2 for NatNet commands: %3")
-                     .arg(m_s.address.toString())
-                     .arg(m_s.natnetPort)
-                     .arg(m_natnet->errorString());
+    if (!openPort(m_urServer, m_s.address, m_s.urPort, "the UR state stream", "--ur-port", error) ||
+        !openPort(m_scriptServer, m_s.address, m_s.scriptPort, "URScript", "--script-port",
+                  error) ||
+        !openPort(m_natnet, m_s.address, m_s.natnetPort, "NatNet commands", "--natnet-port",
+                  error)) {
         stop();
         return false;
     }
@@ -238,18 +248,7 @@ bool TwinServer::start(const TwinSettings& settings, QString* error) {
 
 void TwinServer::stop() {
     m_timer.stop();
-    for (QTcpSocket* s : m_stateClients) {
-        s->disconnect(this);
-        s->abort();
-        s->deleteLater();
-    }
-    for (QTcpSocket* s : m_scriptClients) {
-        s->disconnect(this);
-        s->abort();
-        s->deleteLater();
-    }
-    m_stateClients.clear();
-    m_scriptClients.clear();
+    dropConnections();
     m_mocapClients.clear();
     delete m_urServer;
     delete m_scriptServer;
@@ -277,6 +276,19 @@ void TwinServer::clearFaults() {
     });
 }
 
+void TwinServer::pressKey(HandKey key) {
+    QMetaObject::invokeMethod(this, [this, key] {
+        if (m_keyboard) {
+            m_keyboard->press(key);
+        }
+    });
+}
+
+TwinStatus TwinServer::status() const {
+    QMutexLocker lock(&m_mutex);
+    return m_status;
+}
+
 double TwinServer::faultStartedAt(TwinFault::Kind kind) const {
     QMutexLocker lock(&m_mutex);
     return m_faultStarted[static_cast<std::size_t>(kind)];
@@ -290,26 +302,30 @@ std::optional<TwinTruth> TwinServer::truth(std::int32_t frame) const {
     return m_truth[static_cast<std::size_t>(frame - m_truth.front().frame)];
 }
 
-std::vector<TwinTruth> TwinServer::truthSince(double timeS) const {
-    QMutexLocker lock(&m_mutex);
-    std::vector<TwinTruth> out;
-    for (const auto& t : m_truth) {
-        if (t.timeS >= timeS) {
-            out.push_back(t);
+namespace {
+
+// The entries of a log from timeS on.
+template <typename Entry>
+std::vector<Entry> entriesSince(const std::deque<Entry>& log, double timeS) {
+    std::vector<Entry> out;
+    for (const Entry& e : log) {
+        if (e.timeS >= timeS) {
+            out.push_back(e);
         }
     }
     return out;
 }
 
+} // namespace
+
+std::vector<TwinTruth> TwinServer::truthSince(double timeS) const {
+    QMutexLocker lock(&m_mutex);
+    return entriesSince(m_truth, timeS);
+}
+
 std::vector<TwinScriptLine> TwinServer::scriptLinesSince(double timeS) const {
     QMutexLocker lock(&m_mutex);
-    std::vector<TwinScriptLine> out;
-    for (const auto& l : m_lines) {
-        if (l.timeS >= timeS) {
-            out.push_back(l);
-        }
-    }
-    return out;
+    return entriesSince(m_lines, timeS);
 }
 
 void TwinServer::startFault(const TwinFault& f, double now) {
@@ -442,6 +458,10 @@ void TwinServer::stepWorld(double t) {
     const double cy = (arm.yRad - m_world->tiltYRad()) / (dt * m_worldMaxRate);
     m_world->step(std::clamp(cx, -1.0, 1.0), std::clamp(cy, -1.0, 1.0));
 
+    // Keys move the hand towards its target at a hand's pace, every frame.
+    if (m_keyboard) {
+        m_handTiltY = m_keyboard->follow(m_handTiltY, dt);
+    }
     // The simulated person looks and moves the hand once per control period.
     if (m_person && t >= m_nextPersonS) {
         const sim::Layout& L = m_s.layout;
@@ -567,6 +587,18 @@ void TwinServer::sendFrame(double t) {
                           .toUtf8());
     }
     QMutexLocker lock(&m_mutex);
+    m_status.timeS = t;
+    m_status.ballX = p.x;
+    m_status.ballY = p.y;
+    m_status.tiltX = tilt.xRad;
+    m_status.tiltY = tilt.yRad;
+    m_status.handTiltY = m_handTiltY;
+    m_status.handTargetY = m_keyboard ? m_keyboard->targetRad() : 0.0;
+    m_status.handStepRad = m_keyboard ? m_keyboard->stepRad() : 0.0;
+    m_status.stateClients = static_cast<int>(m_stateClients.size());
+    m_status.scriptClients = static_cast<int>(m_scriptClients.size());
+    m_status.mocapClients = static_cast<int>(m_mocapClients.size());
+    m_status.ballTracked = tracked;
     m_truth.push_back(truth);
     if (m_truth.size() > kTruthKept) {
         m_truth.pop_front();

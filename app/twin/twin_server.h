@@ -10,7 +10,8 @@
 //  - Motive: answers CONNECT with SERVERINFO (NatNet 3.1 or 4.1) and streams
 //    frames at 120 Hz to every client that connected: the ball (a one-marker
 //    rigid body, or a labeled marker) with Gaussian marker noise, and the
-//    person's hand tray, moved by a SimulatedPerson (or held level).
+//    person's hand tray, moved by a SimulatedPerson, by keys (pressKey(),
+//    the KeyboardHand model of keyboard_hand.h) or held level.
 //  - Faults, scheduled or injected at run time: drop the robot links, stall
 //    the state stream, truncate or corrupt state messages, a protective stop,
 //    the pendant's emergency stop, occlusion of the ball.
@@ -26,6 +27,7 @@
 #include "cotilt/robot/ur_controller_simulator.h"
 #include "cotilt/sim/layout.h"
 #include "cotilt/sim/tray_world.h"
+#include "keyboard_hand.h"
 
 #include <QElapsedTimer>
 #include <QFile>
@@ -78,10 +80,12 @@ struct TwinSettings {
     int natnetMajor = 4;        // 3: NatNet 3.1 frames, 4: 4.1
     double mocapHz = 120.0;
     robot::RigCalibration calibration;
-    QString partner = "intermediate"; // a PersonProfile spec, or "none" (hand held level)
-    double markerNoiseM = 0.0005;     // std of the ball marker's noise per axis
-    std::vector<TwinFault> faults;    // scheduled
-    QString tracePath;                // CSV of truth() per frame; empty = none
+    // A PersonProfile spec, "keyboard" (pressKey() moves the hand) or "none"
+    // (hand held level).
+    QString partner = "intermediate";
+    double markerNoiseM = 0.0005;  // std of the ball marker's noise per axis
+    std::vector<TwinFault> faults; // scheduled
+    QString tracePath;             // CSV of truth() per frame; empty = none
 };
 
 // The noise-free state when one mocap frame was sent.
@@ -93,6 +97,18 @@ struct TwinTruth {
     double tiltX = 0.0, tiltY = 0.0;     // rad, the tray (= the arm's tool pose)
     double handTiltY = 0.0;              // rad, the hand tray
     double armSpeed = 0.0;               // |tool twist| (m/s and rad/s together)
+    bool ballTracked = true;
+};
+
+// What the twin is doing, for a status line: as of the last mocap frame.
+struct TwinStatus {
+    double timeS = 0.0;
+    double ballX = 0.0, ballY = 0.0; // m, tray frame, true
+    double tiltX = 0.0, tiltY = 0.0; // rad, the tray
+    double handTiltY = 0.0;          // rad, the hand tray
+    double handTargetY = 0.0;        // rad, the keyboard's target (0 for other partners)
+    double handStepRad = 0.0;        // the keyboard's step (0 for other partners)
+    int stateClients = 0, scriptClients = 0, mocapClients = 0;
     bool ballTracked = true;
 };
 
@@ -124,6 +140,10 @@ public:
     // the server's thread.
     void inject(TwinFault fault);
     void clearFaults();
+    // A key for the keyboard partner (ignored for the others); queued to the
+    // server's thread (run at once from it).
+    void pressKey(HandKey key);
+    TwinStatus status() const;
     std::optional<TwinTruth> truth(std::int32_t frame) const;
     std::vector<TwinTruth> truthSince(double timeS) const;
     std::vector<TwinScriptLine> scriptLinesSince(double timeS) const;
@@ -157,6 +177,7 @@ private:
     robot::UrControllerSimulator m_arm;
     std::unique_ptr<sim::TrayWorld> m_world;
     std::unique_ptr<app::SimulatedPerson> m_person;
+    std::optional<KeyboardHand> m_keyboard;
     std::mt19937_64 m_noiseRng;
     double m_worldMaxRate = 20.0;
     double m_nextStateS = 0.0, m_nextFrameS = 0.0, m_nextPersonS = 0.0;
@@ -178,6 +199,7 @@ private:
     std::deque<TwinTruth> m_truth;
     std::deque<TwinScriptLine> m_lines;
     std::vector<double> m_faultStarted; // by Kind
+    TwinStatus m_status;
 };
 
 } // namespace cotilt::twin

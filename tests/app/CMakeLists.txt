@@ -21,3 +21,7 @@ cotilt_add_test(NAME test_twin_faults SOURCES test_twin_faults.cpp test_twin_sup
 cotilt_add_test(NAME test_cli SOURCES test_cli.cpp LIBS cotilt_app TIMEOUT 120)
 target_compile_definitions(test_cli PRIVATE COTILT_RUN_BINARY="$<TARGET_FILE:cotilt-run>")
 add_dependencies(test_cli cotilt-run)
+# cotilt-twin --partner keyboard: the binary with keys on a pipe and on a pty.
+cotilt_add_test(NAME test_twin_keyboard SOURCES test_twin_keyboard.cpp LIBS cotilt_twin TIMEOUT 60)
+target_compile_definitions(test_twin_keyboard PRIVATE COTILT_TWIN_BINARY="$<TARGET_FILE:cotilt-twin>")
+add_dependencies(test_twin_keyboard cotilt-twin)
