@@ -17,6 +17,7 @@
 #include <QElapsedTimer>
 #include <QEventLoop>
 #include <QFileInfo>
+#include <QJsonObject>
 #include <QStandardPaths>
 #include <QTimer>
 
@@ -65,6 +66,9 @@ const char* kUsage =
     "  --partner mocap       rig: the person's hand tray, seen by mocap, drives the y axis\n"
     "  --resume              continue the study in --db: resume its interrupted sessions from\n"
     "                        their last completed block, then run the subjects still missing\n"
+    "                        (a rig session needs --backend rig --robot --mocap [--calibration])\n"
+    "  --accept-calibration-change  rig resume: continue although the calibration file differs\n"
+    "                        from the one the session ran with (recorded as an event)\n"
     "  --help                this text\n\n"
     "exit codes: 0 completed, 1 a session did not complete, 2 bad arguments, 3 bad protocol or\n"
     "layout file, 4 database cannot be created/opened/written (or has a newer schema), 5 CSV\n"
@@ -90,6 +94,7 @@ struct Options {
     QString robotHost = "127.0.0.1";
     QString mocapHost = "127.0.0.1";
     QString calibration;
+    bool acceptCalibrationChange = false;
     int commitIntervalMs = 1000;
 };
 
@@ -177,6 +182,8 @@ int main(int argc, char** argv) {
             return kExitCompleted;
         } else if (a == "--resume") {
             o.resume = true;
+        } else if (a == "--accept-calibration-change") {
+            o.acceptCalibrationChange = true;
         } else if (a == "--protocol" || a == "--layout" || a == "--partner" || a == "--preset" ||
                    a == "--db" || a == "--csv-dir" || a == "--subjects" || a == "--seed" ||
                    a == "--commit-interval-ms" || a == "--backend" || a == "--robot" ||
@@ -342,7 +349,62 @@ int main(int argc, char** argv) {
         controller.setRecorderCommitIntervalMs(o.commitIntervalMs);
         try {
             if (job.resumeSessionId != 0) {
-                controller.prepareResume(job.resumeSessionId);
+                const auto rec = db->session(job.resumeSessionId);
+                if (!rec)
+                    return fail(kExitDatabase, QStringLiteral("session %1 vanished from %2")
+                                                   .arg(job.resumeSessionId)
+                                                   .arg(o.db));
+                ControlLoop::EnvironmentFactory factory;
+                if (rec->backend == "rig" && o.backend != "rig") {
+                    // Say exactly what to pass: the links the session last ran with.
+                    const QJsonObject was =
+                        ExperimentController::recordedBackendConfig(*db, job.resumeSessionId);
+                    const QString robot = was.value("robot").toString().section(':', 0, 0);
+                    const QString mocap = was.value("mocap").toString().section(':', 0, 0);
+                    const QString calibration = was.value("calibration").toString();
+                    return fail(
+                        kExitBadArguments,
+                        QStringLiteral(
+                            "%1: session %2 ran on the rig; resume it on the rig: cotilt-run "
+                            "--db %3 --resume --backend rig --robot %4 --mocap %5%6")
+                            .arg(job.code)
+                            .arg(job.resumeSessionId)
+                            .arg(o.db, robot.isEmpty() ? QStringLiteral("HOST") : robot,
+                                 mocap.isEmpty() || mocap == "none" ? QStringLiteral("HOST")
+                                                                    : mocap,
+                                 calibration.isEmpty()
+                                     ? QStringLiteral(" [--calibration FILE]")
+                                     : QStringLiteral(" --calibration ") + calibration));
+                }
+                if (rec->backend != "rig" && o.backend == "rig")
+                    return fail(kExitBadArguments,
+                                QStringLiteral("%1: session %2 ran on the simulated tray "
+                                               "(backend '%3'); it cannot continue on the rig: "
+                                               "resume it without --backend rig")
+                                    .arg(job.code)
+                                    .arg(job.resumeSessionId)
+                                    .arg(rec->backend));
+                if (rec->backend == "rig") {
+                    sim::Layout sessionLayout;
+                    try {
+                        sessionLayout =
+                            sim::parseLayout(rec->layoutJson.toStdString(), "session layout");
+                    } catch (const std::exception& e) {
+                        return fail(kExitNotCompleted, QStringLiteral("session %1's layout: %2")
+                                                           .arg(job.resumeSessionId)
+                                                           .arg(e.what()));
+                    }
+                    Options ro = o;
+                    ro.partner = rec->partner; // the session's person, not --partner
+                    QString why;
+                    const auto rig = rigSettings(ro, sessionLayout, &why);
+                    if (!rig)
+                        return fail(kExitBadArguments, why);
+                    factory = robot::rigEnvironmentFactory(*rig);
+                    controller.setResumeBackendConfig(robot::rigDescription(*rig, o.calibration),
+                                                      o.acceptCalibrationChange);
+                }
+                controller.prepareResume(job.resumeSessionId, nullptr, factory);
                 std::fprintf(stderr, "cotilt-run: %s: resuming session %lld (attempt %d)\n",
                              qPrintable(job.code), static_cast<long long>(job.resumeSessionId),
                              controller.attempt());
@@ -360,6 +422,7 @@ int main(int argc, char** argv) {
                         return fail(kExitBadArguments, why);
                     setup.backend = "rig";
                     setup.environmentFactory = robot::rigEnvironmentFactory(*rig);
+                    setup.backendConfig = robot::rigDescription(*rig, o.calibration);
                     if (o.partner == "mocap")
                         setup.person = std::make_shared<MocapHandPartner>();
                 }
@@ -413,9 +476,20 @@ int main(int argc, char** argv) {
                              loop.quit();
                          });
         QTimer signalPoll;
+        bool stopRequested = false;
         QObject::connect(&signalPoll, &QTimer::timeout, &controller, [&] {
-            if (g_signal.load() != 0)
+            if (g_signal.load() == 0 || stopRequested)
+                return;
+            stopRequested = true;
+            // On the arm a signal is an emergency stop: stopl now, not after the step.
+            if (o.backend == "rig") {
+                std::fprintf(stderr, "%scotilt-run: %s: signal %d: emergency stop\n",
+                             printedLine ? "\n" : "", qPrintable(job.code), g_signal.load());
+                printedLine = false;
+                controller.emergencyStop();
+            } else {
                 controller.abort();
+            }
         });
         signalPoll.start(100);
         QTimer::singleShot(0, &controller, &ExperimentController::start);

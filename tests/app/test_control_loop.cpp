@@ -11,7 +11,10 @@
 #include <QtTest>
 
 #include <chrono>
+#include <cmath>
+#include <condition_variable>
 #include <functional>
+#include <mutex>
 #include <thread>
 
 using namespace cotilt;
@@ -30,8 +33,34 @@ public:
     std::vector<std::pair<double, double>> commands;
     int stepInEpisode = 0;
     int totalSteps = 0;
+    // The world's own events, handed out by takeEvents().
+    std::vector<sim::WorldEvent> pending;
+    std::function<void()> onReset;
+    std::mutex estopMutex;
+    std::condition_variable estopCv;
+    std::string estopReason; // set by emergencyStop(), from any thread
+
+    void emergencyStop(const std::string& reason) override {
+        {
+            std::lock_guard lock(estopMutex);
+            estopReason = reason;
+        }
+        estopCv.notify_all();
+    }
+    std::vector<sim::WorldEvent> takeEvents() override {
+        std::vector<sim::WorldEvent> out;
+        out.swap(pending);
+        return out;
+    }
+    // Blocks the step in flight until emergencyStop() or the timeout.
+    bool waitForEmergencyStop(std::chrono::milliseconds timeout) {
+        std::unique_lock lock(estopMutex);
+        return estopCv.wait_for(lock, timeout, [this] { return !estopReason.empty(); });
+    }
 
     sim::Observation reset(const sim::ResetOptions& options) override {
+        if (onReset)
+            onReset();
         resets.push_back(options);
         stepInEpisode = 0;
         sim::Observation o;
@@ -301,6 +330,148 @@ private slots:
         for (const auto& e : events)
             estop |= e.at(0).value<EventRecord>().type == "e-stop";
         QVERIFY(estop);
+    }
+
+    void worldEventsAreRecordedWithTheirEpisode() {
+        Rig rig;
+        int resets = 0;
+        rig.world->onReset = [&] {
+            if (++resets == 2)
+                rig.world->pending.push_back({"safety-clamp", "tilt_limit: during the reset", 1.0});
+        };
+        rig.world->onStep = [&](int total) {
+            if (total == 2)
+                rig.world->pending.push_back({"mocap-dropout", "mocap_dropout: step 2", 2.0});
+        };
+        QSignalSpy events(rig.loop.get(), &ControlLoop::eventOccurred);
+        QSignalSpy episodes(rig.loop.get(), &ControlLoop::episodeStarted);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+        p.episodes = 2;
+        p.episodeStepCap = 3;
+        QVERIFY(rig.loop->runSegment(p).completed);
+        QCOMPARE(episodes.size(), 2);
+        const qint64 first = episodes.at(0).at(0).value<EpisodeRecord>().seq;
+        const qint64 second = episodes.at(1).at(0).value<EpisodeRecord>().seq;
+        QVector<EventRecord> got;
+        for (const auto& e : events)
+            got.push_back(e.at(0).value<EventRecord>());
+        QCOMPARE(got.size(), 2);
+        // The step's event belongs to the episode it happened in; the reset's
+        // to the episode the reset began.
+        QCOMPARE(got[0].type, QString("mocap-dropout"));
+        QCOMPARE(got[0].detail, QString("mocap_dropout: step 2"));
+        QCOMPARE(got[0].episodeSeq, first);
+        QCOMPARE(got[1].type, QString("safety-clamp"));
+        QCOMPARE(got[1].episodeSeq, second);
+    }
+
+    void emergencyStopReachesTheEnvironmentDuringAStep() {
+        Rig rig;
+        bool stoppedInFlight = false;
+        std::thread gui;
+        rig.world->onStep = [&](int total) {
+            if (total != 3)
+                return;
+            // The step in flight blocks (like the rig waiting out its period);
+            // the e-stop comes from another thread and must reach the world
+            // before this step returns.
+            gui = std::thread([&] {
+                std::this_thread::sleep_for(std::chrono::milliseconds(20));
+                rig.loop->emergencyStop("space bar");
+            });
+            stoppedInFlight = rig.world->waitForEmergencyStop(std::chrono::seconds(5));
+        };
+        QSignalSpy events(rig.loop.get(), &ControlLoop::eventOccurred);
+        QSignalSpy finished(rig.loop.get(), &ControlLoop::episodeFinished);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+        p.episodes = 2;
+        p.episodeStepCap = 10;
+        const SegmentResult r = rig.loop->runSegment(p);
+        gui.join();
+        QVERIFY(stoppedInFlight);
+        QCOMPARE(rig.world->estopReason, std::string("space bar"));
+        QVERIFY(!r.completed);
+        QCOMPARE(r.steps, 3); // nothing stepped after the stop
+        QCOMPARE(finished.size(), 1);
+        const auto ep = finished.at(0).at(0).value<EpisodeRecord>();
+        QCOMPARE(ep.status, EpisodeStatus::Aborted);
+        bool estop = false;
+        for (const auto& e : events) {
+            const auto rec = e.at(0).value<EventRecord>();
+            estop |= rec.type == "e-stop" && rec.episodeSeq == ep.seq;
+        }
+        QVERIFY(estop);
+    }
+
+    void emergencyStopWithoutASegmentIsSafe() {
+        // Between segments, and with the environment replaced, from another thread.
+        Rig rig;
+        std::thread t([&] { rig.loop->emergencyStop(); });
+        t.join();
+        QVERIFY(!rig.world->estopReason.empty());
+        rig.loop->setEnvironment(nullptr);
+        rig.loop->emergencyStop(); // no environment: nothing to tell, no crash
+    }
+
+    void loopTimingIsMeasuredWhenTheEnvironmentKeepsTime() {
+        ControlLoopConfig c;
+        c.environmentKeepsTime = true; // like the rig: the loop itself does not pace
+        Rig rig(c);
+        rig.world->period = 0.01;
+        rig.world->onStep = [](int) { std::this_thread::sleep_for(std::chrono::milliseconds(10)); };
+        QSignalSpy reports(rig.loop.get(), &ControlLoop::loopTiming);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+        p.episodes = 2;
+        p.episodeStepCap = 6;
+        const auto start = std::chrono::steady_clock::now();
+        QVERIFY(rig.loop->runSegment(p).completed);
+        const double wall =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        // The first as soon as an interval is measured, then at most twice a second.
+        QVERIFY(reports.size() >= 1);
+        QVERIFY2(reports.size() <= 1 + static_cast<int>(wall / 0.5),
+                 qPrintable(QString::number(reports.size())));
+        qint64 previous = 0;
+        for (const auto& rep : reports) {
+            const auto t = rep.at(0).value<LoopTimingReport>();
+            QVERIFY(t.periods > previous);
+            previous = t.periods;
+            QVERIFY(!t.loopKeepsTime);
+            QCOMPARE(t.periodS, 0.01);
+            QVERIFY(std::isfinite(t.lastErrorUs) && t.lastErrorUs >= 0);
+            QVERIFY(std::isfinite(t.windowMaxErrorUs) && t.windowMaxErrorUs >= t.lastErrorUs);
+            QVERIFY(std::isfinite(t.lastIntervalUs) && t.lastIntervalUs >= 10000 * 0.9);
+            QVERIFY(t.overruns >= 0 && t.overruns <= t.periods);
+        }
+        // Each episode's 6 steps give 5 intervals (a reset is not a period).
+        QVERIFY(previous <= 10);
+    }
+
+    void loopTimingReportsTheLoopsOwnClock() {
+        ControlLoopConfig c;
+        c.realTime = true;
+        Rig rig(c);
+        rig.world->period = 0.01;
+        QSignalSpy reports(rig.loop.get(), &ControlLoop::loopTiming);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+        p.episodes = 1;
+        p.episodeStepCap = 4;
+        QVERIFY(rig.loop->runSegment(p).completed);
+        QVERIFY(reports.size() >= 1);
+        const auto t = reports.at(0).at(0).value<LoopTimingReport>();
+        QVERIFY(t.loopKeepsTime);
+        QVERIFY(t.periods >= 1);
+        QVERIFY(std::isfinite(t.lastErrorUs));
+    }
+
+    void loopTimingIsSilentWhenNothingKeepsTime() {
+        Rig rig; // as fast as it goes: periods mean nothing
+        QSignalSpy reports(rig.loop.get(), &ControlLoop::loopTiming);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+        p.episodes = 2;
+        p.episodeStepCap = 5;
+        QVERIFY(rig.loop->runSegment(p).completed);
+        QCOMPARE(reports.size(), 0);
     }
 
     void realTimeKeepsThePeriodAndCountsOverruns() {
