@@ -25,3 +25,5 @@ add_dependencies(test_cli cotilt-run)
 cotilt_add_test(NAME test_twin_keyboard SOURCES test_twin_keyboard.cpp LIBS cotilt_twin TIMEOUT 60)
 target_compile_definitions(test_twin_keyboard PRIVATE COTILT_TWIN_BINARY="$<TARGET_FILE:cotilt-twin>")
 add_dependencies(test_twin_keyboard cotilt-twin)
+# Rig sessions through the engine against an in-process twin: events in the database, e-stop, resume.
+cotilt_add_test(NAME test_twin_session SOURCES test_twin_session.cpp test_twin_support.h LIBS cotilt_twin TIMEOUT 90)

@@ -1,0 +1,219 @@
+// Rig sessions through the whole engine (ExperimentController, the recorder,
+// the study database) against an in-process cotilt-twin, in real time:
+//  - the safety supervisor's interventions (a tilt-limit clamp, a short mocap
+//    occlusion bridged by the grace period) end up as event rows of the study
+//    database with the episode they happened in, edge-triggered (a handful
+//    of rows, not one per 8 ms tick);
+//  - the experimenter's e-stop from the controller's thread (the GUI's Space
+//    key) with the threaded controller reaches the twin as stopl within one
+//    control period, is recorded, marks the episode aborted, and loses
+//    nothing recorded before it.
+
+#include "cotilt/app/experiment_controller.h"
+#include "cotilt/app/protocol.h"
+#include "cotilt/app/study_database.h"
+#include "test_twin_support.h"
+
+#include <QSignalSpy>
+#include <QTemporaryDir>
+#include <QtTest>
+
+#include <atomic>
+#include <functional>
+
+using namespace cotilt;
+using namespace cotilt::app;
+using namespace cotilt::testing;
+
+namespace {
+
+// The person's axis, scripted per call: `commandAt(call)`; `onCall(call)` first.
+class ScriptedPerson : public Partner {
+public:
+    std::function<double(int)> commandAt = [](int) { return 0.0; };
+    std::function<void(int)> onCall;
+    QString name() const override { return QStringLiteral("scripted"); }
+    TrayAxis axis() const override { return TrayAxis::Y; }
+    double command(const sim::Observation&, int) override {
+        const int call = m_calls++;
+        if (onCall)
+            onCall(call);
+        return commandAt(call);
+    }
+
+private:
+    std::atomic<int> m_calls{0};
+};
+
+Protocol blockZeroProtocol(int testTrials, int cap) {
+    const QByteArray json = QStringLiteral(R"({"name": "rig-session-test", "schedule": "offline",
+            "episodeStepCap": %1,
+            "blocks": [{"interactionSteps": 0, "offlineUpdates": 0, "testTrials": %2,
+                        "probeTrials": 0, "randomAgent": true}],
+            "humanHumanTrials": 0, "probePartner": "intermediate"})")
+                                .arg(cap)
+                                .arg(testTrials)
+                                .toUtf8();
+    return parseProtocol(json, "rig-session-test");
+}
+
+struct Study {
+    QTemporaryDir dir;
+    QString path;
+    qint64 subject = 0;
+    Study() {
+        path = dir.filePath("study.sqlite");
+        StudyDatabase db(path);
+        SubjectRecord r;
+        r.code = "S01";
+        subject = db.addSubject(r).id;
+    }
+};
+
+std::unique_ptr<InProcessTwin> makeTwin() {
+    twin::TwinSettings s;
+    s.layout = paperLayout();
+    s.partner = "none";
+    s.markerNoiseM = 0.0005;
+    return std::make_unique<InProcessTwin>(s);
+}
+
+SessionSetup rigSetup(const InProcessTwin& twin, const Protocol& protocol,
+                      std::shared_ptr<Partner> person) {
+    SessionSetup setup;
+    setup.protocol = protocol;
+    setup.layout = paperLayout();
+    setup.seed = 7;
+    setup.person = std::move(person);
+    setup.backend = "rig";
+    const auto rig = twin.rigSettings(false);
+    setup.environmentFactory = robot::rigEnvironmentFactory(rig);
+    setup.backendConfig = robot::rigDescription(rig, {});
+    return setup;
+}
+
+} // namespace
+
+class TestTwinSession : public QObject {
+    Q_OBJECT
+
+private slots:
+    void safetyInterventionsAreEventRowsWithTheirEpisode() {
+        auto twin = makeTwin();
+        Study study;
+        auto person = std::make_shared<ScriptedPerson>();
+        // Episode 0 (calls 0..7): full tilt about y for 4 steps (0.8 s at
+        // 0.2 rad/s would pass the 0.1 rad limit: the supervisor brakes at
+        // 0.095 rad), then back. Episode 1 (calls 8..15): level, and a 0.1 s
+        // occlusion of the ball (the grace period is 0.25 s: bridged).
+        person->commandAt = [](int call) { return call < 4 ? 1.0 : (call < 8 ? -1.0 : 0.0); };
+        person->onCall = [&](int call) {
+            if (call == 10)
+                twin->server().inject({twin::TwinFault::Kind::Occlusion, 0.0, 0.1});
+        };
+        ExperimentController controller(study.path);
+        const qint64 id = controller.prepareSession(
+            study.subject, rigSetup(*twin, blockZeroProtocol(2, 8), person));
+        const SessionOutcome out = controller.run();
+        QVERIFY2(out.completed, qPrintable(out.message));
+
+        StudyDatabase db(study.path);
+        const auto episodes = db.episodes(id);
+        QCOMPARE(episodes.size(), 2);
+        const qint64 first = episodes[0].seq;
+        const qint64 second = episodes[1].seq;
+        int rigRows = 0;
+        bool clamp = false, clampEnd = false, dropout = false, dropoutEnd = false, config = false;
+        for (const EventRecord& e : db.events(id)) {
+            qInfo("event %-18s seq %2lld  %s", qPrintable(e.type),
+                  static_cast<long long>(e.episodeSeq), qPrintable(e.detail));
+            if (e.type.startsWith("safety-") || e.type.startsWith("mocap-") ||
+                e.type == "link-lost")
+                ++rigRows;
+            clamp |= e.type == "safety-clamp" && e.detail.startsWith("tilt_limit") &&
+                     e.episodeSeq == first;
+            clampEnd |= e.type == "safety-clamp-end" && e.detail.startsWith("tilt_limit y");
+            dropout |= e.type == "mocap-dropout" && e.episodeSeq == second;
+            dropoutEnd |= e.type == "mocap-dropout-end" && e.detail.contains("bridged");
+            config |= e.type == "backend-config" && e.detail.contains("calibrationSha256");
+        }
+        QVERIFY(clamp);
+        QVERIFY(clampEnd);
+        QVERIFY(dropout);
+        QVERIFY(dropoutEnd);
+        QVERIFY(config);
+        // Edge-triggered and coalesced: two interventions are a few rows, not
+        // 125 a second (the session ran for seconds).
+        qInfo("%d rig event rows over %.1f s", rigRows, out.wallSeconds);
+        QVERIFY2(rigRows <= 12, qPrintable(QString::number(rigRows)));
+    }
+
+    void emergencyStopFromTheControllersThreadStopsTheArmAtOnce() {
+        auto twin = makeTwin();
+        Study study;
+        auto person = std::make_shared<ScriptedPerson>();
+        person->commandAt = [](int call) { return call % 2 == 0 ? 0.5 : -0.5; };
+        ExperimentController controller(study.path);
+        controller.setRecorderCommitIntervalMs(50);
+        const qint64 id = controller.prepareSession(
+            study.subject, rigSetup(*twin, blockZeroProtocol(3, 6), person));
+        double t0 = -1.0;
+        qint64 finishedBefore = 0;
+        // The GUI's Space key: in the controller's thread, mid-episode 1.
+        connect(&controller, &ExperimentController::traySnapshot, this, [&](const TraySnapshot& s) {
+            if (t0 < 0 && s.episodeIndex == 1 && s.episodeStep >= 2) {
+                t0 = twin->server().nowS();
+                controller.emergencyStop();
+            }
+        });
+        connect(&controller, &ExperimentController::episodeFinished, this,
+                [&](const EpisodeRecord& e) {
+                    if (e.status == EpisodeStatus::Completed)
+                        ++finishedBefore;
+                });
+        QSignalSpy finished(&controller, &ExperimentController::sessionFinished);
+        controller.start();
+        QVERIFY(finished.wait(30000));
+        const auto outcome = finished.at(0).at(0).value<SessionOutcome>();
+        QVERIFY(!outcome.completed);
+        QCOMPARE(outcome.status, SessionStatus::Interrupted);
+        QVERIFY(t0 >= 0);
+
+        double stop = -1.0;
+        for (const auto& l : twin->server().scriptLinesSince(t0)) {
+            if (l.stopl) {
+                stop = l.timeS;
+                break;
+            }
+        }
+        QVERIFY(stop >= 0);
+        qInfo("e-stop from the controller's thread: the twin received stopl %.1f ms later",
+              (stop - t0) * 1e3);
+        QVERIFY2(stop - t0 <= 0.2, qPrintable(QString::number(stop - t0)));
+
+        StudyDatabase db(study.path);
+        const auto episodes = db.episodes(id);
+        QCOMPARE(episodes.size(), 2);
+        QCOMPARE(episodes[0].status, EpisodeStatus::Completed);
+        QCOMPARE(episodes[1].status, EpisodeStatus::Aborted);
+        QCOMPARE(finishedBefore, 1);
+        // Every row before the stop is there.
+        QCOMPARE(db.transitions(id, 0, episodes[0].seq).size(), episodes[0].steps);
+        const auto partial = db.transitions(id, 0, episodes[1].seq);
+        QVERIFY(partial.size() >= 2);
+        for (int t = 0; t < partial.size(); ++t)
+            QCOMPARE(partial[t].t, t);
+        bool estop = false, halt = false;
+        for (const EventRecord& e : db.events(id)) {
+            estop |= e.type == "e-stop" && e.episodeSeq == episodes[1].seq;
+            halt |= e.type == "safety-halt" && e.detail.startsWith("emergency_stop") &&
+                    e.detail.contains("experimenter");
+        }
+        QVERIFY(estop);
+        QVERIFY(halt);
+        QCOMPARE(db.session(id)->status, SessionStatus::Interrupted);
+    }
+};
+
+QTEST_GUILESS_MAIN(TestTwinSession)
+#include "test_twin_session.moc"
