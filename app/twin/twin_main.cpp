@@ -64,8 +64,9 @@ const char* kUsage =
     "A terminal sends no key-up, so a key moves the target, not a rate: the hand turns towards\n"
     "the target no faster than the layout's max tilt rate and never past its tilt limit (paper:\n"
     "0.2 rad/s, 0.1 rad; from level to the limit in 0.5 s). Holding a key walks the target to\n"
-    "the limit. On a terminal a status line on stderr shows the hand, its target and step, the\n"
-    "ball, the connections and the tray, 4 times a second.\n";
+    "the limit. On a terminal a status line on stderr, 4 times a second, shows the hand, its\n"
+    "target and step (rad), the ball (m, tray frame), the UR state/script and NatNet clients,\n"
+    "the tray's tilts about x,y (rad) and the twin's time.\n";
 
 // Options that take a value.
 const std::set<QString> kValueOptions{
@@ -153,7 +154,7 @@ QString statusLine(const twin::TwinStatus& s) {
     return QStringLiteral("hand %1 -> %2 rad (step %3) | ball %4 | UR %5/%6 NatNet %7 | tray "
                           "%8,%9 | %10 s")
         .arg(num(s.handTiltY), num(s.handTargetY))
-        .arg(s.handStepRad, 0, 'f', 4)
+        .arg(s.handStepRad, 0, 'g', 3)
         .arg(ball)
         .arg(s.stateClients)
         .arg(s.scriptClients)
@@ -321,6 +322,9 @@ int main(int argc, char** argv) {
             }
             if (n <= 0) {
                 input.setEnabled(false); // stdin closed: keep serving
+                if (keyboard) {
+                    printLine(QStringLiteral("stdin closed: the hand tray holds its target"));
+                }
                 return;
             }
             if (keyboard) {

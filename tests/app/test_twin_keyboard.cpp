@@ -12,6 +12,7 @@
 #include "cotilt/sim/layout.h"
 #include "keyboard_hand.h"
 #include "raw_terminal.h"
+#include "test_twin_support.h"
 
 #include <QProcess>
 #include <QRegularExpression>
@@ -37,7 +38,7 @@ using Keys = std::vector<HandKey>;
 // The paper layout's numbers (resources/layouts/paper.json), which the
 // binary's hand follows.
 const sim::Layout& paper() {
-    static const sim::Layout L = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
+    static const sim::Layout L = testing::paperLayout();
     return L;
 }
 
@@ -387,6 +388,58 @@ private slots:
         ::close(fds[1]);
     }
 
+    // --- through the rig: keys → hand tray → tele-operation → the tray ---
+
+    void theRigsTrayFollowsTheKeysAboutY() {
+        twin::TwinSettings s;
+        s.layout = testing::paperLayout();
+        s.partner = "keyboard";
+        s.markerNoiseM = 0.0;
+        testing::InProcessTwin twin(s);
+        robot::RigEnvironment rig(twin.rigSettings(true), 3);
+        const sim::Observation start = rig.reset();
+        QVERIFY(std::abs(start.tiltY) < 0.005);
+        const auto press = [&](HandKey k, int times) {
+            for (int i = 0; i < times; ++i) {
+                twin.server().pressKey(k);
+            }
+        };
+        // Steps (the person's axis comes from the hand tray) until done(r), at
+        // most maxSteps; the result of the last.
+        const auto stepUntil = [&](auto done, int maxSteps) {
+            sim::StepResult r;
+            for (int i = 0; i < maxSteps; ++i) {
+                r = rig.step(0.0, 0.0);
+                if (r.fault || done(r)) {
+                    break;
+                }
+            }
+            return r;
+        };
+        // → three times: the hand to +0.06 rad, the tray after it (rate = 5 ·
+        // (hand − tray) · 0.2 rad/s, so within 1/e in 1 s), the ball to +x.
+        press(HandKey::TiltRight, 3);
+        sim::StepResult r =
+            stepUntil([](const sim::StepResult& r) { return r.observation.tiltY > 0.05; }, 25);
+        QVERIFY2(!r.fault, r.faultReason.c_str());
+        QVERIFY2(r.observation.tiltY > 0.05, qPrintable(QString::number(r.observation.tiltY)));
+        QVERIFY2(r.observation.tiltY < 0.06 + 0.005,
+                 qPrintable(QString::number(r.observation.tiltY)));
+        QVERIFY(std::abs(r.observation.tiltX) < 0.005);
+        QVERIFY(std::abs(twin.server().status().handTiltY - 0.06) < 1e-9);
+        r = stepUntil([&](const sim::StepResult& r) { return r.observation.ballVx > 0.01; }, 25);
+        QVERIFY2(r.observation.ballVx > 0.01, qPrintable(QString::number(r.observation.ballVx)));
+        // Space, then ← three times: the tray the other way, the ball to −x.
+        press(HandKey::Level, 1);
+        press(HandKey::TiltLeft, 3);
+        r = stepUntil([](const sim::StepResult& r) { return r.observation.tiltY < -0.05; }, 40);
+        QVERIFY2(!r.fault, r.faultReason.c_str());
+        QVERIFY2(r.observation.tiltY < -0.05, qPrintable(QString::number(r.observation.tiltY)));
+        QVERIFY(std::abs(twin.server().status().handTargetY + 0.06) < 1e-9);
+        r = stepUntil([&](const sim::StepResult& r) { return r.observation.ballVx < -0.01; }, 25);
+        QVERIFY2(r.observation.ballVx < -0.01, qPrintable(QString::number(r.observation.ballVx)));
+    }
+
     // --- the binary ---
 
     void keysTurnTheHandTrayFromAPipe() {
@@ -457,7 +510,7 @@ private slots:
         QVERIFY(QTest::qWaitFor(
             [&] {
                 twin.readOutput();
-                return twin.output().contains("\rhand +0.020 -> +0.020 rad (step 0.0200) | ball ");
+                return twin.output().contains("\rhand +0.020 -> +0.020 rad (step 0.02) | ball ");
             },
             3000));
         QVERIFY(twin.output().contains("NatNet 1"));
