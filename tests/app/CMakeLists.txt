@@ -26,4 +26,5 @@ cotilt_add_test(NAME test_twin_keyboard SOURCES test_twin_keyboard.cpp LIBS coti
 target_compile_definitions(test_twin_keyboard PRIVATE COTILT_TWIN_BINARY="$<TARGET_FILE:cotilt-twin>")
 add_dependencies(test_twin_keyboard cotilt-twin)
 # Rig sessions through the engine against an in-process twin: events in the database, e-stop, resume.
-cotilt_add_test(NAME test_twin_session SOURCES test_twin_session.cpp test_twin_support.h LIBS cotilt_twin TIMEOUT 90)
+cotilt_add_test(NAME test_twin_session SOURCES test_twin_session.cpp test_twin_session_support.h LIBS cotilt_twin TIMEOUT 90)
+cotilt_add_test(NAME test_twin_resume SOURCES test_twin_resume.cpp test_twin_session_support.h LIBS cotilt_twin TIMEOUT 90)

@@ -9,90 +9,21 @@
 //    control period, is recorded, marks the episode aborted, and loses
 //    nothing recorded before it.
 
-#include "cotilt/app/experiment_controller.h"
-#include "cotilt/app/protocol.h"
-#include "cotilt/app/study_database.h"
-#include "test_twin_support.h"
+#include "test_twin_session_support.h"
 
+#include <QJsonDocument>
+#include <QJsonObject>
 #include <QSignalSpy>
 #include <QTemporaryDir>
 #include <QtTest>
 
 #include <atomic>
 #include <functional>
+#include <map>
 
 using namespace cotilt;
 using namespace cotilt::app;
 using namespace cotilt::testing;
-
-namespace {
-
-// The person's axis, scripted per call: `commandAt(call)`; `onCall(call)` first.
-class ScriptedPerson : public Partner {
-public:
-    std::function<double(int)> commandAt = [](int) { return 0.0; };
-    std::function<void(int)> onCall;
-    QString name() const override { return QStringLiteral("scripted"); }
-    TrayAxis axis() const override { return TrayAxis::Y; }
-    double command(const sim::Observation&, int) override {
-        const int call = m_calls++;
-        if (onCall)
-            onCall(call);
-        return commandAt(call);
-    }
-
-private:
-    std::atomic<int> m_calls{0};
-};
-
-Protocol blockZeroProtocol(int testTrials, int cap) {
-    const QByteArray json = QStringLiteral(R"({"name": "rig-session-test", "schedule": "offline",
-            "episodeStepCap": %1,
-            "blocks": [{"interactionSteps": 0, "offlineUpdates": 0, "testTrials": %2,
-                        "probeTrials": 0, "randomAgent": true}],
-            "humanHumanTrials": 0, "probePartner": "intermediate"})")
-                                .arg(cap)
-                                .arg(testTrials)
-                                .toUtf8();
-    return parseProtocol(json, "rig-session-test");
-}
-
-struct Study {
-    QTemporaryDir dir;
-    QString path;
-    qint64 subject = 0;
-    Study() {
-        path = dir.filePath("study.sqlite");
-        StudyDatabase db(path);
-        SubjectRecord r;
-        r.code = "S01";
-        subject = db.addSubject(r).id;
-    }
-};
-
-std::unique_ptr<InProcessTwin> makeTwin() {
-    twin::TwinSettings s;
-    s.layout = paperLayout();
-    s.partner = "none";
-    s.markerNoiseM = 0.0005;
-    return std::make_unique<InProcessTwin>(s);
-}
-
-SessionSetup rigSetup(const InProcessTwin& twin, const Protocol& protocol,
-                      std::shared_ptr<Partner> person) {
-    SessionSetup setup;
-    setup.protocol = protocol;
-    setup.layout = paperLayout();
-    setup.seed = 7;
-    setup.person = std::move(person);
-    setup.backend = "rig";
-    const auto rig = twin.rigSettings(false);
-    setup.environmentFactory = robot::rigEnvironmentFactory(rig);
-    setup.backendConfig = robot::rigDescription(rig, {});
-    return setup;
-}
-
-} // namespace
 
 class TestTwinSession : public QObject {
     Q_OBJECT
@@ -113,13 +44,13 @@ private slots:
         };
         ExperimentController controller(study.path);
         const qint64 id = controller.prepareSession(
-            study.subject, rigSetup(*twin, blockZeroProtocol(2, 8), person));
+            study.subject, rigSetup(*twin, tinyProtocol(2, 2, 0, 0, 8), person));
         const SessionOutcome out = controller.run();
         QVERIFY2(out.completed, qPrintable(out.message));
 
         StudyDatabase db(study.path);
         const auto episodes = db.episodes(id);
-        QCOMPARE(episodes.size(), 2);
+        QCOMPARE(episodes.size(), 3); // block 0's two tests, block 1's training
         const qint64 first = episodes[0].seq;
         const qint64 second = episodes[1].seq;
         int rigRows = 0;
@@ -156,7 +87,7 @@ private slots:
         ExperimentController controller(study.path);
         controller.setRecorderCommitIntervalMs(50);
         const qint64 id = controller.prepareSession(
-            study.subject, rigSetup(*twin, blockZeroProtocol(3, 6), person));
+            study.subject, rigSetup(*twin, tinyProtocol(3, 2, 0, 0, 6), person));
         double t0 = -1.0;
         qint64 finishedBefore = 0;
         // The GUI's Space key: in the controller's thread, mid-episode 1.
