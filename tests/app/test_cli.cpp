@@ -4,7 +4,11 @@
 // clear message and distinct code and write nothing; a good run exits 0 with
 // its summary, progress and CSVs.
 
+#include "cotilt/app/experiment_controller.h"
+#include "cotilt/app/protocol.h"
 #include "cotilt/app/study_database.h"
+#include "cotilt/robot/rig_calibration.h"
+#include "cotilt/robot/rig_environment.h"
 
 #include <QCryptographicHash>
 #include <QFile>
@@ -13,6 +17,7 @@
 #include <QTemporaryDir>
 #include <QtTest>
 
+using namespace cotilt;
 using namespace cotilt::app;
 
 namespace {
@@ -215,6 +220,83 @@ private slots:
         QCOMPARE(again.exitCode, 0);
         StudyDatabase study(db);
         QCOMPARE(study.sessions().size(), 1);
+    }
+
+    void rigSessionResumeNamesTheFlagsAndChecksTheCalibration() {
+        QTemporaryDir dir;
+        const QString db = dir.filePath("study.sqlite");
+        const QString calibration = dir.filePath("rig-calibration.json");
+        QString error;
+        QVERIFY2(robot::RigCalibration{}.save(calibration, &error), qPrintable(error));
+        // A rig session that stopped at its first segment (the rig was not
+        // there), as recorded by a run on hosts 10.0.0.5 and 10.0.0.6.
+        qint64 id = 0;
+        {
+            {
+                StudyDatabase d(db);
+                SubjectRecord r;
+                r.code = "S01";
+                d.addSubject(r);
+            }
+            robot::RigEnvironmentSettings rig;
+            rig.rig.robotHost = "10.0.0.5";
+            rig.rig.mocap.server = QHostAddress("10.0.0.6");
+            SessionSetup setup;
+            setup.protocol = loadProtocol("smoke", COTILT_RESOURCES_DIR);
+            setup.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
+            setup.partnerSpec = "mocap";
+            setup.backend = "rig";
+            setup.environmentFactory = [](quint64) -> std::unique_ptr<sim::Environment> {
+                throw std::runtime_error("rig: not ready (no robot in this test)");
+            };
+            setup.backendConfig = robot::rigDescription(rig, calibration);
+            ExperimentController c(db);
+            id = c.prepareSession(StudyDatabase(db).subjectByCode("S01")->id, setup);
+            QVERIFY(!c.run().completed);
+        }
+        QCOMPARE(StudyDatabase(db).session(id)->status, SessionStatus::Interrupted);
+        const QByteArray before = sha(db);
+
+        // Without the rig's flags: exit 2, naming them with the recorded values.
+        Run r = cotiltRun({"--db", db, "--resume"});
+        qInfo("%s", qPrintable(r.err.trimmed()));
+        QCOMPARE(r.exitCode, 2);
+        QVERIFY2(r.err.contains("--backend rig --robot 10.0.0.5 --mocap 10.0.0.6 --calibration " +
+                                QFileInfo(calibration).absoluteFilePath()),
+                 qPrintable(r.err));
+
+        // Another calibration file: refused (exit 1), naming both, nothing written.
+        const QString other = dir.filePath("other-calibration.json");
+        robot::RigCalibration changed;
+        changed.study = "recalibrated";
+        QVERIFY2(changed.save(other, &error), qPrintable(error));
+        r = cotiltRun({"--db", db, "--resume", "--backend", "rig", "--robot", "127.0.0.1",
+                       "--mocap", "127.0.0.1", "--calibration", other});
+        qInfo("%s", qPrintable(r.err.trimmed()));
+        QCOMPARE(r.exitCode, 1);
+        QVERIFY2(r.err.contains("calibration") && r.err.contains("--accept-calibration-change"),
+                 qPrintable(r.err));
+        QCOMPARE(StudyDatabase(db).session(id)->attempt, 0);
+
+        // A sim session is never continued on the rig.
+        QTemporaryDir simDir;
+        const QString simDb = simDir.filePath("study.sqlite");
+        {
+            {
+                StudyDatabase d(simDb);
+                SubjectRecord subject;
+                subject.code = "S01";
+                d.addSubject(subject);
+            }
+            SessionSetup setup;
+            setup.protocol = loadProtocol("smoke", COTILT_RESOURCES_DIR);
+            setup.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
+            ExperimentController c(simDb);
+            c.prepareSession(StudyDatabase(simDb).subjectByCode("S01")->id, setup);
+        }
+        r = cotiltRun({"--db", simDb, "--resume", "--backend", "rig"});
+        QCOMPARE(r.exitCode, 2);
+        QVERIFY2(r.err.contains("simulated tray"), qPrintable(r.err));
     }
 
     void unwritableCsvFolderExitsFive() {
