@@ -9,6 +9,26 @@ namespace {
 
 constexpr char kEsc = 0x1b;
 
+struct SingleByteKey {
+    char byte;
+    HandKey key;
+};
+constexpr SingleByteKey kSingleByteKeys[] = {
+    {'a', HandKey::TiltLeft},
+    {'A', HandKey::TiltLeft},
+    {'d', HandKey::TiltRight},
+    {'D', HandKey::TiltRight},
+    {' ', HandKey::Level},
+    {'+', HandKey::StepUp},
+    {'=', HandKey::StepUp},
+    {'-', HandKey::StepDown},
+    {'_', HandKey::StepDown},
+    {'q', HandKey::Quit},
+    {'Q', HandKey::Quit},
+    {0x03, HandKey::Quit}, // Ctrl-C (the terminal's ISIG is off in raw mode)
+    {0x04, HandKey::Quit}, // Ctrl-D
+};
+
 // An arrow's final byte (CSI or SS3): C is →, D is ←; A and B (↑, ↓) and the
 // rest are no key of ours.
 void arrow(char finalByte, std::vector<HandKey>& out) {
@@ -68,38 +88,17 @@ std::vector<HandKey> KeyDecoder::feed(std::string_view bytes) {
         case State::Ground:
             break;
         }
-        switch (c) {
-        case kEsc:
+        if (c == kEsc) {
             m_state = State::Escape;
-            break;
-        case 'a':
-        case 'A':
-            out.push_back(HandKey::TiltLeft);
-            break;
-        case 'd':
-        case 'D':
-            out.push_back(HandKey::TiltRight);
-            break;
-        case ' ':
-            out.push_back(HandKey::Level);
-            break;
-        case '+':
-        case '=':
-            out.push_back(HandKey::StepUp);
-            break;
-        case '-':
-        case '_':
-            out.push_back(HandKey::StepDown);
-            break;
-        case 'q':
-        case 'Q':
-        case 0x03: // Ctrl-C (the terminal's ISIG is off in raw mode)
-        case 0x04: // Ctrl-D
-            out.push_back(HandKey::Quit);
-            break;
-        default:
-            break; // anything else is ignored
+            continue;
         }
+        for (const auto& [byte, key] : kSingleByteKeys) {
+            if (c == byte) {
+                out.push_back(key);
+                break;
+            }
+        }
+        // anything else is ignored
     }
     return out;
 }

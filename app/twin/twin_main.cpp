@@ -60,7 +60,7 @@ const char* kUsage =
     "  space              target level\n"
     "  + / -              a larger / smaller step: 1/40, 1/20, 1/10, 1/5 (the start), 1/2\n"
     "                     of the layout's tilt limit\n"
-    "  q, Ctrl-C          quit\n"
+    "  q, Ctrl-C          quit (on a terminal Ctrl-Z does not suspend it; kill -TSTP does)\n"
     "A terminal sends no key-up, so a key moves the target, not a rate: the hand turns towards\n"
     "the target no faster than the layout's max tilt rate and never past its tilt limit (paper:\n"
     "0.2 rad/s, 0.1 rad; from level to the limit in 0.5 s). Holding a key walks the target to\n"
@@ -292,15 +292,11 @@ int main(int argc, char** argv) {
     std::signal(SIGTERM, onQuitSignal);
 
     const bool keyboard = s.partner == "keyboard";
-    // Declared before everything that may throw below, so that unwinding
-    // puts the terminal back; the handlers cover the ways out that do not
-    // unwind (fatal signals, std::terminate, exit()).
-    std::optional<twin::RawTerminal> terminal;
-    if (keyboard) {
-        terminal.emplace(STDIN_FILENO);
-    }
-    const bool raw = terminal && terminal->active();
-    if (raw) {
+    // The handlers first (they do nothing while no RawTerminal is active),
+    // for the ways out that do not unwind: fatal signals, a stop,
+    // std::terminate, exit(). The terminal is declared before everything that
+    // may throw below, so that unwinding puts it back too.
+    if (keyboard && ::isatty(STDIN_FILENO)) {
         for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) {
             std::signal(sig, onFatalSignal);
         }
@@ -310,6 +306,11 @@ int main(int argc, char** argv) {
         g_previousTerminate = std::set_terminate(onTerminate);
         std::atexit(restoreAtExit);
     }
+    std::optional<twin::RawTerminal> terminal;
+    if (keyboard) {
+        terminal.emplace(STDIN_FILENO);
+    }
+    const bool raw = terminal && terminal->active();
 
     try {
         twin::KeyDecoder decoder;
