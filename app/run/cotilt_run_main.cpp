@@ -342,9 +342,12 @@ int main(int argc, char** argv) {
     }
 
     int exitCode = kExitCompleted;
+    // A resumed session runs its own protocol, whatever --protocol says.
+    QString protocolName = protocol.name;
     QElapsedTimer total;
     total.start();
     for (const Job& job : jobs) {
+        protocolName = protocol.name;
         ExperimentController controller(o.db);
         controller.setRecorderCommitIntervalMs(o.commitIntervalMs);
         try {
@@ -405,6 +408,11 @@ int main(int argc, char** argv) {
                                                       o.acceptCalibrationChange);
                 }
                 controller.prepareResume(job.resumeSessionId, nullptr, factory);
+                try {
+                    protocolName = parseProtocol(rec->protocolJson.toUtf8(), "session").name;
+                } catch (const std::exception&) {
+                    // prepareResume parsed it already; keep --protocol's name
+                }
                 std::fprintf(stderr, "cotilt-run: %s: resuming session %lld (attempt %d)\n",
                              qPrintable(job.code), static_cast<long long>(job.resumeSessionId),
                              controller.attempt());
@@ -454,7 +462,7 @@ int main(int argc, char** argv) {
                               .arg(p.updates)
                               .arg(p.updatesPlanned);
                 const QString line = QStringLiteral("[%1 %2] block %3/%4 %5, ETA %6")
-                                         .arg(protocol.name, job.code)
+                                         .arg(protocolName, job.code)
                                          .arg(p.block)
                                          .arg(p.blocks - 1)
                                          .arg(what, formatDuration(p.etaSeconds));
@@ -517,8 +525,11 @@ int main(int argc, char** argv) {
     try {
         db = std::make_unique<StudyDatabase>(o.db); // a fresh read after the recorder's commits
         if (exitCode == kExitCompleted) {
+            if (!reportSessions.empty()) // the sessions' own protocol (a resume's)
+                if (const auto first = db->session(reportSessions.front()))
+                    protocolName = parseProtocol(first->protocolJson.toUtf8(), "session").name;
             std::printf("study %s: %zu session(s), protocol %s, wall time %s\n", qPrintable(o.db),
-                        reportSessions.size(), qPrintable(protocol.name),
+                        reportSessions.size(), qPrintable(protocolName),
                         qPrintable(formatDuration(total.nsecsElapsed() * 1e-9)));
             for (qint64 id : reportSessions) {
                 const auto s = db->session(id);

@@ -477,6 +477,9 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
                 break;
         }
         flush(pending, plan.feedLearner && !aborted);
+        // A second drain with nothing stepped since the last: the world
+        // reports what ended within the episode now, so it stays with it.
+        drainWorldEvents(ep.seq);
         ep.steps = t;
         ep.reached = reached;
         ep.score = episodeScore(reached, t);

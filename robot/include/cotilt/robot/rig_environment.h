@@ -56,7 +56,8 @@
 // 0.5 s (counting the onsets), and repeats of a one-shot rule (clipping,
 // link-lost, bad input) within 0.5 s are counted into one summary row. A
 // takeEvents() with no step() or reset() since the previous one (the loop's
-// drain at a segment's end) flushes whatever has ended. The halts a new
+// second drain at an episode's end, and at a segment's end) flushes whatever
+// has ended, so an intervention's rows stay with the episode it ended in. The halts a new
 // environment starts in (no agent action, no mocap frame yet...) are not
 // interventions and are not queued: halts are queued only once motion has
 // been allowed for the first time.
