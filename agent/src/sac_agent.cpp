@@ -59,17 +59,24 @@ struct SacAgent::Impl {
     }
 
     void refreshNormView() {
-        normView.enabled = config.normalizeObservations;
         normView.clip = config.obsClip;
+        if (!config.obsScale.empty()) {
+            normView.enabled = true;
+            normView.mean.assign(std::size_t(config.obsDim), 0.0f);
+            normView.invStd = config.obsScale;
+            return;
+        }
+        normView.enabled = config.normalizeObservations;
         normView.mean = normalizer.meanF();
         normView.invStd = normalizer.invStdF();
     }
 
     bool actsRandomly() const { return config.randomUntilFirstReward && !rewardSeen; }
 
+    // The networks' inputs: the policy snapshots' transform (normView), batched.
     void normalize(Eigen::MatrixXf& m) const {
-        Eigen::Map<const Eigen::VectorXf> mean(normalizer.meanF().data(), config.obsDim);
-        Eigen::Map<const Eigen::VectorXf> invStd(normalizer.invStdF().data(), config.obsDim);
+        Eigen::Map<const Eigen::VectorXf> mean(normView.mean.data(), config.obsDim);
+        Eigen::Map<const Eigen::VectorXf> invStd(normView.invStd.data(), config.obsDim);
         m.colwise() -= mean;
         m.array().colwise() *= invStd.array();
         m = m.cwiseMax(-config.obsClip).cwiseMin(config.obsClip);
@@ -95,7 +102,7 @@ struct SacAgent::Impl {
             batch.reward(0, j) = replay.reward(i);
             batch.notDone(0, j) = replay.done(i) ? 0.0f : 1.0f;
         }
-        if (config.normalizeObservations) {
+        if (normView.enabled) {
             normalize(batch.obs);
             normalize(batch.nextObs);
         }

@@ -75,6 +75,16 @@ void SacConfig::validate() const {
         fail("targetEntropy", "must be finite");
     if (!std::isfinite(firstRewardThreshold))
         fail("firstRewardThreshold", "must be finite");
+    if (!obsScale.empty()) {
+        if (int(obsScale.size()) != obsDim)
+            fail("obsScale", "must hold obsDim (" + std::to_string(obsDim) + ") values, got " +
+                                 std::to_string(obsScale.size()));
+        for (float v : obsScale)
+            if (!(std::isfinite(v) && v > 0))
+                fail("obsScale", "values must be finite and > 0, got " + std::to_string(v));
+        if (normalizeObservations)
+            fail("obsScale", "cannot be combined with normalizeObservations");
+    }
     if (!(obsClip > 0))
         fail("obsClip", "must be > 0, got " + std::to_string(obsClip));
     if (!(logStdMin < logStdMax) || !std::isfinite(logStdMin) || !std::isfinite(logStdMax))

@@ -28,6 +28,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -56,12 +57,15 @@ std::string num(double v, int decimals = 2) {
 
 // One session in this thread; threaded: the engine's own threads.
 RunResult runOne(const QString& dbPath, const QString& code, const SessionSetup& setup,
-                 bool threaded) {
+                 bool threaded, std::mutex& dbMutex) {
     RunResult r;
     r.seed = setup.seed;
     r.partner = setup.partnerSpec;
     qint64 subject = 0;
     {
+        // Two jobs adding their subjects at the same moment made SQLite report
+        // "disk I/O error" once: one at a time.
+        std::lock_guard lock(dbMutex);
         StudyDatabase db(dbPath);
         SubjectRecord s;
         s.code = code;
@@ -91,6 +95,89 @@ RunResult runOne(const QString& dbPath, const QString& code, const SessionSetup&
     return r;
 }
 
+// "field=value,..." on top of a preset (calibration runs): the SacConfig fields
+// that matter for learning on the tray.
+agent::SacConfig sacOverrides(agent::SacConfig c, const std::string& spec) {
+    std::size_t pos = 0;
+    while (pos < spec.size()) {
+        std::size_t end = spec.find(',', pos);
+        if (end == std::string::npos)
+            end = spec.size();
+        const std::string item = spec.substr(pos, end - pos);
+        pos = end + 1;
+        if (item.empty())
+            continue;
+        const std::size_t eq = item.find('=');
+        if (eq == std::string::npos)
+            throw std::invalid_argument("--sac: '" + item + "' is not field=value");
+        const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+        char* rest = nullptr;
+        const double v = std::strtod(value.c_str(), &rest);
+        const bool isNumber = !value.empty() && *rest == '\0';
+        auto number = [&]() {
+            if (!isNumber)
+                throw std::invalid_argument("--sac: " + key + " needs a number, got '" + value +
+                                            "'");
+            return v;
+        };
+        if (key == "lr")
+            c.lr = number();
+        else if (key == "alphaLr")
+            c.alphaLr = number();
+        else if (key == "alphaMin")
+            c.alphaMin = float(number());
+        else if (key == "initialAlpha")
+            c.initialAlpha = float(number());
+        else if (key == "learnAlpha")
+            c.learnAlpha = number() != 0;
+        else if (key == "targetEntropy")
+            c.targetEntropy = float(number());
+        else if (key == "batchSize")
+            c.batchSize = int(number());
+        else if (key == "gamma")
+            c.gamma = float(number());
+        else if (key == "tau")
+            c.tau = float(number());
+        else if (key == "normalizeObservations")
+            c.normalizeObservations = number() != 0;
+        else if (key == "obsClip")
+            c.obsClip = float(number());
+        else if (key == "randomUntilFirstReward")
+            c.randomUntilFirstReward = number() != 0;
+        else if (key == "variant")
+            c.variant =
+                value == "value" ? agent::SacVariant::ValueNetwork : agent::SacVariant::TwinQ;
+        else if (key == "activation")
+            c.activation = value == "relu" ? agent::Activation::ReLU : agent::Activation::Tanh;
+        else if (key == "obsScale") {
+            // e.g. 5:5:2:2:10:10
+            c.obsScale.clear();
+            std::size_t p = 0;
+            while (p < value.size()) {
+                std::size_t x = value.find(':', p);
+                if (x == std::string::npos)
+                    x = value.size();
+                c.obsScale.push_back(std::stof(value.substr(p, x - p)));
+                p = x + 1;
+            }
+        } else if (key == "hidden") {
+            // e.g. 64x64
+            c.hidden.clear();
+            std::size_t p = 0;
+            while (p < value.size()) {
+                std::size_t x = value.find('x', p);
+                if (x == std::string::npos)
+                    x = value.size();
+                c.hidden.push_back(std::stoi(value.substr(p, x - p)));
+                p = x + 1;
+            }
+        } else
+            throw std::invalid_argument("--sac: unknown field '" + key + "'");
+    }
+    c.validate();
+    return c;
+}
+
 void printHelp() {
     std::printf(
         "usage: cotilt-bench study [--mode wall|curve|compare] [options]\n"
@@ -98,6 +185,11 @@ void printHelp() {
         "  --layout L     shipped name or file (default paper)\n"
         "  --partner S    partner spec (default intermediate; compare: a spread of levels)\n"
         "  --preset P     agent preset (default paper)\n"
+        "  --sac F=V,...  SacConfig fields on top of the preset (lr, alphaLr, alphaMin,\n"
+        "                 initialAlpha, learnAlpha, targetEntropy, batchSize, gamma, tau,\n"
+        "                 normalizeObservations, obsClip, obsScale=5:5:2:2:10:10,\n"
+        "                 randomUntilFirstReward,\n"
+        "                 variant=twinq|value, activation=tanh|relu, hidden=64x64)\n"
         "  --seed S       first seed (default 1)\n"
         "  --seeds N      curve: number of seeds (default 1)\n"
         "  --subjects N   compare: number of simulated subjects (default 10)\n"
@@ -117,6 +209,7 @@ int runStudy(const Args& args) {
                             {"layout", "paper"},
                             {"partner", ""},
                             {"preset", "paper"},
+                            {"sac", ""},
                             {"seed", "1"},
                             {"seeds", "1"},
                             {"subjects", "10"},
@@ -159,6 +252,8 @@ int runStudy(const Args& args) {
                                              : (compare ? PersonProfile::studySubjectSpec(k, runs)
                                                         : QStringLiteral("intermediate"));
         s.preset = QString::fromStdString(opt.str("preset"));
+        if (opt.given("sac"))
+            s.sacConfig = sacOverrides(agent::SacConfig::preset(opt.str("preset")), opt.str("sac"));
         s.seed = seed0 + static_cast<quint64>(k);
         return s;
     };
@@ -167,7 +262,8 @@ int runStudy(const Args& args) {
     auto worker = [&] {
         for (int k = next++; k < runs; k = next++) {
             const QString code = QStringLiteral("S%1").arg(k + 1, 2, 10, QChar('0'));
-            results[static_cast<std::size_t>(k)] = runOne(dbPath, code, setupFor(k), threaded);
+            results[static_cast<std::size_t>(k)] =
+                runOne(dbPath, code, setupFor(k), threaded, dbMutex);
             const RunResult& r = results[static_cast<std::size_t>(k)];
             std::lock_guard lock(dbMutex);
             std::fprintf(stderr, "cotilt-bench study: %s seed %llu done in %.1f s (%s)\n",
@@ -209,7 +305,7 @@ int runStudy(const Args& args) {
             r.outcome.completed ? "true" : "false", threaded ? "true" : "false");
     }
     if (mode == "curve" || mode == "wall") {
-        int goodSeeds = 0;
+        int goodSeeds = 0, collapses = 0, doubled = 0;
         double block0 = 0, finalMean = 0, finalMin = 1e9, block0Max = 0;
         for (const RunResult& r : results) {
             const auto& curve = r.outcome.learningCurve;
@@ -224,12 +320,20 @@ int runStudy(const Args& args) {
                 continue;
             const double first = curve.front().test.mean;
             const double last = curve.back().test.mean;
+            // The worst test block after the first training block: a collapse
+            // of the learned policy shows here (a curve that is not monotone).
+            double worstLater = 1e9;
+            for (std::size_t i = 2; i < curve.size(); ++i)
+                worstLater = std::min(worstLater, curve[i].test.mean);
+            const bool collapsed = worstLater < 100.0 && curve.size() > 2;
             std::printf("{\"figure\":\"curve_ratio\",\"seed\":%llu,\"block0_mean\":%s,\"last_"
                         "mean\":%s,\"ratio\":%s,"
-                        "\"target_min\":2,\"block1_goals\":%d}\n",
+                        "\"target_min\":2,\"block1_goals\":%d,\"worst_after_block1\":%s}\n",
                         static_cast<unsigned long long>(r.seed), num(first).c_str(),
                         num(last).c_str(), first > 0 ? num(last / first).c_str() : "null",
-                        r.block1Goals);
+                        r.block1Goals, curve.size() > 2 ? num(worstLater).c_str() : "null");
+            collapses += collapsed ? 1 : 0;
+            doubled += first > 0 && last / first >= 2.0 ? 1 : 0;
             goodSeeds += r.block1Goals >= 2 ? 1 : 0;
             block0 += first;
             block0Max = std::max(block0Max, first);
@@ -242,10 +346,13 @@ int runStudy(const Args& args) {
                 "{\"figure\":\"calibration\",\"layout\":\"%s\",\"partner\":\"%s\",\"seeds\":%d,"
                 "\"block0_mean\":%s,\"block0_max\":%s,\"block0_target_max\":80,"
                 "\"seeds_with_2_goals_in_block1\":%d,\"target_min_of_10\":9,"
-                "\"final_mean\":%s,\"final_min\":%s,\"final_target_min\":170,\"wall_s\":%s}\n",
+                "\"final_mean\":%s,\"final_min\":%s,\"final_target_min\":170,"
+                "\"seeds_doubled\":%d,\"seeds_with_a_block_below_100_after_block1\":%d,"
+                "\"sac\":\"%s\",\"wall_s\":%s}\n",
                 layout.name.c_str(), qPrintable(setupFor(0).partnerSpec), runs,
                 num(block0 / n).c_str(), num(block0Max).c_str(), goodSeeds,
-                num(finalMean / n).c_str(), num(finalMin).c_str(), num(total, 1).c_str());
+                num(finalMean / n).c_str(), num(finalMin).c_str(), doubled, collapses,
+                opt.str("sac").c_str(), num(total, 1).c_str());
         }
     }
     if (compare) {

@@ -49,6 +49,8 @@ private slots:
     void snapshotIsFrozenAndUsableFromAnotherThread();
     void replayBufferIsARing();
     void updateOnEmptyBufferIsAnError();
+    void obsScaleIsTheSameAsScaledObservations();
+    void obsScaleIsValidated();
 };
 
 void TestBehaviour::presetsHaveTheIssuesValues() {
@@ -276,6 +278,77 @@ void TestBehaviour::replayBufferIsARing() {
 void TestBehaviour::updateOnEmptyBufferIsAnError() {
     SacAgent agent(SacConfig::preset("paper"));
     QVERIFY_THROWS_EXCEPTION(std::logic_error, agent.update());
+}
+
+// An agent with obsScale s fed observations x learns and acts exactly as an
+// agent without it fed x·s (the scale is applied before the networks, in the
+// batches and in act/snapshots alike).
+void TestBehaviour::obsScaleIsTheSameAsScaledObservations() {
+    SacConfig plain = SacConfig::preset("paper");
+    plain.batchSize = 32;
+    plain.randomUntilFirstReward = false;
+    SacConfig scaled = plain;
+    scaled.obsScale = {5.f, 5.f, 4.f, 4.f, 10.f, 10.f};
+    SacAgent a(plain), b(scaled);
+    Rng rng(7);
+    std::vector<float> s(6), s2(6), sa(6), s2a(6);
+    float act = 0;
+    for (int i = 0; i < 300; ++i) {
+        for (int d = 0; d < 6; ++d) {
+            s[std::size_t(d)] = rng.uniform(-0.2f, 0.2f);
+            s2[std::size_t(d)] = rng.uniform(-0.2f, 0.2f);
+            sa[std::size_t(d)] = s[std::size_t(d)] * scaled.obsScale[std::size_t(d)];
+            s2a[std::size_t(d)] = s2[std::size_t(d)] * scaled.obsScale[std::size_t(d)];
+        }
+        randomAction(rng, &act, 1);
+        const float reward = i % 50 == 0 ? 10.0f : -1.0f;
+        a.addTransition(sa.data(), &act, reward, s2a.data(), reward > 0);
+        b.addTransition(s.data(), &act, reward, s2.data(), reward > 0);
+    }
+    for (int i = 0; i < 200; ++i)
+        QVERIFY2(sameMetrics(a.update(), b.update()), qPrintable(QString("update %1").arg(i)));
+    const float obs[6] = {0.1f, -0.05f, 0.2f, 0.0f, 0.03f, -0.08f};
+    float scaledObs[6];
+    for (int d = 0; d < 6; ++d)
+        scaledObs[d] = obs[d] * scaled.obsScale[std::size_t(d)];
+    float x = 0, y = 0, sx = 0, sy = 0;
+    a.act(scaledObs, &x, true);
+    b.act(obs, &y, true);
+    QCOMPARE(x, y);
+    Rng r1(3), r2(3);
+    a.snapshot()->act(scaledObs, &sx, true, r1);
+    b.snapshot()->act(obs, &sy, true, r2);
+    QCOMPARE(sx, sy);
+    QCOMPARE(sy, y);
+    // And the scale matters.
+    SacAgent c(plain);
+    float z = 0;
+    c.act(obs, &z, true);
+    SacAgent d(scaled);
+    float w = 0;
+    d.act(obs, &w, true);
+    QVERIFY(z != w);
+}
+
+void TestBehaviour::obsScaleIsValidated() {
+    auto rejected = [](const SacConfig& c) {
+        try {
+            c.validate();
+        } catch (const std::invalid_argument& e) {
+            return QString(e.what()).contains("'obsScale'");
+        }
+        return false;
+    };
+    SacConfig c = SacConfig::preset("paper");
+    c.obsScale = {1.f, 2.f};
+    QVERIFY(rejected(c)); // not obsDim values
+    c.obsScale = {1.f, 1.f, 1.f, 0.f, 1.f, 1.f};
+    QVERIFY(rejected(c));
+    c.obsScale = {1.f, 1.f, 1.f, 1.f, 1.f, 1.f};
+    c.normalizeObservations = true;
+    QVERIFY(rejected(c));
+    c.normalizeObservations = false;
+    c.validate();
 }
 
 QTEST_APPLESS_MAIN(TestBehaviour)

@@ -66,6 +66,13 @@ struct SacConfig {
     // transitions are added; clipped to ±obsClip standard deviations).
     bool normalizeObservations = false;
     float obsClip = 10.0f;
+    // A fixed scale of each observation before the networks see it (x·scale,
+    // then clipped to ±obsClip); empty: none. obsDim values > 0. The networks
+    // learn poorly from inputs of a few centimetres (PyTorch's initialisation
+    // makes them almost constant in such inputs); a scale that maps each input's
+    // physical range to about ±1 fixes that without a running normaliser's drift.
+    // Not with normalizeObservations. Not stored in checkpoints (a setting, like lr).
+    std::vector<float> obsScale;
 
     float logStdMin = -20.0f; // clamp of the policy's log standard deviation
     float logStdMax = 2.0f;
