@@ -268,9 +268,11 @@ QJsonObject ExperimentController::recordedBackendConfig(const StudyDatabase& db,
     QJsonObject found;
     for (const EventRecord& e : db.events(sessionId)) {
         if (e.type == QLatin1String("backend-config")) {
+            // By time: the newest description wins ("unchecked" notes of a
+            // resume that had none are not one).
             const QJsonObject o = parseObject(e.detail);
-            if (!o.isEmpty())
-                found = o; // by time: the newest wins
+            if (o.contains(QLatin1String("calibrationSha256")))
+                found = o;
         }
     }
     return found;

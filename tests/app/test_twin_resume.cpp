@@ -136,6 +136,33 @@ private slots:
         }
         QCOMPARE(StudyDatabase(study.path).session(id)->attempt, 0);
     }
+
+    void recordedBackendConfigIsTheNewestDescription() {
+        Study study;
+        StudyDatabase db(study.path);
+        SessionRecord s;
+        s.subjectId = study.subject;
+        s.backend = "rig";
+        s = db.createSession(s);
+        RecordBatch batch;
+        auto event = [&](int attempt, const QString& detail, int second) {
+            EventRecord e;
+            e.sessionId = s.id;
+            e.attempt = attempt;
+            e.time = QDateTime(QDate(2026, 12, 14), QTime(20, 0, second), Qt::UTC);
+            e.type = "backend-config";
+            e.detail = detail;
+            batch.events.push_back(e);
+        };
+        event(0, R"({"calibration":"/a.json","calibrationSha256":"aaa"})", 1);
+        event(1, R"({"calibration":"/b.json","calibrationSha256":"bbb"})", 2);
+        // A resume without a description (the calibration unchecked) is no description.
+        event(2, R"({"unchecked":"resumed without a description of the rig"})", 3);
+        db.writeBatch(batch);
+        const QJsonObject o = ExperimentController::recordedBackendConfig(db, s.id);
+        QCOMPARE(o.value("calibrationSha256").toString(), QString("bbb"));
+        QVERIFY(ExperimentController::recordedBackendConfig(db, s.id + 1).isEmpty());
+    }
 };
 
 QTEST_GUILESS_MAIN(TestTwinResume)

@@ -18,6 +18,7 @@
 #include <QtTest>
 
 #include <atomic>
+#include <cmath>
 #include <functional>
 #include <map>
 
@@ -103,12 +104,28 @@ private slots:
                         ++finishedBefore;
                 });
         QSignalSpy finished(&controller, &ExperimentController::sessionFinished);
+        QSignalSpy timing(&controller, &ExperimentController::loopTiming);
         controller.start();
         QVERIFY(finished.wait(30000));
         const auto outcome = finished.at(0).at(0).value<SessionOutcome>();
         QVERIFY(!outcome.completed);
         QCOMPARE(outcome.status, SessionStatus::Interrupted);
         QVERIFY(t0 >= 0);
+
+        // The loop measured its own timing while the rig kept the time.
+        QVERIFY(timing.size() >= 1);
+        const auto last = timing.last().at(0).value<LoopTimingReport>();
+        qInfo("loop timing on the rig: %lld intervals, last %.1f ms (period %.0f ms), error %.2f "
+              "ms, window max %.2f ms, %lld overruns",
+              static_cast<long long>(last.periods), last.lastIntervalUs * 1e-3, last.periodS * 1e3,
+              last.lastErrorUs * 1e-3, last.windowMaxErrorUs * 1e-3,
+              static_cast<long long>(last.overruns));
+        QVERIFY(!last.loopKeepsTime);
+        QCOMPARE(last.periodS, paperLayout().periodS);
+        QVERIFY(last.periods >= 1);
+        // Generous: a step of the rig lasts one period on its own schedule.
+        QVERIFY2(std::abs(last.lastIntervalUs * 1e-6 - last.periodS) < 0.1,
+                 qPrintable(QString::number(last.lastIntervalUs)));
 
         double stop = -1.0;
         for (const auto& l : twin->server().scriptLinesSince(t0)) {

@@ -145,7 +145,8 @@ public:
         m_resumeBackendConfig = backendConfig;
         m_acceptCalibrationChange = acceptCalibrationChange;
     }
-    // The newest "backend-config" event of a session, parsed ({} if none).
+    // The newest "backend-config" event of a session that describes the rig
+    // (has "calibrationSha256"), parsed ({} if none).
     static QJsonObject recordedBackendConfig(const StudyDatabase& db, qint64 sessionId);
 
     // Synchronous: runs the prepared session to its end in this thread.
