@@ -41,3 +41,10 @@ cotilt_add_test(NAME test_ui_rig_twin
   SOURCES test_rig_twin.cpp gui_test_support.h
   LIBS cotilt_ui cotilt_twin TIMEOUT 120)
 target_include_directories(test_ui_rig_twin PRIVATE ${CMAKE_SOURCE_DIR}/tests/app)
+
+# The README's rig screenshot (not a test): see the comment at the top of the file.
+add_executable(cotilt-ui-rig-screenshot screenshot_rig_session.cpp gui_test_support.h)
+target_link_libraries(cotilt-ui-rig-screenshot PRIVATE cotilt_ui cotilt_twin Qt6::Test)
+target_include_directories(cotilt-ui-rig-screenshot PRIVATE ${CMAKE_SOURCE_DIR}/tests/app)
+target_compile_definitions(cotilt-ui-rig-screenshot PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")
+set_target_properties(cotilt-ui-rig-screenshot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)

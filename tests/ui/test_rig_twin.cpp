@@ -61,6 +61,17 @@ void fillRigFields(RigSetupForm* form, const testing::InProcessTwin& twin) {
     form->multicastBox()->setChecked(false);
 }
 
+// The twin runs in this process; on the shared 2-core test machine its 125 Hz
+// state stream and 120 Hz frames are at times starved for more than the
+// rig's 0.1 s stale-input rules (seen: 0.10–0.14 s, a fault that ends the
+// session). Those rules are tested with the twin's stall fault in
+// test_twin_faults; here they get 0.5 s, so only the faults a test injects
+// (e-stop, occlusion) stop a session.
+void tolerateStarvedTwin(robot::RigEnvironmentSettings& s) {
+    s.rig.safety.robotStateTimeoutS = 0.5;
+    s.rig.safety.mocapTimeoutS = 0.5;
+}
+
 int freePort() {
     QTcpServer s;
     if (!s.listen(QHostAddress::LocalHost, 0))
@@ -79,6 +90,7 @@ private slots:
     void runsAShortProtocolOnTheRig();
     void spaceStopsTheArmAndTheLogShowsIt();
     void occlusionIsAFaultInTheLogAndTheStatusBar();
+    void aStoppedRigSessionResumesFromThePanel();
     void badFieldsAreRefusedUnderTheField();
     void aRigThatDoesNotAnswerCreatesNoSession();
 
@@ -126,6 +138,7 @@ std::unique_ptr<MainWindow> TestRigTwin::rigWindow(const QString& study) {
         qFatal("no rig backend in the panel");
     fillRigFields(panel->rigForm(), *m_twin);
     window->sessionHost()->setRigConnectTimeoutS(5.0);
+    window->sessionHost()->setRigSettingsAdjuster(&tolerateStarvedTwin);
     return window;
 }
 
@@ -172,6 +185,10 @@ void TestRigTwin::runsAShortProtocolOnTheRig() {
     const auto outcome = finished.first().at(0).value<app::SessionOutcome>();
     QVERIFY2(outcome.completed, qPrintable(outcome.message));
     QCOMPARE(episodes, 3); // block 0's test, block 1's training episode and test
+    // The status bar's loop timing is the loop's own measurement.
+    QVERIFY(timingReports > 0);
+    QVERIFY2(window->periodStatus()->text().startsWith("Loop period error (in loop):"),
+             qPrintable(window->periodStatus()->text()));
     qInfo("rig session %lld: %d episodes in %.1f s, %d loop timing reports; status: %s",
           static_cast<long long>(sessionId), episodes, outcome.wallSeconds, timingReports,
           qPrintable(statuses.join(" | ")));
@@ -309,6 +326,93 @@ void TestRigTwin::occlusionIsAFaultInTheLogAndTheStatusBar() {
     fromFile.showSession(sessionId);
     QCOMPARE(fromFile.countOfType("fault"), log->countOfType("fault"));
     window->close();
+}
+
+void TestRigTwin::aStoppedRigSessionResumesFromThePanel() {
+    const QString study = "resume.db";
+    qint64 sessionId = 0;
+    {
+        auto window = rigWindow(study);
+        SessionHost* host = window->sessionHost();
+        bool inBlockOne = false;
+        connect(host, &SessionHost::progress, window.get(), [&](const app::SessionProgress& p) {
+            if (p.block >= 1 && p.activity == QLatin1String("train") && p.step >= 2)
+                inBlockOne = true;
+        });
+        QSignalSpy finished(host, &SessionHost::sessionFinished);
+        test::startFromPanel(window->sessionPanel(), "S01", m_shortProtocol, "mocap", "paper", 4);
+        QVERIFY(QTest::qWaitFor([&] { return inBlockOne; }, 40000));
+        sessionId = host->sessionId();
+        QTest::keyClick(window->subjectManager()->codeEdit(), Qt::Key_Space);
+        QVERIFY(finished.count() == 1 || finished.wait(20000));
+        window->close();
+    }
+    {
+        app::StudyDatabase db(m_dir.filePath(study));
+        QCOMPARE(db.session(sessionId)->status, app::SessionStatus::Interrupted);
+        QCOMPARE(db.session(sessionId)->lastCompletedBlock, 0);
+    }
+
+    // The next day: the window opens on the simulated tray; the interrupted
+    // rig session is offered, and resuming it first fills in its links.
+    QSettings().setValue("session/backend", "sim");
+    MainWindow window(COTILT_RESOURCES_DIR);
+    window.show();
+    QString why;
+    QVERIFY2(window.openStudy(m_dir.filePath(study), false, &why), qPrintable(why));
+    SessionPanel* panel = window.sessionPanel();
+    SessionHost* host = window.sessionHost();
+    host->setRigSettingsAdjuster(&tolerateStarvedTwin);
+    QCOMPARE(panel->backendBox()->currentData().toString(), QString("sim"));
+    QVERIFY(panel->hasInterruptedSessions());
+    QCOMPARE(panel->interruptedBox()->currentData().toLongLong(), sessionId);
+    panel->rigForm()->statePortBox()->setValue(1); // forgotten, say
+    QTest::mouseClick(panel->resumeSessionButton(), Qt::LeftButton);
+    QCOMPARE(host->state(), SessionHost::State::Idle);
+    QCOMPARE(panel->backendBox()->currentData().toString(), QString("rig"));
+    QVERIFY2(panel->messageLabel()->text().contains("filled in from its record"),
+             qPrintable(panel->messageLabel()->text()));
+    QCOMPARE(panel->rigForm()->statePortBox()->value(), int(m_twin->server().urPort()));
+    QCOMPARE(panel->rigForm()->calibrationEdit()->text(),
+             robot::studyCalibrationPath(m_dir.filePath(study)));
+
+    // Another calibration file: asked first; "No" leaves the session as it was.
+    robot::RigCalibration other = m_twin->settings().calibration;
+    other.study = "another study";
+    const QString otherPath = m_dir.filePath("other-calibration.json");
+    QVERIFY(other.save(otherPath, &why));
+    panel->rigForm()->calibrationEdit()->setText(otherPath);
+    bool asked = false;
+    test::answerNextMessageBox(QMessageBox::No, &asked);
+    QTest::mouseClick(panel->resumeSessionButton(), Qt::LeftButton);
+    QVERIFY(QTest::qWaitFor([&] { return asked; }, 5000));
+    QCOMPARE(host->state(), SessionHost::State::Idle);
+    QVERIFY2(panel->messageLabel()->text().contains("calibration"),
+             qPrintable(panel->messageLabel()->text()));
+
+    // The session's own calibration: it resumes on the rig and completes.
+    panel->rigForm()->calibrationEdit()->setText(
+        robot::studyCalibrationPath(m_dir.filePath(study)));
+    QSignalSpy started(host, &SessionHost::sessionStarted);
+    QSignalSpy finished(host, &SessionHost::sessionFinished);
+    QTest::mouseClick(panel->resumeSessionButton(), Qt::LeftButton);
+    QVERIFY2(started.count() == 1 || started.wait(15000),
+             qPrintable(panel->messageLabel()->text()));
+    QCOMPARE(started.first().at(3).toBool(), true);
+    QVERIFY(window.backendStatus()->text().startsWith("Rig: connected"));
+    // The log shows the earlier attempt's e-stop beside this one's events.
+    QVERIFY(window.eventLog()->countOfType("e-stop") >= 1);
+    QVERIFY(finished.count() == 1 || finished.wait(60000));
+    const auto outcome = finished.first().at(0).value<app::SessionOutcome>();
+    QVERIFY2(outcome.completed, qPrintable(outcome.message));
+    app::StudyDatabase db(m_dir.filePath(study));
+    QCOMPARE(db.session(sessionId)->status, app::SessionStatus::Completed);
+    QCOMPARE(db.session(sessionId)->attempt, 1);
+    int configs = 0;
+    for (const app::EventRecord& e : db.events(sessionId))
+        configs += e.type == QLatin1String("backend-config") ? 1 : 0;
+    QCOMPARE(configs, 2); // one per attempt
+    window.close();
 }
 
 void TestRigTwin::badFieldsAreRefusedUnderTheField() {

@@ -58,7 +58,9 @@ EventLogPanel::Severity EventLogPanel::severityOf(const QString& type) {
     }
     if (t == QLatin1String("pause") || t == QLatin1String("resume") || t.contains("resumed") ||
         t.contains("released") || t.contains("acknowledged") || t.contains("restored") ||
-        t.contains("regained") || t == QLatin1String("start") || t == QLatin1String("info"))
+        t.contains("regained") || t.endsWith("-end") || t.endsWith("_end") ||
+        t == QLatin1String("start") || t == QLatin1String("info") ||
+        t == QLatin1String("backend-config"))
         return Severity::Info;
     if (t == QLatin1String("overrun") || t.contains("overrun"))
         return Severity::Warning;
@@ -73,7 +75,7 @@ EventLogPanel::EventLogPanel(QWidget* parent)
                              "to read its events from the study file."));
     m_onlyNotable = new QCheckBox(tr("Safety and faults only"));
     m_table = new QTableWidget(0, ColumnCount);
-    m_table->setHorizontalHeaderLabels({tr("Time"), tr("Type"), tr("Detail"), tr("Episode")});
+    m_table->setHorizontalHeaderLabels({tr("Time"), tr("Type"), tr("Episode"), tr("Detail")});
     m_table->verticalHeader()->hide();
     m_table->setEditTriggers(QAbstractItemView::NoEditTriggers);
     m_table->setSelectionBehavior(QAbstractItemView::SelectRows);
@@ -219,7 +221,7 @@ void EventLogPanel::appendRow(const app::EventRecord& event) {
     auto* detail = new QTableWidgetItem(event.detail);
     detail->setToolTip(event.detail);
     auto* episode = new QTableWidgetItem(episodeLabel(event.attempt, event.episodeSeq));
-    QTableWidgetItem* items[] = {time, type, detail, episode};
+    QTableWidgetItem* items[] = {time, type, episode, detail};
     const QColor bg = background(severity);
     for (int c = 0; c < ColumnCount; ++c) {
         if (bg.isValid()) {

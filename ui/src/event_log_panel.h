@@ -30,9 +30,10 @@ public:
     enum class Severity { Info, Warning, Safety, Critical };
     // Critical: e-stop, fault, hard stops and lost links; Safety: the rig's
     // other interventions (clamps, limits, stale inputs, dropouts); Warning:
-    // overruns; Info: pause, resume, motion resumed.
+    // overruns; Info: pause, resume, motion resumed, the end of an
+    // intervention ("…-end"), the rig's configuration.
     static Severity severityOf(const QString& type);
-    enum Column { TimeColumn, TypeColumn, DetailColumn, EpisodeColumn, ColumnCount };
+    enum Column { TimeColumn, TypeColumn, EpisodeColumn, DetailColumn, ColumnCount };
 
     explicit EventLogPanel(QWidget* parent = nullptr);
 

@@ -27,10 +27,12 @@
 #include <QOpenGLContext>
 #include <QPushButton>
 #include <QScrollArea>
+#include <QScrollBar>
 #include <QSettings>
 #include <QStandardPaths>
 #include <QStatusBar>
 #include <QTabWidget>
+#include <QTimer>
 #include <QVBoxLayout>
 
 namespace cotilt::ui {
@@ -133,6 +135,9 @@ void MainWindow::buildDocks() {
     sessionScroll->setWidgetResizable(true);
     sessionScroll->setFrameShape(QFrame::NoFrame);
     sessionScroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+    // Never narrower than the panel (its fields would be cut, not wrapped).
+    sessionScroll->setMinimumWidth(m_sessionPanel->minimumSizeHint().width() +
+                                   sessionScroll->verticalScrollBar()->sizeHint().width() + 4);
     m_sessionDock = dock(sessionScroll, tr("Session"), "sessionDock");
     m_subjectsDock = dock(m_subjects, tr("Subjects"), "subjectsDock");
     m_plotsDock = dock(m_plots, tr("Live plots"), "plotsDock");
@@ -143,9 +148,10 @@ void MainWindow::buildDocks() {
     addDockWidget(Qt::LeftDockWidgetArea, m_subjectsDock);
     splitDockWidget(m_sessionDock, m_subjectsDock, Qt::Vertical);
     addDockWidget(Qt::BottomDockWidgetArea, m_plotsDock);
-    splitDockWidget(m_plotsDock, m_eventsDock, Qt::Horizontal); // before tabifying
+    addDockWidget(Qt::BottomDockWidgetArea, m_eventsDock);
     addDockWidget(Qt::BottomDockWidgetArea, m_resultsDock);
-    tabifyDockWidget(m_plotsDock, m_resultsDock);
+    tabifyDockWidget(m_plotsDock, m_eventsDock); // raised on a fault or an e-stop
+    tabifyDockWidget(m_eventsDock, m_resultsDock);
     setTabPosition(Qt::LeftDockWidgetArea, QTabWidget::North);
     setTabPosition(Qt::BottomDockWidgetArea, QTabWidget::North);
     // The bottom docks run under the tray only; the left column is full height.
@@ -155,7 +161,6 @@ void MainWindow::buildDocks() {
     resizeDocks({m_sessionDock}, {400}, Qt::Horizontal);
     resizeDocks({m_sessionDock, m_subjectsDock}, {500, 460}, Qt::Vertical);
     resizeDocks({m_plotsDock}, {340}, Qt::Vertical);
-    resizeDocks({m_plotsDock, m_eventsDock}, {560, 340}, Qt::Horizontal);
 }
 
 void MainWindow::buildMenus() {
@@ -242,10 +247,23 @@ void MainWindow::wire() {
                         false);
                 (void)this;
             });
-    connect(panel, &SessionPanel::resumeSessionRequested, this, [host, panel](qint64 id) {
+    connect(panel, &SessionPanel::resumeSessionRequested, this, [this, host, panel](qint64 id) {
         QString why;
-        if (!host->resumeSession(id, &why, panel->rigForm()->connection()))
-            panel->showMessage(why, true);
+        bool calibrationChanged = false;
+        const robot::RigConnection rig = panel->rigForm()->connection();
+        if (host->resumeSession(id, &why, rig, false, &calibrationChanged))
+            return;
+        if (calibrationChanged &&
+            QMessageBox::question(this, tr("Another calibration"),
+                                  tr("%1\n\nResume with the new calibration anyway? The change "
+                                     "is recorded in the session's events.")
+                                      .arg(why),
+                                  QMessageBox::Yes | QMessageBox::No,
+                                  QMessageBox::No) == QMessageBox::Yes) {
+            if (host->resumeSession(id, &why, rig, true))
+                return;
+        }
+        panel->showMessage(why, true);
     });
     connect(panel, &SessionPanel::pauseRequested, host, &SessionHost::pause);
     connect(panel, &SessionPanel::resumeRequested, host, &SessionHost::resume);
@@ -257,7 +275,10 @@ void MainWindow::wire() {
     connect(host, &SessionHost::stateChanged, panel, &SessionPanel::setHostState);
     connect(host, &SessionHost::backendStatusChanged, this,
             [this](const QString& text, bool faulted) {
-                m_backendStatus->setText(text);
+                // A fault's reason can be long: the whole of it in the tooltip.
+                m_backendStatus->setText(
+                    m_backendStatus->fontMetrics().elidedText(text, Qt::ElideRight, 420));
+                m_backendStatus->setToolTip(text);
                 m_backendStatus->setStyleSheet(faulted ? "color: #c9302c; font-weight: bold;"
                                                        : QString());
             });
@@ -275,6 +296,11 @@ void MainWindow::wire() {
                 m_plots->reset(protocol.totalInteractionSteps());
                 panel->sessionStarted(id, layout, protocol, resumed);
                 m_eventLog->sessionStarted(id);
+                // The emergency stop in sight, whatever the panel's scroll.
+                if (auto* scroll = qobject_cast<QScrollArea*>(m_sessionDock->widget()))
+                    QTimer::singleShot(0, scroll, [scroll, panel] {
+                        scroll->ensureWidgetVisible(panel->emergencyStopButton());
+                    });
                 if (m_host->realTime())
                     m_periodStatus->setText(tr("Loop period error: waiting for the loop…"));
                 m_plotsDock->raise();

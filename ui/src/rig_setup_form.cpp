@@ -23,7 +23,7 @@ QSpinBox* portBox(int value, int minimum, const QString& tip) {
     box->setValue(value);
     box->setToolTip(tip);
     box->setButtonSymbols(QAbstractSpinBox::NoButtons);
-    box->setMinimumWidth(56);
+    box->setFixedWidth(box->fontMetrics().horizontalAdvance("655350") + 12);
     return box;
 }
 
@@ -105,8 +105,16 @@ RigSetupForm::RigSetupForm(QWidget* parent)
         box->setSpacing(1);
         auto* line = new QHBoxLayout;
         line->setSpacing(4);
-        for (QWidget* w : widgets)
-            line->addWidget(w, qobject_cast<QLineEdit*>(w) ? 1 : 0);
+        bool stretches = false;
+        for (QWidget* w : widgets) {
+            const bool edit = qobject_cast<QLineEdit*>(w) != nullptr;
+            stretches = stretches || edit;
+            if (qobject_cast<QLabel*>(w))
+                w->setSizePolicy(QSizePolicy::Fixed, QSizePolicy::Preferred);
+            line->addWidget(w, edit ? 1 : 0);
+        }
+        if (!stretches)
+            line->addStretch(1);
         box->addLayout(line);
         for (QLabel* e : errors)
             box->addWidget(e);

@@ -10,6 +10,8 @@
 #include <QDateTime>
 #include <QEventLoop>
 #include <QFutureWatcher>
+#include <QJsonDocument>
+#include <QJsonObject>
 #include <QKeyEvent>
 #include <QTimer>
 #include <QtConcurrent/QtConcurrentRun>
@@ -44,23 +46,6 @@ void SessionHost::setState(State state) {
 
 namespace {
 
-// Detects ExperimentController::prepareResume(id, person, environmentFactory)
-// (resuming rig sessions); older engines take (id, person) only.
-template <typename C>
-concept ResumesWithFactory = requires(C& c, qint64 id, std::shared_ptr<app::Partner> p,
-                                      app::ControlLoop::EnvironmentFactory f) {
-    c.prepareResume(id, p, f);
-};
-
-template <typename C>
-qint64 prepareResumeOn(C& controller, qint64 id, std::shared_ptr<app::Partner> person,
-                       app::ControlLoop::EnvironmentFactory factory) {
-    if constexpr (ResumesWithFactory<C>)
-        return controller.prepareResume(id, std::move(person), std::move(factory));
-    else
-        return controller.prepareResume(id, std::move(person));
-}
-
 QString endpoints(const robot::RigEnvironmentSettings& s) {
     const auto& r = s.rig;
     return QObject::tr("robot %1:%2/%3, Motive %4:%5%6")
@@ -75,10 +60,6 @@ QString endpoints(const robot::RigEnvironmentSettings& s) {
 }
 
 } // namespace
-
-bool SessionHost::canResumeRigSessions() {
-    return ResumesWithFactory<app::ExperimentController>;
-}
 
 bool SessionHost::openPersonInput(const QString& partner, QString* error) {
     m_keyboard.reset();
@@ -150,7 +131,12 @@ bool SessionHost::start(const SessionRequest& request, QString* error) {
         if (!rigSettings)
             return fail(tr("Rig: %1").arg(e.message));
         rigSettings->connectTimeoutS = m_rigConnectTimeoutS;
+        if (m_adjustRig)
+            m_adjustRig(*rigSettings);
         setup.environmentFactory = robot::rigEnvironmentFactory(*rigSettings);
+        // Recorded as the attempt's "backend-config" event (hosts, calibration and its sha256).
+        setup.backendConfig = robot::rigDescription(
+            *rigSettings, connection.defaultCalibration ? QString() : connection.calibrationPath);
     }
 
     QString why;
@@ -230,7 +216,10 @@ void SessionHost::checkRigThen(const robot::RigEnvironmentSettings& settings,
 }
 
 bool SessionHost::resumeSession(qint64 sessionId, QString* error,
-                                const robot::RigConnection& rigConnection) {
+                                const robot::RigConnection& rigConnection,
+                                bool acceptCalibrationChange, bool* calibrationChanged) {
+    if (calibrationChanged)
+        *calibrationChanged = false;
     auto fail = [error, sessionId](const QString& why) {
         if (error)
             *error = tr("Session %1 cannot be resumed: %2").arg(sessionId).arg(why);
@@ -242,12 +231,14 @@ bool SessionHost::resumeSession(qint64 sessionId, QString* error,
         return false;
     }
     std::optional<app::SessionRecord> rec;
+    QJsonObject recordedRig;
     try {
         // Read what the session ran with before the controller marks anything.
         app::StudyDatabase db(m_studyPath);
         rec = db.session(sessionId);
         if (!rec)
             return fail(tr("there is no session %1 in this study").arg(sessionId));
+        recordedRig = app::ExperimentController::recordedBackendConfig(db, sessionId);
         m_protocol =
             app::parseProtocol(rec->protocolJson.toUtf8(), tr("session %1").arg(sessionId));
         m_layout = sim::parseLayout(rec->layoutJson.toStdString(), "session layout");
@@ -255,10 +246,8 @@ bool SessionHost::resumeSession(qint64 sessionId, QString* error,
         return fail(QString::fromUtf8(e.what()));
     }
     const bool rig = rec->backend == QLatin1String("rig");
-    if (rig && !canResumeRigSessions())
-        return fail(tr("it ran on the rig, and this build's engine cannot resume rig sessions "
-                       "yet. Its data are kept; start a new session for the subject."));
     app::ControlLoop::EnvironmentFactory factory;
+    QString rigConfig;
     std::optional<robot::RigEnvironmentSettings> rigSettings;
     if (rig) {
         robot::RigConnection connection = rigConnection;
@@ -269,7 +258,28 @@ bool SessionHost::resumeSession(qint64 sessionId, QString* error,
             return fail(
                 tr("it ran on the rig: %1 (set the rig's fields in the Setup box)").arg(e.message));
         rigSettings->connectTimeoutS = m_rigConnectTimeoutS;
+        if (m_adjustRig)
+            m_adjustRig(*rigSettings);
         factory = robot::rigEnvironmentFactory(*rigSettings);
+        rigConfig = robot::rigDescription(
+            *rigSettings, connection.defaultCalibration ? QString() : connection.calibrationPath);
+        // The tray frame must not change mid-session unless the experimenter says so
+        // (the engine checks it too; asked here before any link is opened).
+        const QJsonObject now = QJsonDocument::fromJson(rigConfig.toUtf8()).object();
+        const QString before = recordedRig.value("calibrationSha256").toString();
+        if (!recordedRig.isEmpty() && before != now.value("calibrationSha256").toString() &&
+            !acceptCalibrationChange) {
+            if (calibrationChanged)
+                *calibrationChanged = true;
+            return fail(tr("it ran with the calibration %1 (sha256 %2…), the rig's fields now "
+                           "give %3 (sha256 %4…): every tilt and ball position would change "
+                           "frame mid-session. Choose the session's calibration file, or accept "
+                           "the change (it is recorded).")
+                            .arg(recordedRig.value("calibration").toString(tr("(defaults)")),
+                                 before.left(12),
+                                 now.value("calibration").toString(tr("(defaults)")),
+                                 now.value("calibrationSha256").toString().left(12)));
+        }
     }
     // A person at this computer takes the same input again.
     QString why;
@@ -279,10 +289,13 @@ bool SessionHost::resumeSession(qint64 sessionId, QString* error,
     if (rec->partner == QLatin1String("mocap"))
         person = std::make_shared<HandTrayPartner>();
 
-    auto prepare = [this, sessionId, person, factory](QString* err) {
+    auto prepare = [this, sessionId, person, factory, rigConfig,
+                    acceptCalibrationChange](QString* err) {
         auto controller = std::make_unique<app::ExperimentController>(m_studyPath);
         try {
-            m_sessionId = prepareResumeOn(*controller, sessionId, person, factory);
+            if (factory)
+                controller->setResumeBackendConfig(rigConfig, acceptCalibrationChange);
+            m_sessionId = controller->prepareResume(sessionId, person, factory);
         } catch (const std::exception& e) {
             m_gamepad.reset();
             m_keyboard.reset();

@@ -74,6 +74,10 @@ public:
     bool backendFaulted() const { return !m_rigFault.isEmpty(); }
     // How long the rig's links get to come up (the check and each segment's).
     void setRigConnectTimeoutS(double seconds) { m_rigConnectTimeoutS = seconds; }
+    // Tests and tools: a last change to the rig's settings before they are used
+    // (e.g. looser stale-input timeouts on a loaded machine running the twin).
+    using RigSettingsAdjuster = std::function<void(robot::RigEnvironmentSettings&)>;
+    void setRigSettingsAdjuster(RigSettingsAdjuster adjust) { m_adjustRig = std::move(adjust); }
     // The person's partner when one sits at this computer (keyboard or gamepad).
     std::shared_ptr<app::KeyboardPartner> personInput() const { return m_keyboard; }
 
@@ -83,10 +87,12 @@ public:
     // once they are up, or error() says which did not come up (no session).
     // `rig`: the links for resuming a rig session (the panel's current fields).
     bool start(const SessionRequest& request, QString* error);
+    // A rig session whose recorded calibration (sha256) differs from the
+    // fields' is refused with *calibrationChanged set, unless
+    // acceptCalibrationChange (then recorded as a "calibration-changed" event).
     bool resumeSession(qint64 sessionId, QString* error,
-                       const robot::RigConnection& rig = robot::RigConnection());
-    // Whether this build's engine can resume a session that ran on the rig.
-    static bool canResumeRigSessions();
+                       const robot::RigConnection& rig = robot::RigConnection(),
+                       bool acceptCalibrationChange = false, bool* calibrationChanged = nullptr);
 
     // Ends the session in flight (the episode in flight is marked aborted, the
     // session is left resumable) and returns once the loop has stopped and the
@@ -156,6 +162,7 @@ private:
     QString m_rigEndpoints; // "robot H:P/P, Motive M:P" of the rig session
     QString m_rigFault;     // the fault that stopped the rig session; empty: none
     double m_rigConnectTimeoutS = 5.0;
+    RigSettingsAdjuster m_adjustRig;
     bool m_rigCheckCancelled = false;
     std::shared_ptr<app::KeyboardPartner> m_keyboard;
     std::unique_ptr<GamepadInput> m_gamepad;

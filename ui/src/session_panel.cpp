@@ -2,17 +2,21 @@
 
 #include "rig_setup_form.h"
 
+#include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/study_database.h"
 #include "cotilt/sim/layout.h"
 
 #include <QComboBox>
+#include <QFileInfo>
 #include <QFormLayout>
 #include <QGridLayout>
 #include <QGroupBox>
 #include <QHBoxLayout>
+#include <QJsonObject>
 #include <QLabel>
 #include <QProgressBar>
 #include <QPushButton>
+#include <QRegularExpression>
 #include <QSettings>
 #include <QSpinBox>
 #include <QStandardItemModel>
@@ -80,6 +84,15 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     m_seed->setToolTip(tr("Drives the tray, the agent and the simulated partner: the same seed "
                           "repeats a session exactly."));
 
+    // Long entries must not widen the dock: the boxes shrink, the list shows all.
+    for (QComboBox* box : {m_subject, m_protocol, m_layout, m_backend, m_partner, m_preset}) {
+        box->setSizeAdjustPolicy(QComboBox::AdjustToMinimumContentsLengthWithIcon);
+        box->setMinimumContentsLength(14);
+    }
+    m_rigSummary = new QLabel;
+    m_rigSummary->setWordWrap(true);
+    m_rigSummary->hide();
+
     auto* form = new QFormLayout;
     form->setFieldGrowthPolicy(QFormLayout::AllNonFixedFieldsGrow);
     form->addRow(tr("Subject"), m_subject);
@@ -91,6 +104,7 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     backendBox->addWidget(m_backendNote);
     form->addRow(tr("Backend"), backendBox);
     form->addRow(m_rigForm);
+    form->addRow(m_rigSummary);
     auto* partnerBox = new QVBoxLayout;
     partnerBox->setSpacing(1);
     partnerBox->addWidget(m_partner);
@@ -196,8 +210,12 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     connect(m_estop, &QPushButton::pressed, this, &SessionPanel::emergencyStopRequested);
     connect(m_resumeSession, &QPushButton::clicked, this, [this] {
         const qint64 id = m_interrupted->currentData().toLongLong();
-        if (id > 0)
-            emit resumeSessionRequested(id);
+        if (id <= 0)
+            return;
+        showMessage({}, false);
+        if (m_db && !prepareRigResume(id))
+            return;
+        emit resumeSessionRequested(id);
     });
     selectData(m_backend, QSettings().value("session/backend", "sim").toString());
     updateBackend();
@@ -206,7 +224,7 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
 
 void SessionPanel::updateBackend() {
     const bool rig = m_backend->currentData().toString() == QLatin1String("rig");
-    m_rigForm->setVisible(rig);
+    m_rigForm->setVisible(rig && m_state == SessionHost::State::Idle);
     m_backendNote->setText(
         rig ? tr("The arm moves: keep the workspace clear and the pendant's stop at hand. The "
                  "links are checked before the session is created.")
@@ -222,6 +240,52 @@ void SessionPanel::updateBackend() {
     else if (!rig && partner == QLatin1String("mocap"))
         selectData(m_partner, "intermediate");
     updatePartnerNote();
+}
+
+bool SessionPanel::prepareRigResume(qint64 sessionId) {
+    std::optional<app::SessionRecord> rec;
+    QJsonObject recorded;
+    try {
+        rec = m_db->session(sessionId);
+        if (!rec || rec->backend != QLatin1String("rig"))
+            return true;
+        recorded = app::ExperimentController::recordedBackendConfig(*m_db, sessionId);
+    } catch (const std::exception& e) {
+        showMessage(tr("Could not read session %1: %2").arg(sessionId).arg(e.what()), true);
+        return false;
+    }
+    if (m_backend->currentData().toString() != QLatin1String("rig")) {
+        // First click: the links it ran with, from its record, to check.
+        selectData(m_backend, "rig");
+        robot::RigConnection c = m_rigForm->connection();
+        static const QRegularExpression robot(QStringLiteral("^(.*):(\\d+)/(\\d+)$"));
+        static const QRegularExpression mocap(QStringLiteral("^(.*):(\\d+)$"));
+        if (const auto m = robot.match(recorded.value("robot").toString()); m.hasMatch()) {
+            c.robotHost = m.captured(1);
+            c.statePort = m.captured(2).toInt();
+            c.scriptPort = m.captured(3).toInt();
+        }
+        if (const auto m = mocap.match(recorded.value("mocap").toString()); m.hasMatch()) {
+            c.mocapServer = m.captured(1);
+            c.mocapCommandPort = m.captured(2).toInt();
+        }
+        if (recorded.contains("calibration")) {
+            c.calibrationPath = recorded.value("calibration").toString();
+            c.defaultCalibration = c.calibrationPath.isEmpty();
+        }
+        m_rigForm->setConnection(c);
+        showMessage(tr("Session %1 ran on the rig: its links are filled in from its record. "
+                       "Check them (and the interface and streaming), then Resume session again.")
+                        .arg(sessionId),
+                    false);
+        return false;
+    }
+    if (!m_rigForm->check()) {
+        showMessage(tr("Check the rig's fields: what is wrong is written under each."), true);
+        return false;
+    }
+    m_rigForm->remember();
+    return true;
 }
 
 void SessionPanel::updatePartnerNote() {
@@ -342,6 +406,24 @@ void SessionPanel::setHostState(SessionHost::State state) {
                         state == SessionHost::State::Connecting);
     m_estop->setEnabled(!idle);
     m_resumeSession->setEnabled(idle && m_interrupted->count() > 0);
+    // During a rig session its fields fold into one line, so the Run box (and
+    // the emergency stop) stays in view.
+    const bool rig = m_backend->currentData().toString() == QLatin1String("rig");
+    m_rigForm->setVisible(rig && idle);
+    m_rigSummary->setVisible(rig && !idle);
+    if (rig && !idle) {
+        const robot::RigConnection c = m_rigForm->connection();
+        m_rigSummary->setText(tr("Robot %1:%2/%3 · Motive %4:%5 %6 · calibration %7")
+                                  .arg(c.robotHost)
+                                  .arg(c.statePort)
+                                  .arg(c.scriptPort)
+                                  .arg(c.mocapServer)
+                                  .arg(c.mocapCommandPort)
+                                  .arg(c.mocapMulticast ? tr("multicast") : tr("unicast"))
+                                  .arg(c.defaultCalibration
+                                           ? tr("built-in defaults")
+                                           : QFileInfo(c.calibrationPath).fileName()));
+    }
     if (state == SessionHost::State::Paused)
         m_phaseLabel->setText(tr("Paused: the tray holds still. Resume to go on."));
     if (state == SessionHost::State::Stopping)

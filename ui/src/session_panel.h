@@ -84,6 +84,9 @@ private:
     static QString formatDuration(double seconds);
     void updateBackend();
     void updatePartnerNote();
+    // Before resuming a rig session: the rig's fields filled from its record
+    // (false: the experimenter checks them first) or checked (false if bad).
+    bool prepareRigResume(qint64 sessionId);
 
     QString m_resourcesDir;
     app::StudyDatabase* m_db = nullptr;
@@ -97,6 +100,7 @@ private:
     QComboBox* m_backend;
     QLabel* m_backendNote;
     RigSetupForm* m_rigForm;
+    QLabel* m_rigSummary; // the rig's links in one line while a session runs
     QComboBox* m_partner;
     QLabel* m_partnerNote;
     bool m_partnerChosen = false; // the experimenter picked a partner (not switched for them)
