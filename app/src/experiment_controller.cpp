@@ -662,6 +662,7 @@ void ExperimentController::emitProgress(const QString& activity, int block, Phas
 }
 
 void ExperimentController::segmentDone(const SegmentResult& result) {
+    m_segmentInFlight = false;
     m_overruns += result.overruns;
     ++m_segmentsDone;
     if (result.completed && result.phase == Phase::Test) {
@@ -730,6 +731,7 @@ bool ExperimentController::runStageSync(const Stage& stage) {
     m_stageTimer.start();
     switch (stage.kind) {
     case Stage::Segment: {
+        m_segmentInFlight = true;
         const SegmentResult r = m_loop->runSegment(planFor(stage));
         segmentDone(r);
         if (!r.completed && m_failure.isEmpty())
@@ -738,6 +740,7 @@ bool ExperimentController::runStageSync(const Stage& stage) {
     }
     case Stage::ConcurrentTrain: {
         m_learner->beginConcurrent(stage.block, stage.updatesPerStep);
+        m_segmentInFlight = true;
         const SegmentResult r = m_loop->runSegment(planFor(stage));
         segmentDone(r);
         m_learner->endConcurrent();
@@ -855,6 +858,7 @@ void ExperimentController::dispatchStage() {
     switch (stage.kind) {
     case Stage::Segment: {
         const SegmentPlan plan = planFor(stage);
+        m_segmentInFlight = true;
         QMetaObject::invokeMethod(
             m_loop, [l = m_loop, plan] { l->startSegment(plan); }, Qt::QueuedConnection);
         break;
@@ -866,6 +870,7 @@ void ExperimentController::dispatchStage() {
         QMetaObject::invokeMethod(
             m_learner, [l = m_learner, block, ratio] { l->beginConcurrent(block, ratio); },
             Qt::QueuedConnection);
+        m_segmentInFlight = true;
         QMetaObject::invokeMethod(
             m_loop, [l = m_loop, plan] { l->startSegment(plan); }, Qt::QueuedConnection);
         break;
@@ -981,6 +986,23 @@ void ExperimentController::emergencyStop() {
         m_loop->emergencyStop(QStringLiteral("emergency stop from the experimenter"));
     if (m_learner)
         m_learner->requestAbort();
+    // A segment in flight records its own "e-stop" event; between segments
+    // (an update burst, a checkpoint) nothing would, so it is recorded here.
+    if (m_running && !m_segmentInFlight && m_recorder) {
+        EventRecord e;
+        e.sessionId = m_sessionId;
+        e.attempt = m_attempt;
+        e.time = QDateTime::currentDateTimeUtc();
+        e.type = QStringLiteral("e-stop");
+        e.detail = QStringLiteral("emergency stop between segments: the environment was told to "
+                                  "stop and the session was ended");
+        if (m_threaded)
+            QMetaObject::invokeMethod(
+                m_recorder, [r = m_recorder, e] { r->recordEvent(e); }, Qt::QueuedConnection);
+        else
+            m_recorder->recordEvent(e);
+        emit eventOccurred(e);
+    }
 }
 
 } // namespace cotilt::app

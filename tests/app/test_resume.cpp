@@ -282,6 +282,44 @@ private slots:
         ExperimentController third(path);
         QVERIFY_THROWS_EXCEPTION(SessionError, third.prepareResume(id));
     }
+
+    void emergencyStopBetweenSegmentsIsRecordedAndResumable() {
+        // The e-stop comes after block 1's training, before its update burst:
+        // no segment is in flight to record it, so the controller does.
+        QTemporaryDir dir;
+        const QString path = dir.filePath("study.sqlite");
+        qint64 subject = 0;
+        {
+            StudyDatabase db(path);
+            SubjectRecord r;
+            r.code = "S01";
+            subject = db.addSubject(r).id;
+        }
+        SessionSetup setup;
+        setup.protocol = loadProtocol("smoke", COTILT_RESOURCES_DIR);
+        setup.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
+        setup.seed = 6;
+        qint64 id = 0;
+        {
+            ExperimentController c(path);
+            id = c.prepareSession(subject, setup);
+            c.setSegmentHook([&](int segments) {
+                if (segments == 2)
+                    c.emergencyStop();
+            });
+            const SessionOutcome out = c.run();
+            QVERIFY(!out.completed);
+            QCOMPARE(out.status, SessionStatus::Interrupted);
+        }
+        StudyDatabase db(path);
+        int estops = 0;
+        for (const EventRecord& e : db.events(id))
+            estops += e.type == "e-stop" ? 1 : 0;
+        QCOMPARE(estops, 1);
+        ExperimentController again(path);
+        QCOMPARE(again.prepareResume(id), id);
+        QVERIFY(again.run().completed);
+    }
 };
 
 QTEST_GUILESS_MAIN(TestResume)

@@ -235,7 +235,8 @@ private:
     bool m_running = false;
     bool m_prepared = false;
     bool m_stopRequested = false;
-    QString m_failure; // set by a failing component, ends the run
+    bool m_segmentInFlight = false; // the loop runs a segment (it records its own e-stop)
+    QString m_failure;              // set by a failing component, ends the run
 
     std::vector<Stage> m_stages;
     std::size_t m_stage = 0;
