@@ -17,10 +17,13 @@
 #include <QTemporaryDir>
 #include <QtTest>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <map>
+#include <thread>
 
 using namespace cotilt;
 using namespace cotilt::app;
@@ -78,6 +81,50 @@ private slots:
         // 125 a second (the session ran for seconds).
         qInfo("%d rig event rows over %.1f s", rigRows, out.wallSeconds);
         QVERIFY2(rigRows <= 12, qPrintable(QString::number(rigRows)));
+    }
+
+    void flickeringTrackingIsCoalescedIntoOneDropout() {
+        // Tracking that comes and goes every 60 ms for a second (a marker at
+        // the edge of a camera's view): the supervisor reports each onset,
+        // the study gets one dropout with its count, not one row per flicker.
+        auto twin = makeTwin();
+        robot::RigEnvironment rig(twin->rigSettings(false), 3);
+        int raw = 0;
+        rig.setEventListener([&](const robot::SafetyEvent& e) {
+            raw += e.type == robot::SafetyEventType::MocapDropout ? 1 : 0;
+        });
+        rig.reset();
+        (void)rig.takeEvents();
+        std::thread flicker([&] {
+            for (int k = 0; k < 16; ++k) {
+                twin->server().inject({twin::TwinFault::Kind::Occlusion, 0.0, 0.03});
+                std::this_thread::sleep_for(std::chrono::milliseconds(60));
+            }
+        });
+        std::vector<sim::WorldEvent> rows;
+        for (int i = 0; i < 9; ++i) { // 1.8 s: the flicker and 0.8 s after it
+            const sim::StepResult r = rig.step(0.0, 0.0);
+            QVERIFY2(!r.fault, r.faultReason.c_str());
+            for (auto& w : rig.takeEvents())
+                rows.push_back(w);
+        }
+        flicker.join();
+        for (auto& w : rig.takeEvents())
+            rows.push_back(w);
+        int begins = 0, ends = 0;
+        for (const auto& w : rows) {
+            qInfo("row %-18s %s", w.type.c_str(), w.detail.c_str());
+            begins += w.type == "mocap-dropout" ? 1 : 0;
+            ends += w.type == "mocap-dropout-end" ? 1 : 0;
+        }
+        qInfo("%d dropout onsets from the supervisor, %zu rows for the study", raw, rows.size());
+        QVERIFY2(raw >= 8, qPrintable(QString::number(raw))); // the flicker was real
+        QCOMPARE(begins, 1);
+        QCOMPARE(ends, 1);
+        const auto end = std::find_if(rows.begin(), rows.end(),
+                                      [](const auto& w) { return w.type == "mocap-dropout-end"; });
+        QVERIFY2(QString::fromStdString(end->detail).contains(QString("%1 onsets").arg(raw)),
+                 end->detail.c_str());
     }
 
     void emergencyStopFromTheControllersThreadStopsTheArmAtOnce() {
