@@ -5,8 +5,9 @@
 // in-process cotilt-twin (free loopback ports, the intermediate simulated
 // person on the hand tray); S01 runs the smoke protocol on the rig backend
 // with the hand tray as the person. Two short occlusions of the ball (shorter
-// than the 0.25 s grace period) and one longer one (a fault) are injected, so
-// the Events dock shows safety interventions, the fault and the banner.
+// than the 0.25 s grace period) are injected, so the Events dock shows them
+// beside the safety clamps; with --fault after the file name, a longer one
+// too (a fault: the session stops, the banner shows it).
 
 #include "gui_test_support.h"
 
@@ -31,7 +32,7 @@ int main(int argc, char** argv) {
     test::prepareApplication();
     const QString out =
         argc > 1 ? QString::fromLocal8Bit(argv[1]) : QStringLiteral("rig-session.png");
-    const bool fault = !(argc > 2 && QString::fromLocal8Bit(argv[2]) == "--no-fault");
+    const bool fault = argc > 2 && QString::fromLocal8Bit(argv[2]) == "--fault";
 
     twin::TwinSettings ts;
     ts.layout = testing::paperLayout();
