@@ -197,7 +197,7 @@ void ControlLoop::drainWorldEvents(qint64 episodeSeq) {
         emitEvent(QString::fromStdString(w.type), QString::fromStdString(w.detail), episodeSeq);
 }
 
-void ControlLoop::noteStepInterval(double intervalS, double periodS, bool realTimeOverrunCounted) {
+void ControlLoop::noteStepInterval(double intervalS, double periodS) {
     const double errorUs = std::abs(intervalS - periodS) * 1e6;
     ++m_report.periods;
     m_report.lastErrorUs = errorUs;
@@ -205,12 +205,8 @@ void ControlLoop::noteStepInterval(double intervalS, double periodS, bool realTi
     m_report.periodS = periodS;
     m_report.loopKeepsTime = m_config.realTime;
     m_reportWindowMaxUs = std::max(m_reportWindowMaxUs, errorUs);
-    if (m_config.realTime) {
-        if (realTimeOverrunCounted)
-            ++m_report.overruns;
-    } else if (intervalS > 1.5 * periodS) {
-        ++m_report.overruns;
-    }
+    if (!m_config.realTime && intervalS > 1.5 * periodS)
+        ++m_report.overruns; // the loop's own count, below, when it keeps the time
     const auto now = Clock::now();
     if (m_reported && now - m_lastReport < std::chrono::milliseconds(500))
         return;
@@ -219,6 +215,8 @@ void ControlLoop::noteStepInterval(double intervalS, double periodS, bool realTi
     {
         std::lock_guard lock(m_timingMutex);
         m_report.realTimeScheduling = m_timing.realTimeScheduling;
+        if (m_config.realTime)
+            m_report.overruns = m_timing.overruns;
     }
     LoopTimingReport r = m_report;
     r.windowMaxErrorUs = m_reportWindowMaxUs;
@@ -352,17 +350,14 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
                 }
             }
             const auto stepStart = Clock::now();
-            // The interval from the previous step's start, once that step's
-            // real-time overrun (if any) has been counted below.
+            // The interval from the previous step's start.
             const double intervalS =
                 havePreviousStart ? std::chrono::duration<double>(stepStart - previousStart).count()
                                   : -1.0;
             previousStart = stepStart;
             havePreviousStart = true;
-            bool lastStepOverran = false;
-            std::swap(lastStepOverran, m_lastStepOverran);
             if (timed && intervalS >= 0.0)
-                noteStepInterval(intervalS, periodS, lastStepOverran);
+                noteStepInterval(intervalS, periodS);
 
             float agentAction = 0.f;
             const std::array<float, 6> state = toFloats(obs);
@@ -460,7 +455,6 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
                 if (end > nextDeadline) {
                     ++m_timing.overruns;
                     ++result.overruns;
-                    m_lastStepOverran = true;
                     const double lateMs =
                         std::chrono::duration<double, std::milli>(end - nextDeadline).count();
                     emitEvent(QStringLiteral("overrun"),
@@ -498,7 +492,6 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
         if (aborted)
             break;
     }
-    m_lastStepOverran = false;
     drainWorldEvents(-1); // what happened after the last step (and ended clamps)
     if (m_estop.exchange(false)) {
         emitEvent(QStringLiteral("e-stop"),

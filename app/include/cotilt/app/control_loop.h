@@ -207,7 +207,7 @@ private:
     void drainWorldEvents(qint64 episodeSeq);
     void installEnvironment(std::unique_ptr<sim::Environment> environment);
     // One measured interval between step starts; emits loopTiming when due.
-    void noteStepInterval(double intervalS, double periodS, bool realTimeOverrunCounted);
+    void noteStepInterval(double intervalS, double periodS);
 
     mutable std::mutex m_envMutex; // guards m_env (the pointer) against emergencyStop()
     std::unique_ptr<sim::Environment> m_env;
@@ -231,7 +231,6 @@ private:
     double m_reportWindowMaxUs = 0.0;
     std::chrono::steady_clock::time_point m_lastReport{};
     bool m_reported = false;
-    bool m_lastStepOverran = false; // the previous real-time step finished late
 };
 
 } // namespace cotilt::app
