@@ -499,7 +499,7 @@ int main(int argc, char** argv) {
                 controller.abort();
             }
         });
-        signalPoll.start(100);
+        signalPoll.start(o.backend == "rig" ? 10 : 100); // on the arm a signal is an e-stop
         QTimer::singleShot(0, &controller, &ExperimentController::start);
         loop.exec();
         signalPoll.stop();
