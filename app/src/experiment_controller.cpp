@@ -206,6 +206,13 @@ qint64 ExperimentController::prepareSession(qint64 subjectId, const SessionSetup
                                .toStdString());
 
     // Check everything that can be wrong before the session row exists.
+    // The row's backend decides how the session may be resumed: it must say the truth.
+    if (setup.environmentFactory && setup.backend == QLatin1String("sim"))
+        throw SessionError("an environment factory (the rig) was given for a session whose "
+                           "backend is 'sim': set SessionSetup::backend to \"rig\"");
+    if (!setup.environmentFactory && setup.backend == QLatin1String("rig"))
+        throw SessionError("a 'rig' session needs the rig's environment factory "
+                           "(robot::rigEnvironmentFactory)");
     if (setup.partnerSpec == "mocap" && !setup.person && !setup.environmentFactory)
         throw SessionError("--partner mocap: the hand tray needs the rig (--backend rig)");
     if (!setup.person && setup.partnerSpec != "random" && setup.partnerSpec != "keyboard" &&
