@@ -156,9 +156,12 @@ std::optional<PersonProfile> PersonProfile::parse(const QString& spec, QString* 
         } else if (key == "learn") {
             inRange = needRange(0.1, 10000);
             p->learningTrials = v;
+        } else if (key == "replan") {
+            inRange = v == 0 || v == 1;
+            p->replan = v == 1;
         } else {
             return fail(QStringLiteral("unknown partner parameter '%1' (known: delay, noise, corr, "
-                                       "kp, vmax, kv, teleop, skill, learn)")
+                                       "kp, vmax, kv, teleop, skill, learn, replan)")
                             .arg(key));
         }
         if (!inRange)
@@ -170,7 +173,8 @@ std::optional<PersonProfile> PersonProfile::parse(const QString& spec, QString* 
 
 QString PersonProfile::toSpec() const {
     return QStringLiteral(
-               "delay=%1,noise=%2,corr=%3,kp=%4,vmax=%5,kv=%6,teleop=%7,skill=%8,learn=%9")
+               "delay=%1,noise=%2,corr=%3,kp=%4,vmax=%5,kv=%6,teleop=%7,skill=%8,learn=%9,"
+               "replan=%10")
         .arg(reactionDelaySteps)
         .arg(motorNoiseRad)
         .arg(noiseCorrelation)
@@ -179,7 +183,8 @@ QString PersonProfile::toSpec() const {
         .arg(velocityGainPerS)
         .arg(teleopGain)
         .arg(initialSkill)
-        .arg(learningTrials);
+        .arg(learningTrials)
+        .arg(replan ? 1 : 0);
 }
 
 double PersonProfile::skillAfter(int trials) const {
@@ -194,10 +199,26 @@ SimulatedPerson::SimulatedPerson(const PersonProfile& profile, const sim::Layout
     , m_gravity(layout.gravityMPerS2)
     , m_axis(axis)
     , m_tracker(layout)
+    , m_obstacles(layout.obstacles)
+    , m_ballRadiusM(layout.ballRadiusM)
     , m_rng(seed) {}
+
+bool SimulatedPerson::straightLineClear(sim::Vec2 from, sim::Vec2 to) const {
+    const double length = std::hypot(to.x - from.x, to.y - from.y);
+    const int samples = std::max(1, static_cast<int>(std::ceil(length / 0.005)));
+    for (int i = 0; i <= samples; ++i) {
+        const double t = static_cast<double>(i) / samples;
+        const sim::Vec2 p{from.x + (to.x - from.x) * t, from.y + (to.y - from.y) * t};
+        for (const sim::Obstacle& o : m_obstacles)
+            if (sim::signedDistance(o, p) < m_ballRadiusM)
+                return false;
+    }
+    return true;
+}
 
 void SimulatedPerson::beginEpisode(const sim::Observation& first) {
     m_tracker.reset();
+    m_aimIndex = 0;
     m_seen.clear();
     m_seen.push_back(first);
     m_noiseRad = 0.0;
@@ -214,7 +235,13 @@ double SimulatedPerson::command(const sim::Observation& observation, int step) {
     // What the person perceives now: the oldest kept observation (before the
     // buffer is full, the first one of the episode).
     const sim::Observation& seen = m_seen.front();
-    const sim::Vec2 target = m_tracker.update({seen.ballX, seen.ballY});
+    const sim::Vec2 ball{seen.ballX, seen.ballY};
+    m_tracker.update(ball);
+    m_aimIndex = m_tracker.targetIndex();
+    if (m_profile.replan)
+        while (m_aimIndex > 0 && !straightLineClear(ball, m_tracker.waypoints()[m_aimIndex]))
+            --m_aimIndex;
+    const sim::Vec2 target = m_tracker.waypoints()[m_aimIndex];
 
     const double s = skill();
     const double gainScale = 0.6 + 0.4 * s;

@@ -228,6 +228,46 @@ private slots:
             QCOMPARE(held.command(obs, t), first);
     }
 
+    // replan=1: when the ball is back behind the bar after the person had moved on
+    // to the goal, the person aims at the waypoint under the bar again instead of
+    // pushing the ball against the bar (where it sticks; the default never goes back).
+    void replanningPersonGoesBackAroundTheBar() {
+        const sim::Layout layout = paperLayout();
+        QString why;
+        auto profile = PersonProfile::parse("intermediate:delay=0,noise=0,replan=1", &why);
+        QVERIFY2(profile && profile->replan, qPrintable(why));
+        QVERIFY(PersonProfile::parse(profile->toSpec(), &why)->replan);
+        QVERIFY(!PersonProfile::named("intermediate")->replan);
+        QVERIFY(!PersonProfile::parse("replan=2", &why));
+        QVERIFY2(why.contains("replan"), qPrintable(why));
+        PersonProfile plain = *profile;
+        plain.replan = false;
+        SimulatedPerson replanning(*profile, layout, TrayAxis::Y, 1);
+        SimulatedPerson fixed(plain, layout, TrayAxis::Y, 1);
+        sim::Observation o;
+        o.ballX = layout.path.front().x; // at the waypoint under the bar: on to the goal
+        o.ballY = layout.path.front().y;
+        for (SimulatedPerson* p : {&replanning, &fixed}) {
+            p->beginEpisode(o);
+            p->command(o, 0);
+            QCOMPARE(p->target().x, layout.path.back().x);
+        }
+        // Pushed back up, left of the bar and touching it.
+        o.ballX = -0.03;
+        o.ballY = 0.15;
+        fixed.command(o, 1);
+        replanning.command(o, 1);
+        QCOMPARE(fixed.target().x, layout.path.back().x);
+        QVERIFY(fixed.lastHandAngleRad() > 0); // towards +x: into the bar
+        QCOMPARE(replanning.target().x, layout.path.front().x);
+        QVERIFY(replanning.lastHandAngleRad() < 0); // back towards the gap's side
+        // Below the bar's end the goal is in sight again.
+        o.ballX = -0.03;
+        o.ballY = -0.11;
+        replanning.command(o, 2);
+        QCOMPARE(replanning.target().x, layout.path.back().x);
+    }
+
     void keyboardValueIsSetFromAnotherThread() {
         KeyboardPartner k;
         QVERIFY(k.isPerson());

@@ -41,6 +41,11 @@ struct PersonProfile {
     double teleopClip = 0.99;      // the P-controller's output clip (lab code: 0.99)
     double initialSkill = 0.3;     // 0..1 at the first trial
     double learningTrials = 20.0;  // trials for 63% of the way from initialSkill to 1
+    // Re-plan around obstacles: aim at the latest waypoint the ball can roll to
+    // in a straight line (a ball radius clear of every obstacle), going back
+    // along the path when the ball was pushed back behind an obstacle, instead
+    // of pushing it against the obstacle towards a waypoint it cannot reach.
+    bool replan = false;
 
     // "novice", "intermediate", "expert"; nullopt for another name.
     static std::optional<PersonProfile> named(const QString& name);
@@ -53,7 +58,8 @@ struct PersonProfile {
 
     // "intermediate", or "novice:delay=2,noise=0.03", or "delay=1,kp=2.5" (on
     // top of intermediate), or "level-0.42" (interpolated(0.42)). Keys: delay, noise, corr, kp,
-    // vmax, kv, teleop, skill, learn. Returns nullopt and sets *error (naming the key) otherwise.
+    // vmax, kv, teleop, skill, learn, replan (0/1). Returns nullopt and sets *error (naming the
+    // key) otherwise.
     static std::optional<PersonProfile> parse(const QString& spec, QString* error);
     // The profile as a parse()-able spec with every key, for the session record.
     QString toSpec() const;
@@ -81,14 +87,20 @@ public:
     // The hand tray's angle chosen at the last command (rad), for plots and tests.
     double lastHandAngleRad() const { return m_lastHandRad; }
     // The waypoint aimed at now.
-    sim::Vec2 target() const { return m_tracker.target(); }
+    sim::Vec2 target() const { return m_tracker.waypoints()[m_aimIndex]; }
 
 private:
+    // The ball could roll from `from` to `to` in a straight line without touching an obstacle.
+    bool straightLineClear(sim::Vec2 from, sim::Vec2 to) const;
+
     PersonProfile m_profile;
     double m_tiltLimitRad;
     double m_gravity;
     TrayAxis m_axis;
     sim::PathTracker m_tracker;
+    std::vector<sim::Obstacle> m_obstacles;
+    double m_ballRadiusM;
+    std::size_t m_aimIndex = 0; // the waypoint aimed at (replan: may be behind the tracker's)
     agent::Rng m_rng;
     std::deque<sim::Observation> m_seen; // the last reactionDelaySteps + 1 observations
     double m_noiseRad = 0.0;
