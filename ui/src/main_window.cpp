@@ -311,19 +311,22 @@ void MainWindow::wire() {
     connect(host, &SessionHost::updateMetrics, m_plots, &PlotsPanel::addUpdates);
     connect(host, &SessionHost::periodError, m_plots, &PlotsPanel::addPeriodError);
     connect(host, &SessionHost::loopTiming, this, [this](const app::LoopTimingReport& r) {
-        m_periodStatus->setText(tr("Loop period error (in loop): %1 ms max · %2 overruns / %3")
-                                    .arg(r.windowMaxErrorUs * 1e-3, 0, 'f', 1)
-                                    .arg(r.overruns)
-                                    .arg(r.periods));
+        m_periodStatus->setText(
+            tr("Loop period error (in loop): %1 ms max · %2 overruns in %3 steps")
+                .arg(r.windowMaxErrorUs * 1e-3, 0, 'f', 1)
+                .arg(r.overruns)
+                .arg(r.periods));
         m_periodStatus->setStyleSheet(r.overruns > 0 ? "color: #a66f00;" : QString());
         m_periodStatus->setToolTip(
             tr("Measured inside the control loop: the largest deviation of a step's interval "
                "from the period since the last report (%1 ms), the last step's (%2 ms), the "
-               "steps that overran (%3 of %4 periods); real-time scheduling: %5")
+               "steps that overran (%3 of %4 periods); the period is kept by %5; real-time "
+               "scheduling: %6")
                 .arg(r.windowMaxErrorUs * 1e-3, 0, 'f', 2)
                 .arg(r.lastErrorUs * 1e-3, 0, 'f', 2)
                 .arg(r.overruns)
                 .arg(r.periods)
+                .arg(r.loopKeepsTime ? tr("the loop's timer") : tr("the rig (its own schedule)"))
                 .arg(r.realTimeScheduling ? tr("yes (SCHED_FIFO)") : tr("no")));
     });
     connect(host, &SessionHost::eventOccurred, m_eventLog, &EventLogPanel::addEvent);
@@ -519,6 +522,11 @@ void MainWindow::saveSettings() {
 }
 
 void MainWindow::closeEvent(QCloseEvent* event) {
+    if (m_host->state() == SessionHost::State::Connecting) {
+        // No session exists yet: cancel the rig check (it ends within its timeout).
+        statusBar()->showMessage(tr("Cancelling the rig check…"));
+        m_host->stopAndWait(30000);
+    }
     if (m_host->isActive()) {
         const auto answer = QMessageBox::question(
             this, tr("A session is running"),
