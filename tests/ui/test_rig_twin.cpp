@@ -90,6 +90,7 @@ private slots:
     void runsAShortProtocolOnTheRig();
     void spaceStopsTheArmAndTheLogShowsIt();
     void occlusionIsAFaultInTheLogAndTheStatusBar();
+    void keyboardPilotsThePersonsAxisOnTheRig();
     void aStoppedRigSessionResumesFromThePanel();
     void badFieldsAreRefusedUnderTheField();
     void aRigThatDoesNotAnswerCreatesNoSession();
@@ -325,6 +326,47 @@ void TestRigTwin::occlusionIsAFaultInTheLogAndTheStatusBar() {
     fromFile.setDatabase(&db);
     fromFile.showSession(sessionId);
     QCOMPARE(fromFile.countOfType("fault"), log->countOfType("fault"));
+    window->close();
+}
+
+void TestRigTwin::keyboardPilotsThePersonsAxisOnTheRig() {
+    auto window = rigWindow("pilot.db");
+    SessionHost* host = window->sessionHost();
+    SessionPanel* panel = window->sessionPanel();
+    bool moving = false;
+    connect(host, &SessionHost::progress, window.get(), [&](const app::SessionProgress& p) {
+        if (p.activity == QLatin1String("test") && p.step >= 2)
+            moving = true;
+    });
+    QVERIFY(SessionPanel::selectData(panel->partnerBox(), "keyboard"));
+    QVERIFY(panel->partnerNote()->text().contains("Piloting"));
+    test::startFromPanel(panel, "S01", m_longProtocol, "keyboard", "paper", 6);
+    QVERIFY2(QTest::qWaitFor([&] { return moving; }, 30000),
+             qPrintable(panel->messageLabel()->text()));
+    // ← then → held: the person's command −1 then +1, and the arm tilts the
+    // tray about y that way (the twin's hand tray, moving on its own, is not
+    // the person now).
+    auto hold = [&](Qt::Key key) {
+        const double from = m_twin->server().nowS();
+        QTest::keyPress(window.get(), key);
+        QTest::qWait(1200);
+        QTest::keyRelease(window.get(), key);
+        double lo = 1, hi = -1;
+        for (const twin::TwinTruth& t : m_twin->server().truthSince(from)) {
+            lo = std::min(lo, t.tiltY);
+            hi = std::max(hi, t.tiltY);
+        }
+        return std::pair{lo, hi};
+    };
+    const auto [leftLow, leftHigh] = hold(Qt::Key_Left);
+    const auto [rightLow, rightHigh] = hold(Qt::Key_Right);
+    qInfo("tilt about y: ← held %.3f..%.3f rad, → held %.3f..%.3f rad", leftLow, leftHigh, rightLow,
+          rightHigh);
+    QVERIFY(leftLow < -0.03);
+    QVERIFY(rightHigh > 0.03);
+    QVERIFY(host->stopAndWait(30000));
+    app::StudyDatabase db(window->database()->path());
+    QCOMPARE(db.session(host->sessionId())->partner, QString("keyboard"));
     window->close();
 }
 
