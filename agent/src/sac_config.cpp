@@ -19,6 +19,12 @@ SacConfig SacConfig::preset(std::string_view name) {
         c.alphaMin = 0.01f;
         c.randomUntilFirstReward = true;
         c.firstRewardThreshold = 0.0f;
+        // The tray state in units of its range: ±0.2 m, ±0.25 m/s, ±0.1 rad -> about ±1.
+        // With raw inputs (a few cm) the tanh networks are almost flat in the
+        // state, and the deterministic test policy was trapped at walls in 4 of 20
+        // exp1 runs (a whole test block scoring 0); with the scale in none
+        // (README: "Calibration of the default layout").
+        c.obsScale = {5.f, 5.f, 4.f, 4.f, 10.f, 10.f};
         return c;
     }
     if (name == "sb3") {

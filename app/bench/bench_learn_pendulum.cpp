@@ -56,6 +56,7 @@ int benchLearnPendulum(const Args& args) {
 
         SacConfig config = SacConfig::preset(o.str("preset"));
         config.obsDim = Pendulum::kObsDim;
+        config.obsScale.clear(); // the paper preset's scale is the tray state's
         config.actDim = Pendulum::kActDim;
         config.randomUntilFirstReward = false; // Pendulum's rewards are never positive
         config.alphaMin = 0;

@@ -65,12 +65,15 @@ void TestBehaviour::presetsHaveTheIssuesValues() {
     QCOMPARE(p.effectiveTargetEntropy(), -1.0f);
     QCOMPARE(p.obsDim, 6);
     QCOMPARE(p.actDim, 1);
+    QCOMPARE(p.obsScale, (std::vector<float>{5.f, 5.f, 4.f, 4.f, 10.f, 10.f}));
+    QVERIFY(!p.normalizeObservations);
     const SacConfig s = SacConfig::preset("sb3");
     QCOMPARE(s.hidden, (std::vector<int>{256, 256}));
     QVERIFY(s.activation == Activation::ReLU);
     QCOMPARE(s.lr, 3e-4);
     QCOMPARE(s.batchSize, 256);
     QCOMPARE(s.replayCapacity, std::size_t(1000000));
+    QVERIFY(s.obsScale.empty());
     SacConfig two = p;
     two.actDim = 2;
     QCOMPARE(two.effectiveTargetEntropy(), -2.0f);
@@ -287,6 +290,7 @@ void TestBehaviour::obsScaleIsTheSameAsScaledObservations() {
     SacConfig plain = SacConfig::preset("paper");
     plain.batchSize = 32;
     plain.randomUntilFirstReward = false;
+    plain.obsScale.clear();
     SacConfig scaled = plain;
     scaled.obsScale = {5.f, 5.f, 4.f, 4.f, 10.f, 10.f};
     SacAgent a(plain), b(scaled);

@@ -19,6 +19,7 @@ SacConfig testConfig() {
     SacConfig c = SacConfig::preset("paper");
     c.batchSize = 32;
     c.replayCapacity = 300; // the buffer wraps in these tests
+    c.obsScale.clear();     // the running normaliser instead: its state is in the checkpoint
     c.normalizeObservations = true;
     c.randomUntilFirstReward = false;
     c.seed = 42;

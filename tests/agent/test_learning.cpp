@@ -66,6 +66,7 @@ void TestLearning::pendulumFollowsGymDynamics() {
 void TestLearning::learnsPendulumSwingUp() {
     SacConfig c = SacConfig::preset("paper");
     c.obsDim = 3;
+    c.obsScale.clear(); // the paper preset's scale is the tray state's
     c.actDim = 1;
     c.randomUntilFirstReward = false;
     c.alphaMin = 0;

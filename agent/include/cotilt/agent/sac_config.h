@@ -88,7 +88,8 @@ struct SacConfig {
 
     // "paper": 2×32 tanh, lr 1e-3, batch 128, γ 0.99, τ 0.005, replay 100,000 (the
     //          code the paper built on), α lr 3e-4, α ≥ 0.01, random until the first
-    //          reward > 0.
+    //          reward > 0, obsScale {5, 5, 4, 4, 10, 10} (the tray state's range to
+    //          about ±1; clear it for another obsDim).
     // "sb3":   2×256 ReLU, lr 3e-4, batch 256, γ 0.99, τ 0.005, replay 1,000,000,
     //          α lr 3e-4, no floor, no random phase (Stable-Baselines3's SAC).
     // Throws std::invalid_argument naming an unknown preset.
