@@ -179,6 +179,46 @@ void ControlLoop::waitWhilePaused() {
     m_pauseCv.wait(lock, [this] { return !m_paused.load() || m_abort.load(); });
 }
 
+void ControlLoop::failOnHoldFault(SegmentResult& result, const QString& why, qint64 episodeSeq) {
+    drainWorldEvents(episodeSeq);
+    emitEvent(QStringLiteral("fault"), why, episodeSeq);
+    result.error = QStringLiteral("the tray reported a fault: %1").arg(why);
+    m_abort.store(true);
+}
+
+bool ControlLoop::holdWhilePaused(SegmentResult& result) {
+    std::string why;
+    bool ok = m_env->hold(true, &why);
+    // Polled while paused, so what the world does meanwhile (a dropout, a
+    // protective stop) is recorded as it happens, and a fault ends the
+    // segment at once rather than at the resume.
+    while (ok) {
+        {
+            std::unique_lock lock(m_pauseMutex);
+            if (m_pauseCv.wait_for(lock, std::chrono::milliseconds(100),
+                                   [this] { return !m_paused.load() || m_abort.load(); }))
+                break;
+        }
+        ok = m_env->hold(true, &why);
+        drainWorldEvents(-1);
+    }
+    if (ok) {
+        ok = m_env->hold(false, &why);
+    } else {
+        std::string ignored;
+        m_env->hold(false, &ignored);
+    }
+    drainWorldEvents(-1);
+    if (!ok && !m_estop.load()) { // an e-stop has its own event
+        failOnHoldFault(result, QString::fromStdString(why), -1);
+        return false;
+    }
+    if (!ok || m_abort.load())
+        return false;
+    emitEvent(QStringLiteral("resume"), {}, -1);
+    return true;
+}
+
 void ControlLoop::emitEvent(const QString& type, const QString& detail, qint64 episodeSeq) {
     EventRecord e;
     e.sessionId = m_config.sessionId;
@@ -266,9 +306,11 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
     }
 
     const bool timed = m_config.realTime || m_config.environmentKeepsTime;
+    const bool keepsTime = m_config.environmentKeepsTime; // a pause holds it and restarts
+    QString holdFault;                                    // why hold(true) failed, if it did
     const bool budgeted = plan.phase == Phase::Train;
     const int cap = std::max(plan.episodeStepCap, 1);
-    const int planned = budgeted ? plan.stepBudget : plan.episodes * cap;
+    int planned = budgeted ? plan.stepBudget : plan.episodes * cap;
     const double periodS = m_env->periodSeconds();
     const auto period =
         std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(periodS));
@@ -290,6 +332,17 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
     while (!segmentDone()) {
         if (m_abort.load())
             break;
+        if (keepsTime && m_paused.load()) {
+            // Between episodes (or before the first): hold the world until
+            // the resume; the next episode's reset follows it.
+            emitEvent(QStringLiteral("pause"),
+                      QStringLiteral("the world keeps its own time: held still until the resume, "
+                                     "then episode %1 begins with a reset")
+                          .arg(index),
+                      -1);
+            if (!holdWhilePaused(result))
+                break;
+        }
         // Reset.
         sim::ResetOptions reset;
         if (m_config.tiltStart == TiltStart::Cycle && !m_config.startTiltsRad.empty()) {
@@ -300,6 +353,20 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
         }
         ++m_resetCount;
         sim::Observation obs = m_env->reset(reset);
+        if (keepsTime && m_paused.load() && !m_abort.load()) {
+            // Paused during the reset (the rig's take seconds): no episode
+            // began; hold, then reset again for it, with the same start tilt.
+            --m_resetCount;
+            emitEvent(QStringLiteral("pause"),
+                      QStringLiteral("the world keeps its own time: paused during the reset, "
+                                     "held still until the resume, then episode %1 begins with "
+                                     "a reset again")
+                          .arg(index),
+                      -1);
+            if (!holdWhilePaused(result))
+                break;
+            continue;
+        }
 
         EpisodeRecord ep;
         ep.sessionId = m_config.sessionId;
@@ -321,6 +388,7 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
         // The policy is fixed for the episode's first step and swapped in
         // between steps whenever the learner publishes a newer one.
         bool aborted = false;
+        bool pausedOut = false; // ended by a pause on a world that keeps time
         bool reached = false;
         int t = 0;
         const int episodeCap = budgeted ? std::min(cap, plan.stepBudget - segmentStep) : cap;
@@ -328,6 +396,23 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
         bool havePreviousStart = false; // intervals are measured within an episode
         Clock::time_point previousStart{};
         while (t < episodeCap) {
+            if (m_paused.load() && keepsTime && !m_abort.load()) {
+                // The real ball does not wait: hold the arm, end the episode
+                // as aborted, and replace it after the resume (below).
+                emitEvent(QStringLiteral("pause"),
+                          QStringLiteral("the world keeps its own time: held still, episode %1 "
+                                         "ended as aborted after %2 steps; after the resume a "
+                                         "reset and a fresh episode with the same index")
+                              .arg(ep.index)
+                              .arg(t),
+                          ep.seq);
+                std::string why;
+                if (!m_env->hold(true, &why) && !m_estop.load())
+                    holdFault = QString::fromStdString(why);
+                pausedOut = true;
+                aborted = true;
+                break;
+            }
             if (m_paused.load()) {
                 emitEvent(QStringLiteral("pause"), {}, ep.seq);
                 waitWhilePaused();
@@ -470,7 +555,11 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
             if (reached)
                 break;
         }
-        flush(pending, plan.feedLearner && !aborted);
+        // An episode a pause cut off is real interaction, cut like a step cap
+        // (not terminal): all of it goes to the learner, as its earlier
+        // batches did. One that ends the segment (abort, e-stop, fault) keeps
+        // its last batch from the learner, as before.
+        flush(pending, plan.feedLearner && (!aborted || pausedOut));
         // A second drain with nothing stepped since the last: the world
         // reports what ended within the episode now, so it stays with it.
         drainWorldEvents(ep.seq);
@@ -487,8 +576,23 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
             result.scores.push_back(ep.score);
         }
         emit episodeFinished(ep);
-        if (!aborted)
+        if (!aborted || pausedOut)
             inFlight = -1;
+        if (pausedOut) {
+            // Its steps stay spent (a training budget counts them: the learner
+            // has them); a test phase plans the replacement's steps anew.
+            if (!budgeted)
+                planned += t;
+            index = ep.index; // the replacement takes its place,
+            --m_resetCount;   // with the same start tilt
+            if (!holdFault.isEmpty()) {
+                failOnHoldFault(result, holdFault, ep.seq);
+                break;
+            }
+            if (!holdWhilePaused(result))
+                break;
+            continue;
+        }
         if (aborted)
             break;
     }

@@ -152,6 +152,17 @@ bool RigController::acknowledgeRobotFault(QString* why) {
     return ok;
 }
 
+std::vector<SafetyEvent> RigController::setHold(bool held) {
+    QMutexLocker lock(&m_mutex);
+    std::vector<SafetyEvent> before;
+    before.swap(m_events);
+    m_supervisor.setHold(held, m_clock());
+    for (auto& e : m_supervisor.takeEvents()) {
+        recordLocked(e);
+    }
+    return before;
+}
+
 RigSnapshot RigController::snapshot() const {
     QMutexLocker lock(&m_mutex);
     return m_snapshot;

@@ -51,6 +51,13 @@ bool isIdleEvent(SafetyEventType t) {
     return t == SafetyEventType::AgentStale || t == SafetyEventType::PersonStale;
 }
 
+// While held nothing moves and nothing is asked of the commands or of mocap:
+// these are recorded, not faults.
+bool isHeldEvent(SafetyEventType t) {
+    return t == SafetyEventType::AgentStale || t == SafetyEventType::PersonStale ||
+           t == SafetyEventType::MocapStale || t == SafetyEventType::MocapDropoutStop;
+}
+
 std::string describe(const SafetyEvent& e) {
     return safetyEventName(e.type) + ": " + e.detail;
 }
@@ -285,8 +292,68 @@ void RigEnvironment::setEventListener(EventListener listener) {
     m_listener = std::move(listener);
 }
 
+bool RigEnvironment::hold(bool held, std::string* faultReasonOut) {
+    if (held && !m_held) {
+        m_held = true;
+        m_activeSinceTake = true;
+        m_io->teleopActive.store(false);
+        // What came before the hold counts as in a step.
+        std::string why;
+        for (const SafetyEvent& e : m_rig->setHold(true)) {
+            if (why.empty() && isFaultEvent(e.type) && !isIdleEvent(e.type)) {
+                why = describe(e);
+            }
+            record(e);
+        }
+        if (!why.empty()) {
+            setFault(why);
+        }
+    } else if (held) {
+        collectWhileHeld(m_rig->takeEvents());
+    } else if (m_held) {
+        m_held = false;
+        m_activeSinceTake = true;
+        collectWhileHeld(m_rig->setHold(false));
+        m_scheduled = false;     // a new step schedule after the reset
+        m_handLostSinceS = -1.0; // the hand tray's grace counts from now
+    }
+    if (faulted()) {
+        if (faultReasonOut) {
+            *faultReasonOut = faultReason();
+        }
+        return false;
+    }
+    return true;
+}
+
+void RigEnvironment::collectWhileHeld(const std::vector<SafetyEvent>& events) {
+    std::string why;
+    for (const SafetyEvent& e : events) {
+        if (why.empty() && isFaultEvent(e.type) && !isHeldEvent(e.type)) {
+            why = describe(e);
+        }
+        record(e);
+    }
+    if (why.empty()) {
+        const RigSnapshot snap = m_rig->snapshot();
+        if (!snap.robotConnected || !snap.motionConnected) {
+            why = std::string("connection_lost: the link to the robot's ") +
+                  (snap.robotConnected ? "script port" : "state stream") + " is down";
+        } else if (snap.safety.hardStop) {
+            why = "hard stop: " + snap.safety.haltReason;
+        }
+    }
+    if (!why.empty()) {
+        setFault("while held (paused): " + why);
+    }
+}
+
 std::vector<sim::WorldEvent> RigEnvironment::takeEvents() {
-    collectEvents(nullptr);
+    if (m_held) {
+        collectWhileHeld(m_rig->takeEvents());
+    } else {
+        collectEvents(nullptr);
+    }
     // A drain with nothing stepped since the previous one: the segment is
     // over, so whatever has ended is reported now rather than after the
     // coalescing window.
@@ -507,6 +574,9 @@ sim::Observation RigEnvironment::observationFrom(const RigSnapshot& snap, double
 }
 
 sim::StepResult RigEnvironment::step(double rateCommandX, double rateCommandY) {
+    if (m_held) {
+        hold(false, nullptr); // a fault is reported below
+    }
     m_activeSinceTake = true;
     sim::StepResult r;
     r.nonFiniteCommands =
@@ -587,6 +657,9 @@ sim::Observation RigEnvironment::reset(const sim::ResetOptions& options) {
         std::abs(options.tiltXRad) > limit || std::abs(options.tiltYRad) > limit) {
         throw std::invalid_argument("rig reset: start tilts must be finite and within ±" +
                                     std::to_string(limit) + " rad");
+    }
+    if (m_held) {
+        hold(false, nullptr); // a fault is reported by the next step
     }
     m_activeSinceTake = true;
     m_io->teleopActive.store(false);

@@ -248,6 +248,31 @@ bool SafetySupervisor::acknowledgeRobotFault(double timeS, std::string* why) {
     return true;
 }
 
+void SafetySupervisor::setHold(bool held, double timeS) {
+    if (held == m_held) {
+        return;
+    }
+    m_held = held;
+    if (held || !std::isfinite(timeS)) {
+        return;
+    }
+    // Released: nothing was expected while held, so the commands start again
+    // from zero now, and their timeouts count from here.
+    for (Command* c : {&m_agent, &m_person}) {
+        c->value = 0.0;
+        c->timeS = timeS;
+        c->received = true;
+        c->nonFinite = false;
+        c->clipped = false;
+    }
+    // Mocap trouble that outlived the hold is reported again, and a dropout
+    // gets its grace period from now, as if it had begun at the release.
+    if (m_inDropout) {
+        m_dropoutSinceS = timeS;
+    }
+    m_active &= ~(kMocapStale | kMocapDropout | kMocapDropoutStop);
+}
+
 double SafetySupervisor::stepAxis(Axis& axis, double target, bool hardStop, double dt,
                                   double heldDt, double nowS, const char* name) {
     const double accel = m_config.maxAccelRadPerS2;
@@ -365,9 +390,11 @@ SafetyOutput SafetySupervisor::update(double nowS) {
     });
 
     // Ramp-to-zero rules.
-    const bool agentStale = !m_agent.received || nowS - m_agent.timeS > m_config.agentTimeoutS;
+    // While held no command is expected: the hold itself keeps the arm still.
+    const bool agentStale =
+        !m_held && (!m_agent.received || nowS - m_agent.timeS > m_config.agentTimeoutS);
     const bool personStale =
-        m_config.requirePerson &&
+        !m_held && m_config.requirePerson &&
         (!m_person.received || nowS - m_person.timeS > m_config.personTimeoutS);
     const bool mocapStale =
         m_config.requireMocap && (!m_haveMocap || nowS - m_mocapTimeS > m_config.mocapTimeoutS);
@@ -409,7 +436,7 @@ SafetyOutput SafetySupervisor::update(double nowS) {
     out.hardStop = m_estopLatched || robotStale || notRunning || m_robotFaultLatched || badClock ||
                    m_tiltImplausible;
     const bool softHalt = agentStale || personStale || mocapStale || dropoutStop;
-    out.halted = out.hardStop || softHalt;
+    out.halted = out.hardStop || softHalt || m_held;
     if (m_estopLatched) {
         out.haltReason = "emergency stop: " + m_estopReason;
     } else if (badClock) {
@@ -430,6 +457,8 @@ SafetyOutput SafetySupervisor::update(double nowS) {
         out.haltReason = "mocap stale";
     } else if (dropoutStop) {
         out.haltReason = "mocap dropout";
+    } else if (m_held) {
+        out.haltReason = "held (the session is paused)";
     }
 
     const double targetX = out.halted ? 0.0 : m_agent.value * m_config.maxRateRadPerS;

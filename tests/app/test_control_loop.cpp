@@ -10,6 +10,7 @@
 #include <QSignalSpy>
 #include <QtTest>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -40,6 +41,20 @@ public:
     std::condition_variable estopCv;
     std::string estopReason; // set by emergencyStop(), from any thread
 
+    // hold() calls in order, and a log of everything the loop asked of the
+    // world ("reset", "step", "hold", "release"), for the pause tests.
+    std::vector<bool> holds;
+    std::vector<std::string> log;
+    std::atomic<int> holdCalls{0};
+    std::function<bool(bool, std::string*)> onHold; // the result of hold()
+    bool hold(bool held, std::string* why) override {
+        holds.push_back(held);
+        if (log.empty() || log.back() != (held ? "hold" : "release"))
+            log.push_back(held ? "hold" : "release");
+        ++holdCalls;
+        return onHold ? onHold(held, why) : true;
+    }
+
     void emergencyStop(const std::string& reason) override {
         {
             std::lock_guard lock(estopMutex);
@@ -61,6 +76,7 @@ public:
     sim::Observation reset(const sim::ResetOptions& options) override {
         if (onReset)
             onReset();
+        log.push_back("reset");
         resets.push_back(options);
         stepInEpisode = 0;
         sim::Observation o;
@@ -70,6 +86,8 @@ public:
     }
     sim::StepResult step(double x, double y) override {
         commands.push_back({x, y});
+        if (log.empty() || log.back() != "step")
+            log.push_back("step");
         ++stepInEpisode;
         ++totalSteps;
         sim::StepResult r;
@@ -529,6 +547,297 @@ private slots:
         for (const auto& e : events)
             types << e.at(0).value<EventRecord>().type;
         QCOMPARE(types, (QStringList{"pause", "resume"}));
+        // A world that moves only when stepped is not told to hold: the
+        // episode is frozen in place and goes on.
+        QVERIFY(rig.world->holds.empty());
+        QCOMPARE(rig.world->resets.size(), std::size_t(1));
+    }
+
+    // A world that keeps its own time (the rig), paused in episode 1 of a
+    // test phase: the world is told to hold (and polled while paused), the
+    // episode ends aborted with the pause event, and after the resume the
+    // world is released, reset, and a fresh episode with the same index
+    // takes the aborted one's place. The phase's counted episodes stay 3.
+    void pauseOnAWorldThatKeepsTimeRestartsTheEpisode() {
+        ControlLoopConfig c;
+        c.environmentKeepsTime = true;
+        c.tiltStart = TiltStart::Cycle;
+        c.startTiltsRad = {{0.05, 0.0}, {0.0, -0.05}, {-0.05, 0.05}};
+        Rig rig(c);
+        rig.world->period = 0.001;
+        std::thread gui;
+        rig.world->onStep = [&](int total) {
+            if (total != 14) // episode 1, its 4th step
+                return;
+            rig.loop->requestPause();
+            gui = std::thread([&] {
+                // Resume once the world holds, after a few polls.
+                while (rig.world->holdCalls.load() == 0)
+                    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+                std::this_thread::sleep_for(std::chrono::milliseconds(400));
+                rig.loop->requestResume();
+            });
+        };
+        QSignalSpy events(rig.loop.get(), &ControlLoop::eventOccurred);
+        QSignalSpy finished(rig.loop.get(), &ControlLoop::episodeFinished);
+        QSignalSpy started(rig.loop.get(), &ControlLoop::episodeStarted);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+        p.episodes = 3;
+        p.episodeStepCap = 10;
+        const SegmentResult r = rig.loop->runSegment(p);
+        gui.join();
+        QVERIFY2(r.completed, qPrintable(r.error));
+        QCOMPARE(r.episodes, 3);
+        QCOMPARE(r.scores.size(), 3);
+        QCOMPARE(r.steps, 34);           // 10 + 4 (aborted) + 10 + 10
+        QCOMPARE(rig.person->trials, 3); // the aborted episode is no practice
+
+        QCOMPARE(finished.size(), 4);
+        QCOMPARE(started.size(), 4);
+        QVector<EpisodeRecord> eps;
+        for (const auto& f : finished)
+            eps.push_back(f.at(0).value<EpisodeRecord>());
+        QCOMPARE(eps[0].status, EpisodeStatus::Completed);
+        QCOMPARE(eps[1].status, EpisodeStatus::Aborted);
+        QCOMPARE(eps[1].steps, 4);
+        QCOMPARE(eps[2].status, EpisodeStatus::Completed);
+        QCOMPARE(eps[3].status, EpisodeStatus::Completed);
+        QCOMPARE(eps[0].index, 0);
+        QCOMPARE(eps[1].index, 1);
+        QCOMPARE(eps[2].index, 1); // the replacement takes the aborted one's place
+        QCOMPARE(eps[3].index, 2);
+        QCOMPARE(eps[2].seq, eps[1].seq + 1); // but is an episode of its own
+        QCOMPARE(eps[2].steps, 10);
+
+        // What the world was asked, in order: the hold right after the 4th
+        // step, polled while paused, the release before the replacement's reset.
+        QCOMPARE(rig.world->log,
+                 (std::vector<std::string>{"reset", "step", "reset", "step", "hold", "release",
+                                           "reset", "step", "reset", "step"}));
+        QCOMPARE(rig.world->resets.size(), std::size_t(4));
+        // The replacement starts as the aborted one did: the cycle of start
+        // tilts is the protocol's.
+        QCOMPARE(rig.world->resets[1].tiltYRad, -0.05);
+        QCOMPARE(rig.world->resets[2].tiltYRad, -0.05);
+        QCOMPARE(rig.world->resets[3].tiltXRad, -0.05);
+        QVERIFY2(rig.world->holds.size() >= 3, // hold, at least one poll, release
+                 qPrintable(QString::number(rig.world->holds.size())));
+        QCOMPARE(rig.world->holds.front(), true);
+        QCOMPARE(rig.world->holds.back(), false);
+        QCOMPARE(std::count(rig.world->holds.begin(), rig.world->holds.end(), false), 1);
+
+        QStringList types;
+        QVector<EventRecord> got;
+        for (const auto& e : events) {
+            got.push_back(e.at(0).value<EventRecord>());
+            types << got.back().type;
+        }
+        QCOMPARE(types, (QStringList{"pause", "resume"}));
+        QCOMPARE(got[0].episodeSeq, eps[1].seq); // the pause ended that episode
+        QVERIFY2(got[0].detail.contains("aborted"), qPrintable(got[0].detail));
+        QCOMPARE(got[1].episodeSeq, qint64(-1)); // between episodes
+    }
+
+    // The same in training: the aborted episode's steps stay spent (the
+    // learner has them, cut like a step cap), the replacement gets what is
+    // left of the budget, and the learner gets exactly the budget.
+    void pauseInTrainingOnAWorldThatKeepsTimeSpendsExactlyTheBudget() {
+        ControlLoopConfig c;
+        c.environmentKeepsTime = true;
+        c.transitionBatchSteps = 3; // the aborted episode's first batch left before the pause
+        Rig rig(c);
+        rig.world->period = 0.001;
+        std::thread gui;
+        rig.world->onStep = [&](int total) {
+            if (total != 14)
+                return;
+            rig.loop->requestPause();
+            gui = std::thread([&] {
+                while (rig.world->holdCalls.load() == 0)
+                    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+                std::this_thread::sleep_for(std::chrono::milliseconds(50));
+                rig.loop->requestResume();
+            });
+        };
+        QSignalSpy learn(rig.loop.get(), &ControlLoop::learningTransitions);
+        QSignalSpy recorded(rig.loop.get(), &ControlLoop::transitionsReady);
+        QSignalSpy finished(rig.loop.get(), &ControlLoop::episodeFinished);
+        SegmentPlan p = rig.plan(Phase::Train, AgentMode::Random);
+        p.stepBudget = 25;
+        p.episodeStepCap = 10;
+        p.feedLearner = true;
+        const SegmentResult r = rig.loop->runSegment(p);
+        gui.join();
+        QVERIFY2(r.completed, qPrintable(r.error));
+        QCOMPARE(r.steps, 25);
+        QCOMPARE(rig.world->totalSteps, 25);
+        // 10, 4 (aborted), 10 (its replacement), 1 (cut by the budget).
+        QCOMPARE(finished.size(), 4);
+        QVector<int> steps, indices;
+        for (const auto& f : finished) {
+            const auto e = f.at(0).value<EpisodeRecord>();
+            steps << e.steps;
+            indices << e.index;
+        }
+        QCOMPARE(steps, (QVector<int>{10, 4, 10, 1}));
+        QCOMPARE(indices, (QVector<int>{0, 1, 1, 2}));
+        QCOMPARE(r.episodes, 3);
+        QVector<TransitionRecord> fed, all;
+        for (const auto& call : learn)
+            fed += call.at(0).value<QVector<TransitionRecord>>();
+        for (const auto& call : recorded)
+            all += call.at(0).value<QVector<TransitionRecord>>();
+        QCOMPARE(fed.size(), 25);
+        QCOMPARE(all.size(), 25);
+        // The cut is not terminal.
+        QCOMPARE(fed[13].t, 3);
+        QVERIFY(!fed[13].done);
+    }
+
+    // A pause that comes while an episode's last step is in flight holds the
+    // world between episodes: nothing is aborted, the next one follows.
+    void pauseBetweenEpisodesOnAWorldThatKeepsTimeHoldsBeforeTheReset() {
+        ControlLoopConfig c;
+        c.environmentKeepsTime = true;
+        Rig rig(c);
+        rig.world->period = 0.001;
+        std::thread gui;
+        rig.world->onStep = [&](int total) {
+            if (total != 5) // the last step of episode 0
+                return;
+            rig.loop->requestPause();
+            gui = std::thread([&] {
+                while (rig.world->holdCalls.load() == 0)
+                    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+                rig.loop->requestResume();
+            });
+        };
+        QSignalSpy events(rig.loop.get(), &ControlLoop::eventOccurred);
+        QSignalSpy finished(rig.loop.get(), &ControlLoop::episodeFinished);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+        p.episodes = 2;
+        p.episodeStepCap = 5;
+        const SegmentResult r = rig.loop->runSegment(p);
+        gui.join();
+        QVERIFY(r.completed);
+        QCOMPARE(r.steps, 10);
+        QCOMPARE(finished.size(), 2);
+        for (const auto& f : finished)
+            QCOMPARE(f.at(0).value<EpisodeRecord>().status, EpisodeStatus::Completed);
+        QCOMPARE(rig.world->log,
+                 (std::vector<std::string>{"reset", "step", "hold", "release", "reset", "step"}));
+        QStringList types;
+        for (const auto& e : events) {
+            types << e.at(0).value<EventRecord>().type;
+            QCOMPARE(e.at(0).value<EventRecord>().episodeSeq, qint64(-1));
+        }
+        QCOMPARE(types, (QStringList{"pause", "resume"}));
+    }
+
+    // A pause during a reset (the rig's take seconds): no episode began, so
+    // none is aborted; the world holds, then resets again for it.
+    void pauseDuringAResetOnAWorldThatKeepsTimeResetsAgain() {
+        ControlLoopConfig c;
+        c.environmentKeepsTime = true;
+        Rig rig(c);
+        rig.world->period = 0.001;
+        std::thread gui;
+        int resets = 0;
+        rig.world->onReset = [&] {
+            if (++resets != 2)
+                return;
+            rig.loop->requestPause();
+            gui = std::thread([&] {
+                while (rig.world->holdCalls.load() == 0)
+                    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+                rig.loop->requestResume();
+            });
+        };
+        QSignalSpy events(rig.loop.get(), &ControlLoop::eventOccurred);
+        QSignalSpy started(rig.loop.get(), &ControlLoop::episodeStarted);
+        QSignalSpy finished(rig.loop.get(), &ControlLoop::episodeFinished);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+        p.episodes = 2;
+        p.episodeStepCap = 5;
+        const SegmentResult r = rig.loop->runSegment(p);
+        gui.join();
+        QVERIFY(r.completed);
+        QCOMPARE(r.steps, 10);
+        QCOMPARE(started.size(), 2);
+        QCOMPARE(finished.size(), 2);
+        for (const auto& f : finished)
+            QCOMPARE(f.at(0).value<EpisodeRecord>().status, EpisodeStatus::Completed);
+        QCOMPARE(finished.at(1).at(0).value<EpisodeRecord>().index, 1);
+        QCOMPARE(rig.world->log, (std::vector<std::string>{"reset", "step", "reset", "hold",
+                                                           "release", "reset", "step"}));
+        QStringList types;
+        for (const auto& e : events)
+            types << e.at(0).value<EventRecord>().type;
+        QCOMPARE(types, (QStringList{"pause", "resume"}));
+    }
+
+    // A fault while held (a protective stop during the pause) ends the
+    // segment at once, without waiting for the resume; an abort while held
+    // ends it too. Either way the world is released.
+    void faultOrAbortWhileHeldEndsTheSegment() {
+        ControlLoopConfig c;
+        c.environmentKeepsTime = true;
+        {
+            Rig rig(c);
+            rig.world->period = 0.001;
+            rig.world->onStep = [&](int total) {
+                if (total == 3)
+                    rig.loop->requestPause(); // and never resumed
+            };
+            rig.world->onHold = [&](bool held, std::string* why) {
+                if (held && rig.world->holdCalls.load() >= 3) {
+                    *why = "while held (paused): robot_safety_stop: PROTECTIVE_STOP";
+                    return false;
+                }
+                return true;
+            };
+            QSignalSpy events(rig.loop.get(), &ControlLoop::eventOccurred);
+            SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+            p.episodes = 2;
+            p.episodeStepCap = 10;
+            const SegmentResult r = rig.loop->runSegment(p);
+            QVERIFY(!r.completed);
+            QVERIFY2(r.error.contains("PROTECTIVE_STOP"), qPrintable(r.error));
+            QCOMPARE(r.steps, 3);
+            QCOMPARE(rig.world->holds.back(), false);
+            QCOMPARE(rig.world->resets.size(), std::size_t(1)); // no replacement
+            bool fault = false;
+            for (const auto& e : events) {
+                const auto rec = e.at(0).value<EventRecord>();
+                fault |= rec.type == "fault" && rec.detail.contains("PROTECTIVE_STOP");
+            }
+            QVERIFY(fault);
+            rig.loop->requestResume();
+        }
+        {
+            Rig rig(c);
+            rig.world->period = 0.001;
+            std::thread gui;
+            rig.world->onStep = [&](int total) {
+                if (total != 3)
+                    return;
+                rig.loop->requestPause();
+                gui = std::thread([&] {
+                    while (rig.world->holdCalls.load() == 0)
+                        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+                    rig.loop->requestAbort(); // as the GUI's Abort while paused
+                });
+            };
+            SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
+            p.episodes = 2;
+            p.episodeStepCap = 10;
+            const SegmentResult r = rig.loop->runSegment(p);
+            gui.join();
+            QVERIFY(!r.completed);
+            QCOMPARE(r.error, QString("aborted"));
+            QCOMPARE(rig.world->holds.back(), false);
+            QCOMPARE(rig.world->resets.size(), std::size_t(1));
+        }
     }
 };
 

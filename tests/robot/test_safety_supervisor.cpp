@@ -282,6 +282,104 @@ private slots:
         QVERIFY(hasEvent(rig.sup.takeEvents(), SafetyEventType::MotionResumed));
     }
 
+    // The engine's pause: held, both axes ramp to zero and stay there with
+    // no commands for longer than any timeout, without a stale event; the
+    // other rules stay active; on release the commands are zero and fresh,
+    // and their timeouts count from the release.
+    void holdKeepsTheArmStillWithoutCommands() {
+        Rig rig;
+        rig.agent = 1.0;
+        rig.person = -1.0;
+        rig.run(0.3);
+        QVERIFY(!rig.out.halted);
+        (void)rig.sup.takeEvents();
+        rig.sup.setHold(true, rig.t);
+        QVERIFY(rig.sup.held());
+        rig.tick(); // a command still arriving is not obeyed
+        QVERIFY(rig.out.halted);
+        QVERIFY(!rig.out.hardStop);
+        QCOMPARE(rig.out.haltReason, std::string("held (the session is paused)"));
+        rig.feedAgent = false;
+        rig.feedPerson = false;
+        rig.run(0.1); // the ramp: 0.3 rad/s at 4 rad/s² is 75 ms
+        QCOMPARE(rig.out.rateXRadPerS, 0.0);
+        QCOMPARE(rig.out.rateYRadPerS, 0.0);
+        rig.run(2.0); // four agent timeouts
+        QCOMPARE(rig.out.rateXRadPerS, 0.0);
+        QCOMPARE(rig.out.rateYRadPerS, 0.0);
+        // A mocap dropout past its grace period while held: reported, as always.
+        rig.ballTracked = false;
+        rig.run(0.4);
+        rig.ballTracked = true;
+        rig.tick();
+        auto events = rig.sup.takeEvents();
+        QVERIFY(!hasEvent(events, SafetyEventType::AgentStale));
+        QVERIFY(!hasEvent(events, SafetyEventType::PersonStale));
+        QVERIFY(hasEvent(events, SafetyEventType::MocapDropout));
+        QVERIFY(hasEvent(events, SafetyEventType::MocapDropoutStop));
+        // Released: zero and fresh, so no motion and no stale event yet ...
+        rig.sup.setHold(false, rig.t);
+        QVERIFY(!rig.sup.held());
+        rig.run(0.45);
+        QVERIFY(!rig.out.halted);
+        QCOMPARE(rig.out.rateXRadPerS, 0.0);
+        QVERIFY(hasEvent(rig.sup.takeEvents(), SafetyEventType::MotionResumed));
+        // ... until the timeout, counted from the release.
+        rig.run(0.1);
+        QVERIFY(rig.out.halted);
+        QVERIFY(hasEvent(rig.sup.takeEvents(), SafetyEventType::AgentStale));
+        // Commands drive it again (here away from the tilt the tray was held
+        // at, near the limit).
+        QVERIFY2(rig.out.predictedTilt.xRad > 0.08,
+                 qPrintable(QString::number(rig.out.predictedTilt.xRad)));
+        rig.agent = -1.0;
+        rig.feedAgent = true;
+        rig.feedPerson = true;
+        rig.run(0.2);
+        QVERIFY(!rig.out.halted);
+        QCOMPARE(rig.out.rateXRadPerS, -0.3);
+    }
+
+    void hardStopsStillFireWhileHeld() {
+        Rig rig;
+        rig.run(0.2);
+        rig.sup.setHold(true, rig.t);
+        rig.feedAgent = false;
+        rig.feedPerson = false;
+        rig.safetyMode = 3; // PROTECTIVE_STOP
+        rig.run(0.1);
+        QVERIFY(rig.out.hardStop);
+        QVERIFY(hasEvent(rig.sup.takeEvents(), SafetyEventType::RobotSafetyStop));
+        rig.safetyMode = kNormal;
+        rig.feedRobot = false;
+        rig.run(0.2);
+        QVERIFY(hasEvent(rig.sup.takeEvents(), SafetyEventType::RobotStateStale));
+    }
+
+    // A dropout that outlives the hold is reported again at the release, with
+    // a grace period from then.
+    void dropoutOutlivingTheHoldGetsANewGracePeriod() {
+        Rig rig;
+        rig.run(0.2);
+        rig.sup.setHold(true, rig.t);
+        rig.feedAgent = false;
+        rig.feedPerson = false;
+        rig.ballTracked = false;
+        rig.run(1.0);
+        (void)rig.sup.takeEvents();
+        rig.sup.setHold(false, rig.t);
+        rig.feedAgent = true;
+        rig.feedPerson = true;
+        rig.run(0.1);
+        QVERIFY(!rig.out.halted); // inside the new grace period
+        auto events = rig.sup.takeEvents();
+        QVERIFY(hasEvent(events, SafetyEventType::MocapDropout));
+        QVERIFY(!hasEvent(events, SafetyEventType::MocapDropoutStop));
+        rig.run(0.2);
+        QVERIFY(rig.out.halted);
+        QVERIFY(hasEvent(rig.sup.takeEvents(), SafetyEventType::MocapDropoutStop));
+    }
+
     void staleRobotStateStopsHard() {
         Rig rig;
         rig.agent = 1.0;

@@ -69,6 +69,11 @@ public:
     void emergencyStop(const QString& reason);
     void releaseEmergencyStop();
     bool acknowledgeRobotFault(QString* why = nullptr);
+    // Holds the arm still (SafetySupervisor::setHold: zero rates, no stale
+    // commands while held) or releases it. Returns the events collected
+    // before the change, so the caller can tell what happened while held from
+    // what happens after the release.
+    std::vector<SafetyEvent> setHold(bool held);
     RigSnapshot snapshot() const;
     std::vector<SafetyEvent> takeEvents();
 

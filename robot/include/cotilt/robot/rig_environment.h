@@ -62,6 +62,19 @@
 // interventions and are not queued: halts are queued only once motion has
 // been allowed for the first time.
 //
+// Holding (hold(), the engine's pause): hold(true) stops teleoperation and
+// has the supervisor command zero rates (SafetySupervisor::setHold), so the
+// arm ramps to rest and stays there however long the pause lasts: the
+// missing agent and person commands are not stale while held. Every other
+// rule stays active. While held, stale mocap and a dropout past its grace
+// period are not faults (nothing moves; they are still recorded as events);
+// a hard stop (protective stop, robot not running, stale robot state,
+// e-stop) or a lost link is, as in a step, and hold() returns false with the
+// reason. hold(false) releases: the commands count as zero and fresh from
+// then, mocap trouble still present is reported again (a dropout with a new
+// grace period), and the caller resets before stepping again (the ball did
+// not wait). A step() or reset() while held releases the hold first.
+//
 // reset() does what the lab code did: it tilts the tray (within ±resetTiltRad,
 // inside the supervisor's limit − margin) to roll the ball back along the
 // layout's path to a seeded random point of the start region, waits for it to
@@ -134,6 +147,10 @@ public:
     // Any thread: stopl at once, latched; the next step reports the fault.
     void emergencyStop(const std::string& reason) override;
 
+    // The caller's thread, between steps: see "Holding" above.
+    bool hold(bool held, std::string* faultReason) override;
+    bool held() const { return m_held; }
+
     // The study's events since the last call, oldest first (the caller's
     // thread; see above for the types and the coalescing).
     std::vector<sim::WorldEvent> takeEvents() override;
@@ -156,6 +173,9 @@ private:
     double now() const;
     void record(const SafetyEvent& e);
     void collectEvents(std::string* faultOut);
+    // Records events collected while held; only a hard stop or a lost link
+    // (also seen in the snapshot) is a fault then.
+    void collectWhileHeld(const std::vector<SafetyEvent>& events);
     bool checkFault(const RigSnapshot& snap, std::string* why);
     void setFault(const std::string& why);
     sim::Observation observationFrom(const RigSnapshot& snap, double dtS);
@@ -191,6 +211,7 @@ private:
     bool m_halted = false;
     double m_haltedSinceS = 0.0;
     bool m_activeSinceTake = false; // a step or reset since the last takeEvents()
+    bool m_held = false;            // hold(true) until hold(false) (caller's thread)
 
     mutable std::mutex m_faultMutex; // guards m_fault
     std::string m_fault;             // empty: not faulted

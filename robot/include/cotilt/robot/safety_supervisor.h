@@ -17,6 +17,12 @@
 //  - Robot state stale, robot mode not RUNNING, safety mode not NORMAL, or an
 //    emergency stop: hard stop (stopl). Protective/safety stops and the
 //    e-stop latch until the experimenter releases them.
+//  - A hold (setHold, the engine's pause): both axes ramp to zero and stay
+//    there whatever the commands say; the agent and person commands are not
+//    expected while held, so they do not go stale. Every other rule stays
+//    active. On release the commands count as zero and fresh, and mocap
+//    conditions still present are reported again (a dropout gets a new
+//    grace period), as if they had begun then.
 // Every intervention becomes a SafetyEvent when it starts (and when motion
 // resumes; a tilt-limit clamp and a mocap dropout also when they end), for
 // the engine to record and the GUI to show. Events are edge-triggered: one
@@ -116,6 +122,11 @@ public:
     bool emergencyStopLatched() const { return m_estopLatched; }
     bool robotFaultLatched() const { return m_robotFaultLatched; }
 
+    // Holds the arm still (true) or lets the commands drive it again (false);
+    // see the rules above. Not an intervention: no event of its own.
+    void setHold(bool held, double timeS);
+    bool held() const { return m_held; }
+
     // One motion tick at nowS. Call at the send period (e.g. 125 Hz).
     SafetyOutput update(double nowS);
 
@@ -174,6 +185,8 @@ private:
 
     bool m_estopLatched = false;
     std::string m_estopReason;
+
+    bool m_held = false;
 
     bool m_started = false;
     double m_lastTickS = 0.0;
