@@ -215,7 +215,8 @@ bool ControlLoop::holdWhilePaused(SegmentResult& result) {
     }
     if (!ok || m_abort.load())
         return false;
-    emitEvent(QStringLiteral("resume"), {}, -1);
+    emitEvent(QStringLiteral("resume"), QStringLiteral("released from the hold; a reset follows"),
+              -1);
     return true;
 }
 

@@ -28,3 +28,5 @@ add_dependencies(test_twin_keyboard cotilt-twin)
 # Rig sessions through the engine against an in-process twin: events in the database, e-stop, resume.
 cotilt_add_test(NAME test_twin_session SOURCES test_twin_session.cpp test_twin_session_support.h LIBS cotilt_twin TIMEOUT 90)
 cotilt_add_test(NAME test_twin_resume SOURCES test_twin_resume.cpp test_twin_session_support.h LIBS cotilt_twin TIMEOUT 90)
+# Pausing a rig session (the rig is held still, the episode in flight replaced): engine and RigEnvironment.
+cotilt_add_test(NAME test_twin_pause SOURCES test_twin_pause.cpp test_twin_session_support.h LIBS cotilt_twin TIMEOUT 90)

@@ -118,6 +118,10 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     m_start = new QPushButton(tr("Start"));
     m_pause = new QPushButton(tr("Pause"));
     m_resume = new QPushButton(tr("Resume"));
+    m_pause->setToolTip(tr("Holds the session between steps. On the simulated tray the episode "
+                           "in flight freezes and goes on after Resume. On the rig the arm is "
+                           "held still and, since the real ball keeps rolling, the episode in "
+                           "flight is ended and run again from a reset after Resume."));
     m_abort = new QPushButton(tr("Abort"));
     m_abort->setToolTip(tr("End the session after the episode in flight; it can be resumed later "
                            "from its last completed block."));
@@ -425,7 +429,10 @@ void SessionPanel::setHostState(SessionHost::State state) {
                                            : QFileInfo(c.calibrationPath).fileName()));
     }
     if (state == SessionHost::State::Paused)
-        m_phaseLabel->setText(tr("Paused: the tray holds still. Resume to go on."));
+        m_phaseLabel->setText(
+            rig ? tr("Paused: the arm holds still. The episode in flight ends (the ball keeps "
+                     "rolling); Resume resets the tray and runs that episode again.")
+                : tr("Paused: the tray holds still. Resume to go on."));
     if (state == SessionHost::State::Stopping)
         m_phaseLabel->setText(tr("Stopping: ending the episode in flight and saving…"));
     if (state == SessionHost::State::Connecting)
