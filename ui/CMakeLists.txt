@@ -15,7 +15,6 @@ add_library(cotilt_ui STATIC
   src/subject_manager.cpp
   src/session_host.h
   src/session_host.cpp
-  src/hand_tray_partner.h
   src/rig_setup_form.h
   src/rig_setup_form.cpp
   src/event_log_panel.h

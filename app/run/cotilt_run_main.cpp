@@ -6,10 +6,12 @@
 #include "cotilt/agent/sac_config.h"
 #include "cotilt/app/csv_export.h"
 #include "cotilt/app/experiment_controller.h"
+#include "cotilt/app/mocap_hand_partner.h"
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/statistics.h"
 #include "cotilt/app/study_database.h"
 #include "cotilt/robot/rig_environment.h"
+#include "cotilt/robot/rig_setup.h"
 #include "cotilt/sim/layout.h"
 
 #include <QCoreApplication>
@@ -131,32 +133,35 @@ QString subjectPartner(const Options& o, int k) {
     return PersonProfile::studySubjectSpec(k, o.subjects);
 }
 
-// The person on the rig: the hand tray seen by mocap drives the y axis inside
-// the rig's motion loop; the control loop's question is answered there.
-class MocapHandPartner : public Partner {
-public:
-    QString name() const override { return QStringLiteral("mocap"); }
-    TrayAxis axis() const override { return TrayAxis::Y; }
-    double command(const sim::Observation&, int) override { return 0.0; }
-};
-
+// The rig's settings from the command line, checked by the same function as
+// the GUI's rig form (robot/rig_setup.h); a refusal names the option.
 std::optional<robot::RigEnvironmentSettings> rigSettings(const Options& o,
                                                          const sim::Layout& layout, QString* why) {
-    robot::RigEnvironmentSettings s;
-    s.layout = layout;
-    s.rig.robotHost = o.robotHost;
-    s.rig.mocap.server = QHostAddress(o.mocapHost);
-    if (s.rig.mocap.server.isNull()) {
-        *why =
-            QStringLiteral("--mocap '%1': give the Motive machine's IPv4 address").arg(o.mocapHost);
-        return std::nullopt;
-    }
-    s.rig.personFromMocap = o.partner == "mocap";
-    if (!o.calibration.isEmpty()) {
-        const auto c = robot::RigCalibration::load(o.calibration, why);
-        if (!c)
-            return std::nullopt;
-        s.rig.calibration = *c;
+    robot::RigConnection c;
+    c.robotHost = o.robotHost;
+    c.mocapServer = o.mocapHost;
+    c.calibrationPath = o.calibration;
+    c.defaultCalibration = o.calibration.isEmpty();
+    c.personFromMocap = o.partner == "mocap";
+    robot::RigSetupError error;
+    auto s = robot::rigEnvironmentSettings(c, layout, &error);
+    if (!s) {
+        QString option;
+        switch (error.field) {
+        case robot::RigField::RobotHost:
+            option = QStringLiteral("--robot");
+            break;
+        case robot::RigField::MocapServer:
+            option = QStringLiteral("--mocap");
+            break;
+        case robot::RigField::Calibration:
+            option = QStringLiteral("--calibration");
+            break;
+        default: // ports and the mocap network: cotilt-run uses their defaults
+            option = QStringLiteral("rig");
+            break;
+        }
+        *why = QStringLiteral("%1: %2").arg(option, error.message);
     }
     return s;
 }

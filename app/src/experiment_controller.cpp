@@ -3,6 +3,7 @@
 #include "cotilt/agent/sac_agent.h"
 #include "cotilt/app/keyboard_partner.h"
 #include "cotilt/app/learner_worker.h"
+#include "cotilt/app/mocap_hand_partner.h"
 #include "cotilt/app/random_partner.h"
 #include "cotilt/app/recorder.h"
 #include "cotilt/app/study_database.h"
@@ -51,15 +52,6 @@ enum SeedTag : quint64 {
 int phaseNumber(Phase p) {
     return static_cast<int>(p);
 }
-
-// The person on the rig as the hand tray Motive sees: tele-operated inside
-// the rig's motion loop, so the control loop's question is answered there.
-class MocapHandPartner : public Partner {
-public:
-    QString name() const override { return QStringLiteral("mocap"); }
-    TrayAxis axis() const override { return TrayAxis::Y; }
-    double command(const sim::Observation&, int) override { return 0.0; }
-};
 
 QJsonObject parseObject(const QString& json) {
     return QJsonDocument::fromJson(json.toUtf8()).object();

@@ -178,13 +178,9 @@ private slots:
         QVERIFY2(r.err.contains(QString::number(StudyDatabase::currentSchemaVersion() + 1)),
                  qPrintable(r.err));
         QCOMPARE(sha(path), hash);
-        // Nothing else is written: at most SQLite's empty write-ahead log and
-        // its shared-memory index, which any reader of a WAL-mode file makes.
-        QStringList extra = leftovers(dir.path(), before);
-        extra.removeAll("future.sqlite-shm");
-        if (extra.removeAll("future.sqlite-wal") > 0)
-            QCOMPARE(QFileInfo(dir.filePath("future.sqlite-wal")).size(), 0);
-        QCOMPARE(extra, QStringList{});
+        // Nothing else is written, not even the empty write-ahead log and
+        // shared-memory index a reader of a WAL-mode file makes.
+        QCOMPARE(leftovers(dir.path(), before), QStringList{});
     }
 
     void notAStudyDatabaseExitsFour() {

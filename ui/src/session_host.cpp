@@ -1,9 +1,9 @@
 #include "session_host.h"
 
 #include "gamepad_input.h"
-#include "hand_tray_partner.h"
 
 #include "cotilt/app/keyboard_partner.h"
+#include "cotilt/app/mocap_hand_partner.h"
 #include "cotilt/app/study_database.h"
 
 #include <QCoreApplication>
@@ -146,7 +146,7 @@ bool SessionHost::start(const SessionRequest& request, QString* error) {
         setup.person = m_keyboard;
         setup.realTime = true; // a person in the loop: 200 ms periods (the rig keeps its own)
     } else if (request.partner == QLatin1String("mocap")) {
-        setup.person = std::make_shared<HandTrayPartner>();
+        setup.person = std::make_shared<app::MocapHandPartner>();
     }
 
     m_backend = request.backend;
@@ -287,7 +287,7 @@ bool SessionHost::resumeSession(qint64 sessionId, QString* error,
         return fail(why);
     std::shared_ptr<app::Partner> person = m_keyboard;
     if (rec->partner == QLatin1String("mocap"))
-        person = std::make_shared<HandTrayPartner>();
+        person = std::make_shared<app::MocapHandPartner>();
 
     auto prepare = [this, sessionId, person, factory, rigConfig,
                     acceptCalibrationChange](QString* err) {
