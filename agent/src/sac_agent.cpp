@@ -7,6 +7,7 @@
 #include "policy_act.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 
 namespace cotilt::agent {
@@ -126,7 +127,7 @@ struct SacAgent::Impl {
     }
 
     std::string serialize();
-    void deserialize(detail::ByteReader& r, const std::string& path);
+    void deserialize(detail::ByteReader& r, const std::string& path, std::uint32_t version);
 };
 
 SacAgent::SacAgent(const SacConfig& config)
@@ -202,6 +203,7 @@ std::string SacAgent::Impl::serialize() {
     w.put<std::uint8_t>(std::uint8_t(config.activation));
     w.put<std::uint8_t>(std::uint8_t(config.variant));
     w.put<std::uint8_t>(config.normalizeObservations ? 1 : 0);
+    w.putArray(config.obsScale.data(), config.obsScale.size()); // version 2
     w.put<std::uint64_t>(config.replayCapacity);
 
     w.put<std::uint64_t>(updates);
@@ -234,7 +236,8 @@ std::string SacAgent::Impl::serialize() {
     return std::move(w.bytes());
 }
 
-void SacAgent::Impl::deserialize(detail::ByteReader& r, const std::string& path) {
+void SacAgent::Impl::deserialize(detail::ByteReader& r, const std::string& path,
+                                 std::uint32_t version) {
     auto mismatch = [&](const std::string& field, const std::string& file,
                         const std::string& mine) {
         r.fail("made with " + field + " " + file + ", this agent has " + mine +
@@ -261,6 +264,27 @@ void SacAgent::Impl::deserialize(detail::ByteReader& r, const std::string& path)
     if ((norm != 0) != config.normalizeObservations)
         mismatch("observation normalisation", norm ? "on" : "off",
                  config.normalizeObservations ? "on" : "off");
+    // The networks learned on scaled inputs; fed with another scale they
+    // would act on nonsense without any error, so the scale must match.
+    const std::vector<float> scale =
+        version >= 2 ? r.getArray<float>("observation scale") : std::vector<float>{};
+    if (scale != config.obsScale) {
+        auto describe = [](const std::vector<float>& v) {
+            if (v.empty())
+                return std::string("none");
+            std::string s;
+            for (std::size_t i = 0; i < v.size(); ++i) {
+                if (i > 0)
+                    s += ',';
+                char buf[32];
+                std::snprintf(buf, sizeof buf, "%g", double(v[i]));
+                s += buf;
+            }
+            return s;
+        };
+        mismatch("observation scale", describe(scale) + (version < 2 ? " (version 1 file)" : ""),
+                 describe(config.obsScale));
+    }
     const auto capacity = r.get<std::uint64_t>("replay capacity");
     if (capacity != config.replayCapacity)
         mismatch("replay capacity", std::to_string(capacity),
@@ -342,9 +366,10 @@ void SacAgent::loadCheckpoint(const std::string& path) {
     for (std::size_t i = 0; i < sizeof(kMagic); ++i)
         header.get<char>("header");
     const auto version = header.get<std::uint32_t>("header");
-    if (version != kCheckpointVersion)
+    if (version < 1 || version > kCheckpointVersion)
         throw CheckpointError(where + ": file format version " + std::to_string(version) +
-                              ", this build reads version " + std::to_string(kCheckpointVersion));
+                              ", this build reads versions 1 to " +
+                              std::to_string(kCheckpointVersion));
     const auto length = header.get<std::uint64_t>("header");
     const auto checksum = header.get<std::uint64_t>("header");
     const std::size_t have = file.size() - kHeaderBytes;
@@ -361,7 +386,7 @@ void SacAgent::loadCheckpoint(const std::string& path) {
     // Into a fresh agent; this one is replaced only if everything loads.
     auto fresh = std::make_unique<Impl>(m_impl->config);
     detail::ByteReader r(payload, length, where);
-    fresh->deserialize(r, path);
+    fresh->deserialize(r, path, version);
     m_impl = std::move(fresh);
 }
 

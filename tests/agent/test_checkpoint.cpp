@@ -65,6 +65,8 @@ private slots:
     void badFilesAreRefusedAndLeaveTheAgentUnchanged_data();
     void badFilesAreRefusedAndLeaveTheAgentUnchanged();
     void otherSizesAreRefused();
+    void otherObservationScaleIsRefused();
+    void versionOneFilesLoadWithoutAScale();
     void writeIsAtomic();
 
 private:
@@ -225,6 +227,86 @@ void TestCheckpoint::otherSizesAreRefused() {
         QFAIL("a checkpoint of another SAC variant was accepted");
     } catch (const CheckpointError& e) {
         QVERIFY2(QString(e.what()).contains("variant TwinQ"), e.what());
+    }
+}
+
+void TestCheckpoint::otherObservationScaleIsRefused() {
+    // Networks trained on scaled inputs must not be fed raw ones (or another
+    // scale) after a resume: that would run without any error and act on
+    // nonsense.
+    SacConfig scaled = testConfig();
+    scaled.normalizeObservations = false;
+    scaled.obsScale = {5.f, 5.f, 4.f, 4.f, 10.f, 10.f};
+    SacAgent a(scaled);
+    feed(a, 20, 5);
+    const std::string file = path("scaled.ckpt");
+    a.saveCheckpoint(file);
+
+    SacConfig raw = scaled;
+    raw.obsScale.clear();
+    SacAgent b(raw);
+    try {
+        b.loadCheckpoint(file);
+        QFAIL("a checkpoint of scaled inputs was accepted by an agent without the scale");
+    } catch (const CheckpointError& e) {
+        QVERIFY2(QString(e.what()).contains("observation scale 5,5,4,4,10,10"), e.what());
+        QVERIFY2(QString(e.what()).contains("this agent has none"), e.what());
+    }
+    QCOMPARE(b.replaySize(), std::size_t(0));
+
+    SacConfig other = scaled;
+    other.obsScale[4] = 8.f;
+    SacAgent c(other);
+    QVERIFY_THROWS_EXCEPTION(CheckpointError, c.loadCheckpoint(file));
+
+    SacAgent same(scaled);
+    same.loadCheckpoint(file);
+    QCOMPARE(same.replaySize(), std::size_t(20));
+}
+
+void TestCheckpoint::versionOneFilesLoadWithoutAScale() {
+    // A version 1 file is a version 2 file without the scale's array (an
+    // 8-byte length of 0 for an agent without one). Made here from a version 2
+    // file, so the test knows the layout it claims.
+    SacConfig raw = testConfig();
+    raw.normalizeObservations = false; // so that only the scale differs below
+    SacAgent a(raw);
+    feed(a, 20, 6);
+    const std::string v2 = path("v2.ckpt");
+    a.saveCheckpoint(v2);
+    std::string bytes = readBytes(v2);
+    const std::size_t header = 8 + 4 + 8 + 8;
+    const std::size_t scaleAt = header + 4 + 4 + 8 + 4 * raw.hidden.size() + 1 + 1 + 1;
+    std::uint64_t count = 1;
+    std::memcpy(&count, bytes.data() + scaleAt, sizeof count);
+    QCOMPARE(count, std::uint64_t(0));
+    bytes.erase(scaleAt, 8);
+    const std::uint32_t one = 1;
+    std::memcpy(bytes.data() + 8, &one, sizeof one);
+    const std::uint64_t length = bytes.size() - header;
+    std::memcpy(bytes.data() + 12, &length, sizeof length);
+    std::uint64_t h = 0xcbf29ce484222325ULL; // FNV-1a 64 of the payload
+    for (std::size_t i = header; i < bytes.size(); ++i) {
+        h ^= static_cast<unsigned char>(bytes[i]);
+        h *= 0x100000001b3ULL;
+    }
+    std::memcpy(bytes.data() + 20, &h, sizeof h);
+    const std::string v1 = path("v1.ckpt");
+    writeBytes(v1, bytes);
+
+    SacAgent b(raw);
+    b.loadCheckpoint(v1);
+    QCOMPARE(b.replaySize(), std::size_t(20));
+    QCOMPARE(b.updateCount(), a.updateCount());
+
+    SacConfig scaled = raw;
+    scaled.obsScale = {5.f, 5.f, 4.f, 4.f, 10.f, 10.f};
+    SacAgent c(scaled);
+    try {
+        c.loadCheckpoint(v1);
+        QFAIL("a version 1 checkpoint (raw inputs) was accepted by a scaled agent");
+    } catch (const CheckpointError& e) {
+        QVERIFY2(QString(e.what()).contains("none (version 1 file)"), e.what());
     }
 }
 

@@ -30,7 +30,9 @@ public:
 
 class SacAgent {
 public:
-    static constexpr std::uint32_t kCheckpointVersion = 1;
+    // 2: the fixed observation scale (SacConfig::obsScale) is stored and
+    // checked. Version 1 files (no scale) still load into an agent without one.
+    static constexpr std::uint32_t kCheckpointVersion = 2;
 
     // Throws std::invalid_argument for a config that does not validate().
     explicit SacAgent(const SacConfig& config);
