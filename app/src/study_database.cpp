@@ -8,6 +8,7 @@
 #include <QSqlDatabase>
 #include <QSqlError>
 #include <QSqlQuery>
+#include <QUrl>
 #include <QVariant>
 
 #include <atomic>
@@ -113,32 +114,30 @@ bool looksLikeSqlite(const QString& path) {
 }
 
 // Reads the schema version through a read-only connection, so a file this
-// build must refuse is never modified (not even switched to WAL). A reader of
-// a WAL-mode file makes an empty write-ahead log and a shared-memory index
-// beside it; if they were not there before and the log stayed empty, they are
-// removed again, so a refused file leaves no trace.
+// build must refuse is never modified (not even switched to WAL). A plain
+// reader of a WAL-mode file would create an empty write-ahead log and a
+// shared-memory index beside it; when there is no log (no connection has the
+// file open, and everything is in the main file) the probe opens it as
+// immutable instead, which creates nothing. When a log exists, another
+// connection may be using the file, so the probe reads through it like any
+// reader (the log and index are that connection's, and are left alone).
 int probeSchemaVersion(const QString& path) {
     const QString walPath = path + QStringLiteral("-wal");
-    const QString shmPath = path + QStringLiteral("-shm");
-    const bool hadWal = QFileInfo::exists(walPath);
-    const bool hadShm = QFileInfo::exists(shmPath);
-    struct Tidy {
-        QString wal, shm;
-        bool hadWal, hadShm;
-        ~Tidy() {
-            if (hadWal || hadShm || !QFileInfo::exists(wal) || QFileInfo(wal).size() != 0)
-                return;
-            QFile::remove(wal);
-            QFile::remove(shm);
-        }
-    };
+    const bool hasLog = QFileInfo::exists(walPath) && QFileInfo(walPath).size() > 0;
     const QString name = uniqueConnectionName();
     int version = 0;
-    Tidy tidy{walPath, shmPath, hadWal, hadShm}; // runs after the connection is gone
     {
         QSqlDatabase probe = QSqlDatabase::addDatabase(QStringLiteral("QSQLITE"), name);
-        probe.setDatabaseName(path);
-        probe.setConnectOptions(QStringLiteral("QSQLITE_OPEN_READONLY;QSQLITE_BUSY_TIMEOUT=5000"));
+        if (hasLog) {
+            probe.setDatabaseName(path);
+            probe.setConnectOptions(
+                QStringLiteral("QSQLITE_OPEN_READONLY;QSQLITE_BUSY_TIMEOUT=5000"));
+        } else {
+            probe.setDatabaseName(QUrl::fromLocalFile(QFileInfo(path).absoluteFilePath())
+                                      .toString(QUrl::FullyEncoded) +
+                                  QStringLiteral("?immutable=1"));
+            probe.setConnectOptions(QStringLiteral("QSQLITE_OPEN_READONLY;QSQLITE_OPEN_URI"));
+        }
         try {
             if (!probe.open())
                 fail(path, QStringLiteral("cannot open: %1").arg(probe.lastError().text()));

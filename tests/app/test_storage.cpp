@@ -12,6 +12,10 @@
 #include <QTemporaryDir>
 #include <QtTest>
 
+#include <atomic>
+#include <mutex>
+#include <thread>
+
 using namespace cotilt::app;
 
 namespace {
@@ -85,6 +89,7 @@ private slots:
     void sessionsAreStoredAndFoundForResume();
     void newerSchemaIsRefusedAndTheFileIsUntouched();
     void newerSchemaInWalModeLeavesNoLogBeside();
+    void connectionsOpenedTogetherShareTheFileSafely();
     void unwritablePathIsAnErrorAndCreatesNothing();
     void aFileThatIsNotADatabaseIsRefusedUntouched();
     void olderSchemaIsMigratedKeepingItsRows();
@@ -287,6 +292,46 @@ void TestStorage::newerSchemaInWalModeLeavesNoLogBeside() {
     QVERIFY2(error.contains(QStringLiteral("is newer than this cotilt")), qPrintable(error));
     QCOMPARE(bytesOf(path), before);
     QCOMPARE(QDir(dir.path()).entryList(QDir::Files), QStringList{"future-wal.sqlite"});
+}
+
+void TestStorage::connectionsOpenedTogetherShareTheFileSafely() {
+    // The GUI, the recorder and a second session each open their own
+    // connection, at moments nobody coordinates: opening (and its version
+    // probe) must never disturb a connection already using the file.
+    QTemporaryDir dir;
+    const QString path = dir.filePath(QStringLiteral("shared.sqlite"));
+    { StudyDatabase create(path); }
+    constexpr int kThreads = 2, kOpens = 400;
+    std::atomic<int> failures{0};
+    QString firstFailure;
+    std::mutex failureMutex;
+    std::vector<std::thread> threads;
+    for (int t = 0; t < kThreads; ++t) {
+        threads.emplace_back([&, t] {
+            for (int i = 0; i < kOpens; ++i) {
+                try {
+                    StudyDatabase db(path);
+                    SubjectRecord s;
+                    s.code = QStringLiteral("T%1-%2").arg(t).arg(i);
+                    db.addSubject(s);
+                } catch (const std::exception& e) {
+                    if (failures.fetch_add(1) == 0) {
+                        std::lock_guard lock(failureMutex);
+                        firstFailure = QString::fromUtf8(e.what());
+                    }
+                }
+            }
+        });
+    }
+    for (auto& th : threads)
+        th.join();
+    QVERIFY2(failures.load() == 0, qPrintable(firstFailure));
+    StudyDatabase db(path);
+    QCOMPARE(int(db.subjects(true).size()), kThreads * kOpens);
+    QSqlQuery check(db.connection());
+    QVERIFY(check.exec(QStringLiteral("PRAGMA integrity_check")));
+    QVERIFY(check.next());
+    QCOMPARE(check.value(0).toString(), QStringLiteral("ok"));
 }
 
 void TestStorage::unwritablePathIsAnErrorAndCreatesNothing() {
