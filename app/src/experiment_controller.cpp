@@ -277,16 +277,22 @@ QJsonObject ExperimentController::recordedBackendConfig(const StudyDatabase& db,
     return found;
 }
 
+// An event of the controller's own (not the loop's): to the recorder in its
+// thread, and to the GUI.
+void ExperimentController::recordOwnEvent(const EventRecord& e) {
+    if (m_threaded)
+        QMetaObject::invokeMethod(
+            m_recorder, [r = m_recorder, e] { r->recordEvent(e); }, Qt::QueuedConnection);
+    else
+        m_recorder->recordEvent(e);
+    emit eventOccurred(e);
+}
+
 void ExperimentController::recordStartEvents() {
     const QDateTime now = QDateTime::currentDateTimeUtc();
     for (EventRecord e : m_startEvents) {
         e.time = now;
-        if (m_threaded)
-            QMetaObject::invokeMethod(
-                m_recorder, [r = m_recorder, e] { r->recordEvent(e); }, Qt::QueuedConnection);
-        else
-            m_recorder->recordEvent(e);
-        emit eventOccurred(e);
+        recordOwnEvent(e);
     }
     m_startEvents.clear();
 }
@@ -995,12 +1001,7 @@ void ExperimentController::emergencyStop() {
         e.type = QStringLiteral("e-stop");
         e.detail = QStringLiteral("emergency stop between segments: the environment was told to "
                                   "stop and the session was ended");
-        if (m_threaded)
-            QMetaObject::invokeMethod(
-                m_recorder, [r = m_recorder, e] { r->recordEvent(e); }, Qt::QueuedConnection);
-        else
-            m_recorder->recordEvent(e);
-        emit eventOccurred(e);
+        recordOwnEvent(e);
     }
 }
 

@@ -209,6 +209,7 @@ private:
     double etaSeconds(int stepsLeftInSegment) const;
 
     void recordStartEvents();
+    void recordOwnEvent(const EventRecord& e);
 
     QString m_dbPath;
     int m_commitIntervalMs = 1000;
