@@ -551,12 +551,17 @@ int main(int argc, char** argv) {
                                 qPrintable(fmt(p.test.sem)));
                 const double first = curve.front().test.mean;
                 const double last = curve.back().test.mean;
-                std::printf("last block / block 0 = %s / %s = %s\n", qPrintable(fmt(last)),
-                            qPrintable(fmt(first)),
-                            first > 0 ? qPrintable(fmt(last / first, 2)) : "inf");
+                if (first > 0)
+                    std::printf("last block / block 0 = %s / %s = %s\n", qPrintable(fmt(last)),
+                                qPrintable(fmt(first)), qPrintable(fmt(last / first, 2)));
+                else
+                    std::printf("last block / block 0: no ratio (block 0's test mean is 0; the "
+                                "last block's is %s)\n",
+                                qPrintable(fmt(last)));
             }
             int comparable = 0;
             int compared = 0;
+            int untestable = 0; // fewer than 2 trials in a condition: no test, not counted
             bool header = false;
             for (qint64 id : reportSessions) {
                 const SubjectComparison c = compareSession(*db, id);
@@ -568,20 +573,29 @@ int main(int argc, char** argv) {
                     header = true;
                 }
                 const auto s = db->session(id);
-                ++compared;
-                const bool same = !c.test.valid || !(c.test.p < 0.05);
-                comparable += same ? 1 : 0;
+                const bool same = c.test.valid && !(c.test.p < 0.05);
+                if (c.test.valid) {
+                    ++compared;
+                    comparable += same ? 1 : 0;
+                } else {
+                    ++untestable;
+                }
                 std::printf("%-8s %-12s %9s ± %6s %9s ± %6s %8s %7s %9s %6d %s\n",
                             qPrintable(c.subjectCode), qPrintable(s->partner),
                             qPrintable(fmt(c.humanAgent.mean)), qPrintable(fmt(c.humanAgent.sem)),
                             qPrintable(fmt(c.humanHuman.mean)), qPrintable(fmt(c.humanHuman.sem)),
                             qPrintable(fmt(c.test.t, 2)), qPrintable(fmt(c.test.df, 1)),
                             qPrintable(fmt(c.test.p, 4)), c.firstBlockGoals,
-                            same ? "n.s." : "differ");
+                            !c.test.valid ? "too few trials"
+                            : same        ? "n.s."
+                                          : "differ");
             }
             if (compared > 0)
                 std::printf("no significant difference (p >= 0.05): %d of %d subjects\n",
                             comparable, compared);
+            if (untestable > 0)
+                std::printf("not tested: %d subject(s) with fewer than 2 trials in a condition\n",
+                            untestable);
         }
     } catch (const std::exception& e) {
         std::fprintf(stderr, "cotilt-run: summary: %s\n", e.what());
