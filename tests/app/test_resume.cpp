@@ -51,6 +51,22 @@ qint64 scalar(QSqlDatabase db, const QString& sql) {
     return q.value(0).toLongLong();
 }
 
+// A new study at `path` with one subject, S01; returns its id.
+qint64 addSubjectS01(const QString& path) {
+    StudyDatabase db(path);
+    SubjectRecord r;
+    r.code = "S01";
+    return db.addSubject(r).id;
+}
+
+// The shipped smoke protocol on the paper layout (the seed is the caller's).
+SessionSetup smokeSetup() {
+    SessionSetup setup;
+    setup.protocol = loadProtocol("smoke", COTILT_RESOURCES_DIR);
+    setup.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
+    return setup;
+}
+
 } // namespace
 
 class TestResume : public QObject {
@@ -219,16 +235,8 @@ private slots:
         // rows are committed on the way out), resume, finish.
         QTemporaryDir dir;
         const QString path = dir.filePath("study.sqlite");
-        qint64 subject = 0;
-        {
-            StudyDatabase db(path);
-            SubjectRecord r;
-            r.code = "S01";
-            subject = db.addSubject(r).id;
-        }
-        SessionSetup setup;
-        setup.protocol = loadProtocol("smoke", COTILT_RESOURCES_DIR);
-        setup.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
+        const qint64 subject = addSubjectS01(path);
+        SessionSetup setup = smokeSetup();
         setup.seed = 5;
         qint64 id = 0;
         {
@@ -288,16 +296,8 @@ private slots:
         // no segment is in flight to record it, so the controller does.
         QTemporaryDir dir;
         const QString path = dir.filePath("study.sqlite");
-        qint64 subject = 0;
-        {
-            StudyDatabase db(path);
-            SubjectRecord r;
-            r.code = "S01";
-            subject = db.addSubject(r).id;
-        }
-        SessionSetup setup;
-        setup.protocol = loadProtocol("smoke", COTILT_RESOURCES_DIR);
-        setup.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
+        const qint64 subject = addSubjectS01(path);
+        SessionSetup setup = smokeSetup();
         setup.seed = 6;
         qint64 id = 0;
         {
