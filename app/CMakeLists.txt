@@ -9,6 +9,7 @@ set(COTILT_APP_SOURCES
   src/schema.cpp
   src/study_database.cpp
   src/recorder.cpp
+  src/replay_episode.cpp
   src/csv_export.cpp
   src/statistics.cpp
   src/sac_spec.cpp
@@ -21,6 +22,7 @@ set(COTILT_APP_HEADERS
   include/cotilt/app/schema.h
   include/cotilt/app/study_database.h
   include/cotilt/app/recorder.h
+  include/cotilt/app/replay_episode.h
   include/cotilt/app/csv_export.h
   include/cotilt/app/statistics.h
   include/cotilt/app/sac_spec.h
@@ -36,6 +38,8 @@ list(APPEND COTILT_APP_SOURCES
   src/random_partner.cpp
   src/keyboard_partner.cpp
   src/control_loop.cpp
+  src/control_loop_control.cpp
+  src/period_clock.cpp
   src/learner_worker.cpp
   src/experiment_controller.cpp
 )
@@ -46,6 +50,7 @@ list(APPEND COTILT_APP_HEADERS
   include/cotilt/app/keyboard_partner.h
   include/cotilt/app/policy_slot.h
   include/cotilt/app/control_loop.h
+  include/cotilt/app/period_clock.h
   include/cotilt/app/learner_worker.h
   include/cotilt/app/experiment_controller.h
 )

@@ -11,11 +11,8 @@
 #include <cmath>
 #include <cstring>
 #include <exception>
-#include <thread>
 
 namespace cotilt::app {
-
-using Clock = std::chrono::steady_clock;
 
 QString agentModeName(AgentMode mode) {
     switch (mode) {
@@ -46,86 +43,6 @@ std::array<float, 6> toFloats(const sim::Observation& o) {
 }
 
 } // namespace
-
-ControlLoop::ControlLoop(std::unique_ptr<sim::Environment> environment,
-                         std::shared_ptr<PolicySlot> policy, ControlLoopConfig config,
-                         QObject* parent)
-    : QObject(parent)
-    , m_env(std::move(environment))
-    , m_policy(std::move(policy))
-    , m_config(std::move(config)) {
-    registerRecordMetaTypes();
-    qRegisterMetaType<SegmentPlan>();
-    qRegisterMetaType<SegmentResult>();
-    qRegisterMetaType<TraySnapshot>();
-    qRegisterMetaType<LoopTimingReport>();
-}
-
-ControlLoop::~ControlLoop() = default;
-
-void ControlLoop::setEnvironment(std::unique_ptr<sim::Environment> environment) {
-    installEnvironment(std::move(environment));
-}
-
-void ControlLoop::installEnvironment(std::unique_ptr<sim::Environment> environment) {
-    std::unique_ptr<sim::Environment> old;
-    {
-        std::lock_guard lock(m_envMutex);
-        old = std::move(m_env);
-    }
-    // The old world goes before the new one is made (the rig: stopl, links
-    // closed), outside the lock, so an e-stop never waits for it.
-    old.reset();
-    if (!environment)
-        return;
-    std::lock_guard lock(m_envMutex);
-    m_env = std::move(environment);
-    if (m_estop.load())
-        m_env->emergencyStop("emergency stop (requested while the environment was being made)");
-}
-
-void ControlLoop::requestPause() {
-    m_paused.store(true);
-}
-
-void ControlLoop::requestResume() {
-    {
-        std::lock_guard lock(m_pauseMutex);
-        m_paused.store(false);
-    }
-    m_pauseCv.notify_all();
-}
-
-void ControlLoop::requestAbort() {
-    {
-        std::lock_guard lock(m_pauseMutex);
-        m_abort.store(true);
-    }
-    m_pauseCv.notify_all();
-}
-
-void ControlLoop::emergencyStop(const QString& reason) {
-    m_estop.store(true);
-    {
-        // At once, from this thread: the rig sends stopl now, whatever the
-        // loop's thread is doing (a step in flight, a reset).
-        std::lock_guard lock(m_envMutex);
-        if (m_env)
-            m_env->emergencyStop(reason.isEmpty() ? std::string("emergency stop (experimenter)")
-                                                  : reason.toStdString());
-    }
-    requestAbort();
-}
-
-LoopTiming ControlLoop::timing() const {
-    std::lock_guard lock(m_timingMutex);
-    return m_timing;
-}
-
-void ControlLoop::startSegment(cotilt::app::SegmentPlan plan) {
-    const SegmentResult result = runSegment(plan);
-    emit segmentFinished(result);
-}
 
 namespace {
 
@@ -174,95 +91,47 @@ private:
 
 } // namespace
 
-void ControlLoop::waitWhilePaused() {
-    std::unique_lock lock(m_pauseMutex);
-    m_pauseCv.wait(lock, [this] { return !m_paused.load() || m_abort.load(); });
+ControlLoop::ControlLoop(std::unique_ptr<sim::Environment> environment,
+                         std::shared_ptr<PolicySlot> policy, ControlLoopConfig config,
+                         QObject* parent)
+    : QObject(parent)
+    , m_env(std::move(environment))
+    , m_policy(std::move(policy))
+    , m_config(std::move(config))
+    , m_clock(m_config.clock ? m_config.clock : steadyLoopClock()) {
+    registerRecordMetaTypes();
+    qRegisterMetaType<SegmentPlan>();
+    qRegisterMetaType<SegmentResult>();
+    qRegisterMetaType<TraySnapshot>();
+    qRegisterMetaType<LoopTimingReport>();
 }
 
-void ControlLoop::failOnHoldFault(SegmentResult& result, const QString& why, qint64 episodeSeq) {
-    drainWorldEvents(episodeSeq);
-    emitEvent(QStringLiteral("fault"), why, episodeSeq);
-    result.error = QStringLiteral("the tray reported a fault: %1").arg(why);
-    m_abort.store(true);
+ControlLoop::~ControlLoop() = default;
+
+void ControlLoop::setEnvironment(std::unique_ptr<sim::Environment> environment) {
+    installEnvironment(std::move(environment));
 }
 
-bool ControlLoop::holdWhilePaused(SegmentResult& result) {
-    std::string why;
-    bool ok = m_env->hold(true, &why);
-    // Polled while paused, so what the world does meanwhile (a dropout, a
-    // protective stop) is recorded as it happens, and a fault ends the
-    // segment at once rather than at the resume.
-    while (ok) {
-        {
-            std::unique_lock lock(m_pauseMutex);
-            if (m_pauseCv.wait_for(lock, std::chrono::milliseconds(100),
-                                   [this] { return !m_paused.load() || m_abort.load(); }))
-                break;
-        }
-        ok = m_env->hold(true, &why);
-        drainWorldEvents(-1);
-    }
-    if (ok) {
-        ok = m_env->hold(false, &why);
-    } else {
-        std::string ignored;
-        m_env->hold(false, &ignored);
-    }
-    drainWorldEvents(-1);
-    if (!ok && !m_estop.load()) { // an e-stop has its own event
-        failOnHoldFault(result, QString::fromStdString(why), -1);
-        return false;
-    }
-    if (!ok || m_abort.load())
-        return false;
-    emitEvent(QStringLiteral("resume"), QStringLiteral("released from the hold; a reset follows"),
-              -1);
-    return true;
-}
-
-void ControlLoop::emitEvent(const QString& type, const QString& detail, qint64 episodeSeq) {
-    EventRecord e;
-    e.sessionId = m_config.sessionId;
-    e.attempt = m_config.attempt;
-    e.time = QDateTime::currentDateTimeUtc();
-    e.type = type;
-    e.detail = detail;
-    e.episodeSeq = episodeSeq;
-    emit eventOccurred(e);
-}
-
-void ControlLoop::drainWorldEvents(qint64 episodeSeq) {
-    if (!m_env)
-        return;
-    for (const sim::WorldEvent& w : m_env->takeEvents())
-        emitEvent(QString::fromStdString(w.type), QString::fromStdString(w.detail), episodeSeq);
-}
-
-void ControlLoop::noteStepInterval(double intervalS, double periodS) {
-    const double errorUs = std::abs(intervalS - periodS) * 1e6;
-    ++m_report.periods;
-    m_report.lastErrorUs = errorUs;
-    m_report.lastIntervalUs = intervalS * 1e6;
-    m_report.periodS = periodS;
-    m_report.loopKeepsTime = m_config.realTime;
-    m_reportWindowMaxUs = std::max(m_reportWindowMaxUs, errorUs);
-    if (!m_config.realTime && intervalS > 1.5 * periodS)
-        ++m_report.overruns; // the loop's own count, below, when it keeps the time
-    const auto now = Clock::now();
-    if (m_reported && now - m_lastReport < std::chrono::milliseconds(500))
-        return;
-    m_reported = true;
-    m_lastReport = now;
+void ControlLoop::installEnvironment(std::unique_ptr<sim::Environment> environment) {
+    std::unique_ptr<sim::Environment> old;
     {
-        std::lock_guard lock(m_timingMutex);
-        m_report.realTimeScheduling = m_timing.realTimeScheduling;
-        if (m_config.realTime)
-            m_report.overruns = m_timing.overruns;
+        std::lock_guard lock(m_envMutex);
+        old = std::move(m_env);
     }
-    LoopTimingReport r = m_report;
-    r.windowMaxErrorUs = m_reportWindowMaxUs;
-    m_reportWindowMaxUs = 0.0;
-    emit loopTiming(r);
+    // The old world goes before the new one is made (the rig: stopl, links
+    // closed), outside the lock, so an e-stop never waits for it.
+    old.reset();
+    if (!environment)
+        return;
+    std::lock_guard lock(m_envMutex);
+    m_env = std::move(environment);
+    if (m_estop.load())
+        m_env->emergencyStop("emergency stop (requested while the environment was being made)");
+}
+
+void ControlLoop::startSegment(cotilt::app::SegmentPlan plan) {
+    const SegmentResult result = runSegment(plan);
+    emit segmentFinished(result);
 }
 
 void ControlLoop::flush(QVector<TransitionRecord>& pending, bool feedLearner) {
@@ -274,10 +143,88 @@ void ControlLoop::flush(QVector<TransitionRecord>& pending, bool feedLearner) {
     pending.clear();
 }
 
-SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
+// What one segment carries from episode to episode.
+struct ControlLoop::SegmentRun {
+    SegmentRun(const SegmentPlan& p, LoopClock& clock, LoopClock::Duration period)
+        : plan(p)
+        , periods(clock, period) {}
+    bool done() const {
+        return budgeted ? segmentStep >= plan.stepBudget : result.episodes >= plan.episodes;
+    }
+
+    const SegmentPlan& plan;
     SegmentResult result;
-    result.block = plan.block;
-    result.phase = plan.phase;
+    bool timed = false;     // the loop or the environment keeps real time
+    bool keepsTime = false; // the environment does: a pause holds it and restarts the episode
+    bool budgeted = false;  // training: a step budget rather than a number of episodes
+    int cap = 1;
+    int planned = 0; // steps the snapshots report as planned
+    double periodS = 0.0;
+    PeriodClock periods;
+    LoopClock::Duration snapshotEvery{};
+    LoopClock::TimePoint lastSnapshot{};
+    int batch = 1;
+    int segmentStep = 0;
+    int index = 0;        // the next episode's index
+    qint64 inFlight = -1; // the episode an e-stop interrupts
+    QString holdFault;    // why hold(true) failed, if it did
+    QVector<TransitionRecord> pending;
+};
+
+// How an episode ended.
+struct ControlLoop::EpisodeEnd {
+    qint64 seq = -1;
+    int index = 0;
+    int steps = 0;
+    bool reached = false;
+    bool aborted = false;
+    bool pausedOut = false; // ended by a pause on a world that keeps its own time
+};
+
+namespace {
+
+TransitionRecord makeTransition(const ControlLoopConfig& config, qint64 episodeSeq, int t,
+                                const std::array<float, 6>& state, float agentAction, double human,
+                                float reward, const sim::StepResult& step) {
+    TransitionRecord tr;
+    tr.sessionId = config.sessionId;
+    tr.attempt = config.attempt;
+    tr.episodeSeq = episodeSeq;
+    tr.t = t;
+    tr.state = state;
+    tr.agentAction = agentAction;
+    tr.humanCommand = static_cast<float>(human);
+    tr.reward = reward;
+    tr.nextState = toFloats(step.observation);
+    tr.done = step.goalReached; // a step cap is not terminal: the learner bootstraps through it
+    return tr;
+}
+
+TraySnapshot makeSnapshot(const sim::Observation& obs, float agentAction, double human,
+                          const SegmentPlan& plan, int episodeIndex, int episodeStep,
+                          int segmentStep, int segmentSteps, bool reached) {
+    TraySnapshot s;
+    s.ballX = obs.ballX;
+    s.ballY = obs.ballY;
+    s.ballVx = obs.ballVx;
+    s.ballVy = obs.ballVy;
+    s.tiltXRad = obs.tiltX;
+    s.tiltYRad = obs.tiltY;
+    s.commandX = agentAction;
+    s.commandY = human;
+    s.block = plan.block;
+    s.phase = plan.phase;
+    s.episodeIndex = episodeIndex;
+    s.episodeStep = episodeStep;
+    s.segmentStep = segmentStep;
+    s.segmentSteps = segmentSteps;
+    s.goalReached = reached;
+    return s;
+}
+
+} // namespace
+
+bool ControlLoop::prepareSegment(const SegmentPlan& plan, SegmentResult& result) {
     if (m_factory && plan.environmentSeed != 0) {
         installEnvironment(nullptr); // the previous segment's world goes first
         try {
@@ -285,17 +232,38 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
         } catch (const std::exception& e) {
             result.error =
                 QStringLiteral("control loop: the tray could not be built: %1").arg(e.what());
-            return result;
+            return false;
         }
     }
     if (!m_env || !plan.person) {
         result.error = QStringLiteral("control loop: no environment or no partner for the y axis");
-        return result;
+        return false;
     }
     if (plan.agentMode == AgentMode::Partner && !plan.agentAxisPartner) {
         result.error = QStringLiteral("control loop: agent mode 'expert' needs a partner for x");
-        return result;
+        return false;
     }
+    return true;
+}
+
+sim::Observation ControlLoop::resetWorld() {
+    sim::ResetOptions reset;
+    if (m_config.tiltStart == TiltStart::Cycle && !m_config.startTiltsRad.empty()) {
+        const auto& t = m_config.startTiltsRad[static_cast<std::size_t>(m_resetCount) %
+                                               m_config.startTiltsRad.size()];
+        reset.tiltXRad = t.x;
+        reset.tiltYRad = t.y;
+    }
+    ++m_resetCount;
+    return m_env->reset(reset);
+}
+
+SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
+    SegmentResult early;
+    early.block = plan.block;
+    early.phase = plan.phase;
+    if (!prepareSegment(plan, early))
+        return early;
     m_rng.reseed(plan.rngSeed);
     const RealTimeScope realTime(m_config.realTime);
     if (m_config.realTime) {
@@ -306,55 +274,40 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
         emitEvent(QStringLiteral("realtime"), realTime.describe(), -1);
     }
 
-    const bool timed = m_config.realTime || m_config.environmentKeepsTime;
-    const bool keepsTime = m_config.environmentKeepsTime; // a pause holds it and restarts
-    QString holdFault;                                    // why hold(true) failed, if it did
-    const bool budgeted = plan.phase == Phase::Train;
-    const int cap = std::max(plan.episodeStepCap, 1);
-    int planned = budgeted ? plan.stepBudget : plan.episodes * cap;
     const double periodS = m_env->periodSeconds();
-    const auto period =
-        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(periodS));
-    const auto snapshotEvery = std::chrono::duration_cast<Clock::duration>(
+    SegmentRun run(
+        plan, *m_clock,
+        std::chrono::duration_cast<LoopClock::Duration>(std::chrono::duration<double>(periodS)));
+    run.result = early;
+    run.timed = m_config.realTime || m_config.environmentKeepsTime;
+    run.keepsTime = m_config.environmentKeepsTime;
+    run.budgeted = plan.phase == Phase::Train;
+    run.cap = std::max(plan.episodeStepCap, 1);
+    run.planned = run.budgeted ? plan.stepBudget : plan.episodes * run.cap;
+    run.periodS = periodS;
+    run.snapshotEvery = std::chrono::duration_cast<LoopClock::Duration>(
         std::chrono::duration<double>(1.0 / std::max(m_config.snapshotMaxHz, 1.0)));
-    auto lastSnapshot = Clock::now() - snapshotEvery;
-    const int batch = std::max(m_config.transitionBatchSteps, 1);
+    run.lastSnapshot = m_clock->now() - run.snapshotEvery;
+    run.batch = std::max(m_config.transitionBatchSteps, 1);
+    run.index = plan.firstIndex;
+    run.pending.reserve(run.batch);
 
-    int segmentStep = 0;
-    int index = plan.firstIndex;
-    qint64 inFlight = -1; // the episode an e-stop interrupts
-    QVector<TransitionRecord> pending;
-    pending.reserve(batch);
-
-    auto segmentDone = [&] {
-        return budgeted ? segmentStep >= plan.stepBudget : result.episodes >= plan.episodes;
-    };
-
-    while (!segmentDone()) {
+    while (!run.done()) {
         if (m_abort.load())
             break;
-        if (keepsTime && m_paused.load()) {
+        if (run.keepsTime && m_paused.load()) {
             // Between episodes (or before the first): hold the world until
             // the resume; the next episode's reset follows it.
             emitEvent(QStringLiteral("pause"),
                       QStringLiteral("the world keeps its own time: held still until the resume, "
                                      "then episode %1 begins with a reset")
-                          .arg(index),
+                          .arg(run.index),
                       -1);
-            if (!holdWhilePaused(result))
+            if (!holdWhilePaused(run.result))
                 break;
         }
-        // Reset.
-        sim::ResetOptions reset;
-        if (m_config.tiltStart == TiltStart::Cycle && !m_config.startTiltsRad.empty()) {
-            const auto& t = m_config.startTiltsRad[static_cast<std::size_t>(m_resetCount) %
-                                                   m_config.startTiltsRad.size()];
-            reset.tiltXRad = t.x;
-            reset.tiltYRad = t.y;
-        }
-        ++m_resetCount;
-        sim::Observation obs = m_env->reset(reset);
-        if (keepsTime && m_paused.load() && !m_abort.load()) {
+        const sim::Observation obs = resetWorld();
+        if (run.keepsTime && m_paused.load() && !m_abort.load()) {
             // Paused during the reset (the rig's take seconds): no episode
             // began; hold, then reset again for it, with the same start tilt.
             --m_resetCount;
@@ -362,239 +315,29 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
                       QStringLiteral("the world keeps its own time: paused during the reset, "
                                      "held still until the resume, then episode %1 begins with "
                                      "a reset again")
-                          .arg(index),
+                          .arg(run.index),
                       -1);
-            if (!holdWhilePaused(result))
+            if (!holdWhilePaused(run.result))
                 break;
             continue;
         }
-
-        EpisodeRecord ep;
-        ep.sessionId = m_config.sessionId;
-        ep.attempt = m_config.attempt;
-        ep.seq = m_nextSeq++;
-        ep.block = plan.block;
-        ep.phase = plan.phase;
-        ep.index = index++;
-        ep.status = EpisodeStatus::Running;
-        ep.partner = plan.person->name();
-        ep.agentMode = agentModeName(plan.agentMode);
-        emit episodeStarted(ep);
-        inFlight = ep.seq;
-        drainWorldEvents(ep.seq); // what the reset did (the rig: clamps on the way back)
-
-        plan.person->beginEpisode(obs);
-        if (plan.agentMode == AgentMode::Partner)
-            plan.agentAxisPartner->beginEpisode(obs);
-        // The policy is fixed for the episode's first step and swapped in
-        // between steps whenever the learner publishes a newer one.
-        bool aborted = false;
-        bool pausedOut = false; // ended by a pause on a world that keeps time
-        bool reached = false;
-        int t = 0;
-        const int episodeCap = budgeted ? std::min(cap, plan.stepBudget - segmentStep) : cap;
-        auto nextDeadline = Clock::now();
-        bool havePreviousStart = false; // intervals are measured within an episode
-        Clock::time_point previousStart{};
-        while (t < episodeCap) {
-            if (m_paused.load() && keepsTime && !m_abort.load()) {
-                // The real ball does not wait: hold the arm, end the episode
-                // as aborted, and replace it after the resume (below).
-                emitEvent(QStringLiteral("pause"),
-                          QStringLiteral("the world keeps its own time: held still, episode %1 "
-                                         "ended as aborted after %2 steps; after the resume a "
-                                         "reset and a fresh episode with the same index")
-                              .arg(ep.index)
-                              .arg(t),
-                          ep.seq);
-                std::string why;
-                if (!m_env->hold(true, &why) && !m_estop.load())
-                    holdFault = QString::fromStdString(why);
-                pausedOut = true;
-                aborted = true;
-                break;
-            }
-            if (m_paused.load()) {
-                emitEvent(QStringLiteral("pause"), {}, ep.seq);
-                waitWhilePaused();
-                if (!m_abort.load())
-                    emitEvent(QStringLiteral("resume"), {}, ep.seq);
-                nextDeadline = Clock::now(); // a new schedule after a pause
-                havePreviousStart = false;
-            }
-            if (m_abort.load()) {
-                aborted = true;
-                break;
-            }
-            if (m_config.realTime) {
-                // Sleep to just before the deadline, then spin the last bit: the
-                // scheduler's wake-up latency is what p99 is made of.
-                const auto now = Clock::now();
-                if (nextDeadline - now > std::chrono::microseconds(600))
-                    std::this_thread::sleep_until(nextDeadline - std::chrono::microseconds(500));
-                while (Clock::now() < nextDeadline) {
-                }
-            }
-            const auto stepStart = Clock::now();
-            // The interval from the previous step's start.
-            const double intervalS =
-                havePreviousStart ? std::chrono::duration<double>(stepStart - previousStart).count()
-                                  : -1.0;
-            previousStart = stepStart;
-            havePreviousStart = true;
-            if (timed && intervalS >= 0.0)
-                noteStepInterval(intervalS, periodS);
-
-            float agentAction = 0.f;
-            const std::array<float, 6> state = toFloats(obs);
-            switch (plan.agentMode) {
-            case AgentMode::Random:
-                agent::randomAction(m_rng, &agentAction, 1);
-                break;
-            case AgentMode::Stochastic:
-            case AgentMode::Mean: {
-                const auto policy = m_policy ? m_policy->current() : nullptr;
-                if (policy)
-                    policy->act(state.data(), &agentAction, plan.agentMode == AgentMode::Mean,
-                                m_rng);
-                else
-                    agent::randomAction(m_rng, &agentAction, 1);
-                break;
-            }
-            case AgentMode::Partner:
-                agentAction = static_cast<float>(plan.agentAxisPartner->command(obs, t));
-                break;
-            }
-            const double human = std::clamp(plan.person->command(obs, t), -1.0, 1.0);
-            agentAction = std::clamp(agentAction, -1.f, 1.f);
-
-            const sim::StepResult step = m_env->step(agentAction, human);
-            ++t;
-            ++segmentStep;
-            ++result.steps;
-            drainWorldEvents(ep.seq);
-            if (step.fault) {
-                emitEvent(QStringLiteral("fault"), QString::fromStdString(step.faultReason),
-                          ep.seq);
-                result.error = QStringLiteral("the tray reported a fault: %1")
-                                   .arg(QString::fromStdString(step.faultReason));
-                m_abort.store(true);
-                aborted = true;
-                break;
-            }
-            reached = step.goalReached;
-            const float reward = reached ? kGoalReward : kStepReward;
-            ep.episodeReturn += reward;
-
-            TransitionRecord tr;
-            tr.sessionId = m_config.sessionId;
-            tr.attempt = m_config.attempt;
-            tr.episodeSeq = ep.seq;
-            tr.t = t - 1;
-            tr.state = state;
-            tr.agentAction = agentAction;
-            tr.humanCommand = static_cast<float>(human);
-            tr.reward = reward;
-            tr.nextState = toFloats(step.observation);
-            tr.done = reached; // a step cap is not terminal: the learner bootstraps through it
-            pending.push_back(tr);
-            obs = step.observation;
-
-            const bool last = reached || t >= episodeCap;
-            const auto now = Clock::now();
-            if (now - lastSnapshot >= snapshotEvery || last) {
-                lastSnapshot = now;
-                TraySnapshot s;
-                s.ballX = obs.ballX;
-                s.ballY = obs.ballY;
-                s.ballVx = obs.ballVx;
-                s.ballVy = obs.ballVy;
-                s.tiltXRad = obs.tiltX;
-                s.tiltYRad = obs.tiltY;
-                s.commandX = agentAction;
-                s.commandY = human;
-                s.block = plan.block;
-                s.phase = plan.phase;
-                s.episodeIndex = ep.index;
-                s.episodeStep = t;
-                s.segmentStep = segmentStep;
-                s.segmentSteps = planned;
-                s.goalReached = reached;
-                emit traySnapshot(s);
-            }
-            if (pending.size() >= batch)
-                flush(pending, plan.feedLearner);
-
-            if (m_config.realTime) {
-                const auto end = Clock::now();
-                nextDeadline += period;
-                std::lock_guard lock(m_timingMutex);
-                ++m_timing.periods;
-                if (m_config.keepPeriodErrors) {
-                    m_timing.startErrorsUs.push_back(
-                        std::abs(std::chrono::duration<double, std::micro>(stepStart -
-                                                                           (nextDeadline - period))
-                                     .count()));
-                    m_timing.stepWorkUs.push_back(
-                        std::chrono::duration<double, std::micro>(end - stepStart).count());
-                }
-                if (end > nextDeadline) {
-                    ++m_timing.overruns;
-                    ++result.overruns;
-                    const double lateMs =
-                        std::chrono::duration<double, std::milli>(end - nextDeadline).count();
-                    emitEvent(QStringLiteral("overrun"),
-                              QStringLiteral("step %1 finished %2 ms after the next period began")
-                                  .arg(t - 1)
-                                  .arg(lateMs, 0, 'f', 2),
-                              ep.seq);
-                    // Skip the periods already missed rather than rushing to catch up.
-                    while (nextDeadline < end)
-                        nextDeadline += period;
-                }
-            }
-            if (reached)
-                break;
-        }
-        // An episode a pause cut off is real interaction, cut like a step cap
-        // (not terminal): all of it goes to the learner, as its earlier
-        // batches did. One that ends the segment (abort, e-stop, fault) keeps
-        // its last batch from the learner, as before.
-        flush(pending, plan.feedLearner && (!aborted || pausedOut));
-        // A second drain with nothing stepped since the last: the world
-        // reports what ended within the episode now, so it stays with it.
-        drainWorldEvents(ep.seq);
-        ep.steps = t;
-        ep.reached = reached;
-        ep.score = episodeScore(reached, t);
-        ep.status = aborted ? EpisodeStatus::Aborted : EpisodeStatus::Completed;
-        if (!aborted) {
-            plan.person->endEpisode(reached);
-            if (plan.agentMode == AgentMode::Partner)
-                plan.agentAxisPartner->endEpisode(reached);
-            ++result.episodes;
-            result.goals += reached ? 1 : 0;
-            result.scores.push_back(ep.score);
-        }
-        emit episodeFinished(ep);
-        if (!aborted || pausedOut)
-            inFlight = -1;
-        if (pausedOut) {
+        const EpisodeEnd end = runEpisode(run, obs);
+        if (end.pausedOut) {
             // Its steps stay spent (a training budget counts them: the learner
             // has them); a test phase plans the replacement's steps anew.
-            if (!budgeted)
-                planned += t;
-            index = ep.index; // the replacement takes its place,
-            --m_resetCount;   // with the same start tilt
-            if (!holdFault.isEmpty()) {
-                failOnHoldFault(result, holdFault, ep.seq);
+            if (!run.budgeted)
+                run.planned += end.steps;
+            run.index = end.index; // the replacement takes its place,
+            --m_resetCount;        // with the same start tilt
+            if (!run.holdFault.isEmpty()) {
+                failOnHoldFault(run.result, run.holdFault, end.seq);
                 break;
             }
-            if (!holdWhilePaused(result))
+            if (!holdWhilePaused(run.result))
                 break;
             continue;
         }
-        if (aborted)
+        if (end.aborted)
             break;
     }
     drainWorldEvents(-1); // what happened after the last step (and ended clamps)
@@ -602,14 +345,192 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
         emitEvent(QStringLiteral("e-stop"),
                   QStringLiteral("emergency stop: the environment was told to stop at once and "
                                  "the segment was ended"),
-                  inFlight);
-        if (result.error.isEmpty())
-            result.error = QStringLiteral("emergency stop");
+                  run.inFlight);
+        if (run.result.error.isEmpty())
+            run.result.error = QStringLiteral("emergency stop");
     }
-    result.completed = !m_abort.load() && segmentDone();
-    if (!result.completed && result.error.isEmpty())
-        result.error = QStringLiteral("aborted");
-    return result;
+    run.result.completed = !m_abort.load() && run.done();
+    if (!run.result.completed && run.result.error.isEmpty())
+        run.result.error = QStringLiteral("aborted");
+    return run.result;
+}
+
+ControlLoop::EpisodeEnd ControlLoop::runEpisode(SegmentRun& run, sim::Observation obs) {
+    const SegmentPlan& plan = run.plan;
+    EpisodeRecord ep;
+    ep.sessionId = m_config.sessionId;
+    ep.attempt = m_config.attempt;
+    ep.seq = m_nextSeq++;
+    ep.block = plan.block;
+    ep.phase = plan.phase;
+    ep.index = run.index++;
+    ep.status = EpisodeStatus::Running;
+    ep.partner = plan.person->name();
+    ep.agentMode = agentModeName(plan.agentMode);
+    emit episodeStarted(ep);
+    run.inFlight = ep.seq;
+    drainWorldEvents(ep.seq); // what the reset did (the rig: clamps on the way back)
+
+    plan.person->beginEpisode(obs);
+    if (plan.agentMode == AgentMode::Partner)
+        plan.agentAxisPartner->beginEpisode(obs);
+    EpisodeEnd end;
+    end.seq = ep.seq;
+    end.index = ep.index;
+    int t = 0;
+    const int episodeCap =
+        run.budgeted ? std::min(run.cap, plan.stepBudget - run.segmentStep) : run.cap;
+    run.periods.restart(); // intervals are measured within an episode
+    while (t < episodeCap && stepEpisode(run, ep, obs, t, episodeCap, end)) {
+    }
+    // An episode a pause cut off is real interaction, cut like a step cap
+    // (not terminal): all of it goes to the learner, as its earlier
+    // batches did. One that ends the segment (abort, e-stop, fault) keeps
+    // its last batch from the learner, as before.
+    flush(run.pending, plan.feedLearner && (!end.aborted || end.pausedOut));
+    // A second drain with nothing stepped since the last: the world
+    // reports what ended within the episode now, so it stays with it.
+    drainWorldEvents(ep.seq);
+    end.steps = t;
+    ep.steps = t;
+    ep.reached = end.reached;
+    ep.score = episodeScore(end.reached, t);
+    ep.status = end.aborted ? EpisodeStatus::Aborted : EpisodeStatus::Completed;
+    if (!end.aborted) {
+        plan.person->endEpisode(end.reached);
+        if (plan.agentMode == AgentMode::Partner)
+            plan.agentAxisPartner->endEpisode(end.reached);
+        ++run.result.episodes;
+        run.result.goals += end.reached ? 1 : 0;
+        run.result.scores.push_back(ep.score);
+    }
+    emit episodeFinished(ep);
+    if (!end.aborted || end.pausedOut)
+        run.inFlight = -1;
+    return end;
+}
+
+bool ControlLoop::stepEpisode(SegmentRun& run, EpisodeRecord& ep, sim::Observation& obs, int& t,
+                              int episodeCap, EpisodeEnd& end) {
+    const SegmentPlan& plan = run.plan;
+    if (m_paused.load() && run.keepsTime && !m_abort.load()) {
+        // The real ball does not wait: hold the arm, end the episode as
+        // aborted, and replace it after the resume (runSegment).
+        emitEvent(QStringLiteral("pause"),
+                  QStringLiteral("the world keeps its own time: held still, episode %1 "
+                                 "ended as aborted after %2 steps; after the resume a "
+                                 "reset and a fresh episode with the same index")
+                      .arg(ep.index)
+                      .arg(t),
+                  ep.seq);
+        std::string why;
+        if (!m_env->hold(true, &why) && !m_estop.load())
+            run.holdFault = QString::fromStdString(why);
+        end.pausedOut = true;
+        end.aborted = true;
+        return false;
+    }
+    if (m_paused.load()) {
+        emitEvent(QStringLiteral("pause"), {}, ep.seq);
+        waitWhilePaused();
+        if (!m_abort.load())
+            emitEvent(QStringLiteral("resume"), {}, ep.seq);
+        run.periods.restart(); // a new schedule after a pause
+    }
+    if (m_abort.load()) {
+        end.aborted = true;
+        return false;
+    }
+    if (m_config.realTime)
+        run.periods.waitForDeadline();
+    const double intervalS = run.periods.markStepStart();
+    if (run.timed && intervalS >= 0.0)
+        noteStepInterval(intervalS, run.periodS);
+
+    // The policy is fixed for the step and swapped in between steps whenever
+    // the learner publishes a newer one.
+    const std::array<float, 6> state = toFloats(obs);
+    float action = agentAction(plan, obs, state, t);
+    const double human = std::clamp(plan.person->command(obs, t), -1.0, 1.0);
+    action = std::clamp(action, -1.f, 1.f);
+
+    const sim::StepResult step = m_env->step(action, human);
+    ++t;
+    ++run.segmentStep;
+    ++run.result.steps;
+    drainWorldEvents(ep.seq);
+    if (step.fault) {
+        const QString why = QString::fromStdString(step.faultReason);
+        emitEvent(QStringLiteral("fault"), why, ep.seq);
+        run.result.error = QStringLiteral("the tray reported a fault: %1").arg(why);
+        m_abort.store(true);
+        end.aborted = true;
+        return false;
+    }
+    end.reached = step.goalReached;
+    const float reward = end.reached ? kGoalReward : kStepReward;
+    ep.episodeReturn += reward;
+    run.pending.push_back(
+        makeTransition(m_config, ep.seq, t - 1, state, action, human, reward, step));
+    obs = step.observation;
+
+    const bool last = end.reached || t >= episodeCap;
+    const auto now = m_clock->now();
+    if (now - run.lastSnapshot >= run.snapshotEvery || last) {
+        run.lastSnapshot = now;
+        emit traySnapshot(makeSnapshot(obs, action, human, plan, ep.index, t, run.segmentStep,
+                                       run.planned, end.reached));
+    }
+    if (run.pending.size() >= run.batch)
+        flush(run.pending, plan.feedLearner);
+    if (m_config.realTime)
+        recordPeriod(run, run.periods.finishStep(), t - 1, ep.seq);
+    return !end.reached;
+}
+
+float ControlLoop::agentAction(const SegmentPlan& plan, const sim::Observation& obs,
+                               const std::array<float, 6>& state, int t) {
+    float action = 0.f;
+    switch (plan.agentMode) {
+    case AgentMode::Random:
+        agent::randomAction(m_rng, &action, 1);
+        break;
+    case AgentMode::Stochastic:
+    case AgentMode::Mean: {
+        const auto policy = m_policy ? m_policy->current() : nullptr;
+        if (policy)
+            policy->act(state.data(), &action, plan.agentMode == AgentMode::Mean, m_rng);
+        else
+            agent::randomAction(m_rng, &action, 1);
+        break;
+    }
+    case AgentMode::Partner:
+        action = static_cast<float>(plan.agentAxisPartner->command(obs, t));
+        break;
+    }
+    return action;
+}
+
+void ControlLoop::recordPeriod(SegmentRun& run, const StepTiming& timing, int step,
+                               qint64 episodeSeq) {
+    {
+        std::lock_guard lock(m_timingMutex);
+        ++m_timing.periods;
+        if (m_config.keepPeriodErrors) {
+            m_timing.startErrorsUs.push_back(timing.startErrorUs);
+            m_timing.stepWorkUs.push_back(timing.workUs);
+        }
+        if (timing.overrun)
+            ++m_timing.overruns;
+    }
+    if (!timing.overrun)
+        return;
+    ++run.result.overruns;
+    emitEvent(QStringLiteral("overrun"),
+              QStringLiteral("step %1 finished %2 ms after the next period began")
+                  .arg(step)
+                  .arg(timing.lateMs, 0, 'f', 2),
+              episodeSeq);
 }
 
 } // namespace cotilt::app

@@ -131,7 +131,6 @@ bool Recorder::flush() {
         const qint64 rows = m_pending.rowCount();
         m_db->writeBatch(m_pending);
         m_pending.clear();
-        m_totalCommitted += rows;
         m_lastError.clear();
         emit committed(rows);
         return true;

@@ -6,6 +6,7 @@
 #include "cotilt/agent/sac_agent.h"
 #include "cotilt/app/control_loop.h"
 #include "cotilt/app/partner.h"
+#include "cotilt/app/period_clock.h"
 
 #include <QSignalSpy>
 #include <QtTest>
@@ -117,6 +118,22 @@ private:
     double m_v;
     TrayAxis m_axis;
     QString m_name;
+};
+
+// A clock that moves only when the test (or the scripted world) says so;
+// sleeping until a deadline jumps to it.
+class ScriptedClock : public LoopClock {
+public:
+    TimePoint now() const override { return m_now; }
+    void sleepUntil(TimePoint deadline) override { m_now = std::max(m_now, deadline); }
+    void advance(int ms) { m_now += std::chrono::milliseconds(ms); }
+    double elapsedMs() const {
+        return std::chrono::duration<double, std::milli>(m_now - m_start).count();
+    }
+
+private:
+    TimePoint m_start = TimePoint() + std::chrono::hours(1);
+    TimePoint m_now = m_start;
 };
 
 struct Rig {
@@ -493,35 +510,70 @@ private slots:
     }
 
     void realTimeKeepsThePeriodAndCountsOverruns() {
+        // On a clock the test moves: each step takes 5 ms of a 20 ms period,
+        // except the 6th, which takes 45 ms and so ends 25 ms into the period
+        // after next. Exact, whatever the machine's load.
+        auto clock = std::make_shared<ScriptedClock>();
         ControlLoopConfig c;
         c.realTime = true;
         c.keepPeriodErrors = true;
+        c.clock = clock;
         Rig rig(c);
         rig.world->period = 0.02;
-        rig.world->onStep = [](int total) {
-            if (total == 6) // one step takes longer than a period
-                std::this_thread::sleep_for(std::chrono::milliseconds(35));
-        };
+        rig.world->onStep = [&](int total) { clock->advance(total == 6 ? 45 : 5); };
         QSignalSpy events(rig.loop.get(), &ControlLoop::eventOccurred);
         SegmentPlan p = rig.plan(Phase::Test, AgentMode::Random);
         p.episodes = 1;
         p.episodeStepCap = 15;
-        const auto start = std::chrono::steady_clock::now();
         const SegmentResult r = rig.loop->runSegment(p);
-        const double wall =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         QVERIFY(r.completed);
         QCOMPARE(r.overruns, 1);
-        // 15 steps at 20 ms with one missed period: at least 15 periods of wall time.
-        QVERIFY2(wall >= 0.28, qPrintable(QString::number(wall)));
-        int overrunEvents = 0;
-        for (const auto& e : events)
-            overrunEvents += e.at(0).value<EventRecord>().type == "overrun";
-        QCOMPARE(overrunEvents, 1);
+        QStringList overruns;
+        for (const auto& e : events) {
+            const auto ev = e.at(0).value<EventRecord>();
+            if (ev.type == "overrun")
+                overruns << ev.detail;
+        }
+        QCOMPARE(overruns, QStringList{"step 5 finished 25.00 ms after the next period began"});
         const LoopTiming t = rig.loop->timing();
         QCOMPARE(t.periods, 15);
         QCOMPARE(t.overruns, 1);
         QCOMPARE(t.startErrorsUs.size(), std::size_t(15));
+        for (double e : t.startErrorsUs)
+            QCOMPARE(e, 0.0); // every step began on its deadline
+        QCOMPARE(t.stepWorkUs.at(5), 45000.0);
+        // Steps 1–6 at 0, 20, … 100 ms; the missed period (120) is skipped, not
+        // caught up: step 7 at 160 ms, step 15 at 320 ms, ending at 325 ms.
+        QCOMPARE(clock->elapsedMs(), 325.0);
+    }
+
+    void periodClockSchedulesMeasuresAndSkipsMissedPeriods() {
+        ScriptedClock clock;
+        PeriodClock periods(clock, std::chrono::milliseconds(10));
+        periods.waitForDeadline(); // the first deadline is now
+        QCOMPARE(periods.markStepStart(), -1.0);
+        clock.advance(3);
+        StepTiming s = periods.finishStep();
+        QVERIFY(!s.overrun);
+        QCOMPARE(s.workUs, 3000.0);
+        periods.waitForDeadline();
+        QCOMPARE(clock.elapsedMs(), 10.0);
+        QCOMPARE(periods.markStepStart(), 0.010);
+        clock.advance(31); // ends at 41 ms: past the deadlines at 20, 30 and 40
+        s = periods.finishStep();
+        QVERIFY(s.overrun);
+        QCOMPARE(s.lateMs, 21.0); // measured from the next deadline (20 ms)
+        periods.waitForDeadline();
+        QCOMPARE(clock.elapsedMs(), 50.0); // 20, 30, 40 skipped
+        QCOMPARE(periods.markStepStart(), 0.040);
+        clock.advance(2); // a late start after a pause: restart() begins anew
+        periods.restart();
+        periods.waitForDeadline();
+        QCOMPARE(clock.elapsedMs(), 52.0);
+        QCOMPARE(periods.markStepStart(), -1.0);
+        s = periods.finishStep();
+        QCOMPARE(s.startErrorUs, 0.0);
+        QVERIFY(!s.overrun);
     }
 
     void pausedLoopHoldsTheEpisode() {

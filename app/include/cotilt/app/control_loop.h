@@ -17,6 +17,7 @@
 
 #include "cotilt/agent/rng.h"
 #include "cotilt/app/partner.h"
+#include "cotilt/app/period_clock.h"
 #include "cotilt/app/policy_slot.h"
 #include "cotilt/app/records.h"
 #include "cotilt/sim/environment.h"
@@ -26,6 +27,7 @@
 #include <QObject>
 #include <QVector>
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -114,6 +116,9 @@ struct ControlLoopConfig {
     // period on its own schedule), so the loop does not, but its timing is
     // still measured and reported (loopTiming).
     bool environmentKeepsTime = false;
+    // Where the loop's time comes from; null: the steady clock. Tests pass a
+    // clock they move, so that pacing and overruns are exact.
+    std::shared_ptr<LoopClock> clock;
 };
 
 // Real-time timing since construction.
@@ -159,10 +164,6 @@ public:
     using EnvironmentFactory = std::function<std::unique_ptr<sim::Environment>(quint64 seed)>;
     void setEnvironmentFactory(EnvironmentFactory factory) { m_factory = std::move(factory); }
     sim::Environment* environment() const { return m_env.get(); }
-    void setAttempt(int attempt) { m_config.attempt = attempt; }
-    void setSessionId(qint64 id) { m_config.sessionId = id; }
-    qint64 nextEpisodeSeq() const { return m_nextSeq; }
-    void setNextEpisodeSeq(qint64 seq) { m_nextSeq = seq; }
     const ControlLoopConfig& config() const { return m_config; }
 
     // Runs the segment in the calling thread until it is done or aborted.
@@ -209,7 +210,6 @@ public:
     void requestResume();
     void requestAbort();
     void emergencyStop(const QString& reason = {});
-    bool isPaused() const { return m_paused.load(); }
     // Clears an abort, so the next segment can run (e.g. after a resume).
     void clearAbort() { m_abort.store(false); }
 
@@ -230,7 +230,20 @@ signals:
     void loopTiming(cotilt::app::LoopTimingReport report);
 
 private:
-    struct Episode;
+    struct SegmentRun;
+    struct EpisodeEnd;
+    // Builds the segment's world (environmentSeed) and checks the plan; false
+    // with result.error set if the segment cannot run.
+    bool prepareSegment(const SegmentPlan& plan, SegmentResult& result);
+    sim::Observation resetWorld();
+    EpisodeEnd runEpisode(SegmentRun& run, sim::Observation obs);
+    // One step of an episode; false when the episode ends (reached or cut
+    // off: see the EpisodeEnd flags).
+    bool stepEpisode(SegmentRun& run, EpisodeRecord& ep, sim::Observation& obs, int& t,
+                     int episodeCap, EpisodeEnd& end);
+    float agentAction(const SegmentPlan& plan, const sim::Observation& obs,
+                      const std::array<float, 6>& state, int t);
+    void recordPeriod(SegmentRun& run, const StepTiming& timing, int step, qint64 episodeSeq);
     void waitWhilePaused();
     // environmentKeepsTime: holds the world (sim::Environment::hold) until the
     // resume, recording its events meanwhile. False if the segment must end
@@ -250,6 +263,7 @@ private:
     EnvironmentFactory m_factory;
     std::shared_ptr<PolicySlot> m_policy;
     ControlLoopConfig m_config;
+    std::shared_ptr<LoopClock> m_clock; // m_config.clock, or the steady clock
     agent::Rng m_rng;
     qint64 m_nextSeq = 0;
     int m_resetCount = 0; // for TiltStart::Cycle
@@ -265,7 +279,7 @@ private:
     // loopTiming reports (the loop's thread only).
     LoopTimingReport m_report;
     double m_reportWindowMaxUs = 0.0;
-    std::chrono::steady_clock::time_point m_lastReport{};
+    LoopClock::TimePoint m_lastReport{};
     bool m_reported = false;
 };
 

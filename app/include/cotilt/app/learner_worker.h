@@ -43,8 +43,6 @@ public:
 
     // The owning thread only.
     agent::SacAgent& agent() { return *m_agent; }
-    void setAttempt(int attempt) { m_config.attempt = attempt; }
-    void setSessionId(qint64 id) { m_config.sessionId = id; }
     void setSynchronous(bool synchronous) { m_config.synchronous = synchronous; }
 
     // Runs `updates` gradient updates now; returns false if aborted or failed.

@@ -44,7 +44,6 @@ public:
     // Rows waiting to be committed. Read from the recorder's thread (or
     // through a BlockingQueuedConnection).
     Q_INVOKABLE qint64 pendingRows() const;
-    qint64 totalCommittedRows() const { return m_totalCommitted; }
 
 public slots:
     void recordEpisodeStarted(const cotilt::app::EpisodeRecord& episode);
@@ -80,7 +79,6 @@ private:
     std::unique_ptr<StudyDatabase> m_db; // opened in the recorder's thread
     QTimer* m_timer = nullptr;           // child; created in the recorder's thread
     RecordBatch m_pending;
-    qint64 m_totalCommitted = 0;
     bool m_stopped = false;
     QString m_lastError; // the last error reported, so a failing disk is not reported every tick
 };
