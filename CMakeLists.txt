@@ -9,12 +9,18 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-# cotilt is built on the machine it runs on (run.sh / test.sh), so by default the
-# learner's matrix products use every vector unit the processor has.
-option(COTILT_NATIVE "Compile for this machine's processor (-march=native)" ON)
+# Off by default, so a binary (a package, a cluster's shared build) starts on
+# any x86-64 processor and the tests' floating-point results do not follow the
+# build machine's vector width. On: the learner's matrix products use every
+# vector unit this processor has (docs/learner.md gives the difference).
+option(COTILT_NATIVE "Compile for this machine's processor (-march=native)" OFF)
+option(COTILT_WERROR "Treat compiler warnings as errors (test.sh and CI turn it on)" OFF)
 option(COTILT_BUILD_GUI "Build the Qt Widgets GUI (ui/ and cotilt)" ON)
 
 add_compile_options(-Wall -Wextra)
+if(COTILT_WERROR)
+  add_compile_options(-Werror)
+endif()
 if(COTILT_NATIVE)
   add_compile_options(-march=native)
 endif()

@@ -3,7 +3,8 @@
 # Extra arguments go to ctest, e.g. ./test.sh -R sim
 source "$(dirname "$0")/scripts/common.sh"
 cotilt_install_packages
-cotilt_build
+# CI's build: a warning is an error (docs/architecture.md, "Habits").
+COTILT_CMAKE_ARGS="-DCOTILT_WERROR=ON ${COTILT_CMAKE_ARGS:-}" cotilt_build
 cd "$COTILT_BUILD"
 # GL tests need an X server; give them one when this machine has no display.
 if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null; then

@@ -26,6 +26,9 @@ cotilt_install_packages() {
 }
 
 cotilt_build() {
-    cmake -S "$COTILT_ROOT" -B "$COTILT_BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+    # COTILT_CMAKE_ARGS: further cache settings (test.sh: warnings as errors).
+    # shellcheck disable=SC2086
+    cmake -S "$COTILT_ROOT" -B "$COTILT_BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+        ${COTILT_CMAKE_ARGS:-} >/dev/null
     cmake --build "$COTILT_BUILD" "$@"
 }

@@ -3,6 +3,8 @@ add_executable(cotilt-bench
   bench_main.cpp
 )
 target_include_directories(cotilt-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Every figure is stated with the build it came from (COTILT_NATIVE on or off).
+target_compile_definitions(cotilt-bench PRIVATE COTILT_NATIVE_BUILD=$<BOOL:${COTILT_NATIVE}>)
 target_compile_definitions(cotilt-bench PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")
 
 # The learner's benchmarks (sac, learn-pendulum).
@@ -15,7 +17,7 @@ target_link_libraries(cotilt-bench PRIVATE cotilt_sim)
 
 # The engine's benchmarks (study, loop).
 target_sources(cotilt-bench PRIVATE bench_session.cpp bench_study.cpp bench_loop.cpp bench_layouts.cpp
-  bench_robustness.cpp)
+  bench_robustness.cpp bench_studydb.cpp)
 target_link_libraries(cotilt-bench PRIVATE cotilt_app)
 
 # cotilt-sweep's figures (plan, merge, run -j 2 against -j 1); runs cotilt-run beside it.

@@ -18,6 +18,7 @@ int benchLoop(const Args& args);
 int benchSweep(const Args& args);
 int benchLayouts(const Args& args);
 int benchRobustness(const Args& args);
+int benchStudyDb(const Args& args);
 } // namespace cotilt::bench
 
 namespace {
@@ -38,6 +39,8 @@ const std::vector<Subcommand>& subcommands() {
          cotilt::bench::benchLayouts},
         {"robustness", "the learner over generated layouts x partners x seeds (exp1, HH baseline)",
          cotilt::bench::benchRobustness},
+        {"studydb", "a big study database: browser list, replay start, report (--db, --build)",
+         cotilt::bench::benchStudyDb},
         {"loop", "control loop at 200 ms with the learner busy: p50/p99/max period error",
          cotilt::bench::benchLoop},
         {"sweep", "cotilt-sweep: plan 10,000 jobs, merge 1,000 job databases, run -j 2 vs -j 1",
@@ -61,6 +64,9 @@ int main(int argc, char** argv) {
         return argc < 2 ? 2 : 0;
     }
     const std::vector<std::string> args(argv + 2, argv + argc);
+    // On stderr, so that stdout stays one JSON record per figure.
+    std::fprintf(stderr, "cotilt-bench: built with COTILT_NATIVE %s\n",
+                 COTILT_NATIVE_BUILD ? "on (-march=native)" : "off (portable x86-64)");
     for (const auto& s : subcommands())
         if (std::strcmp(argv[1], s.name) == 0)
             return s.run(args);

@@ -147,6 +147,39 @@ private:
     std::vector<std::size_t> m_index; // product → its shape's operands
 };
 
+// The learner's settings from the options: a preset, then --hidden, --batch,
+// --threads and --variant on top.
+SacConfig benchConfig(const BenchOptions& o) {
+    SacConfig c = SacConfig::preset(o.str("preset"));
+    if (o.given("hidden")) {
+        const long long h = o.integer("hidden");
+        c.hidden = {int(h), int(h)};
+    }
+    if (o.given("batch"))
+        c.batchSize = int(o.integer("batch"));
+    c.threads = int(o.integer("threads"));
+    const std::string variant = o.str("variant");
+    if (variant == "value")
+        c.variant = agent::SacVariant::ValueNetwork;
+    else if (variant != "twinq")
+        throw std::invalid_argument("option '--variant' must be twinq or value, got '" + variant +
+                                    "'");
+    c.randomUntilFirstReward = false; // measure the learner, not the random phase
+    c.replayCapacity = std::max<std::size_t>(c.replayCapacity, 100000);
+    return c;
+}
+
+// "64x64" for hidden layers {64, 64}.
+std::string hiddenText(const SacConfig& c) {
+    std::string hidden;
+    for (std::size_t i = 0; i < c.hidden.size(); ++i) {
+        if (i > 0)
+            hidden += 'x';
+        hidden += std::to_string(c.hidden[i]);
+    }
+    return hidden;
+}
+
 } // namespace
 
 int benchSac(const Args& args) {
@@ -158,22 +191,7 @@ int benchSac(const Args& args) {
                                     {"seconds", "5"},
                                     {"variant", "twinq"},
                                     {"bound-seconds", "2"}});
-        SacConfig c = SacConfig::preset(o.str("preset"));
-        if (o.given("hidden")) {
-            const long long h = o.integer("hidden");
-            c.hidden = {int(h), int(h)};
-        }
-        if (o.given("batch"))
-            c.batchSize = int(o.integer("batch"));
-        c.threads = int(o.integer("threads"));
-        const std::string variant = o.str("variant");
-        if (variant == "value")
-            c.variant = agent::SacVariant::ValueNetwork;
-        else if (variant != "twinq")
-            throw std::invalid_argument("option '--variant' must be twinq or value, got '" +
-                                        variant + "'");
-        c.randomUntilFirstReward = false; // measure the learner, not the random phase
-        c.replayCapacity = std::max<std::size_t>(c.replayCapacity, 100000);
+        const SacConfig c = benchConfig(o);
         const double seconds = o.real("seconds");
         if (!(seconds > 0))
             throw std::invalid_argument("option '--seconds' must be > 0");
@@ -245,25 +263,21 @@ int benchSac(const Args& args) {
         }
         const double inferStochasticUs = since(t0) / k * 1e6;
 
-        std::string hidden;
-        for (std::size_t i = 0; i < c.hidden.size(); ++i) {
-            if (i > 0)
-                hidden += 'x';
-            hidden += std::to_string(c.hidden[i]);
-        }
+        const std::string hidden = hiddenText(c);
         std::printf("{\"impl\":\"cotilt-eigen-%d.%d.%d\",\"preset\":\"%s\",\"variant\":\"%s\","
                     "\"hidden\":\"%s\",\"batch\":%d,\"threads\":%d,\"updates_per_s\":%.1f,"
                     "\"us_per_update\":%.1f,\"inference_us\":%.3f,"
                     "\"inference_stochastic_us\":%.3f,\"gemm_flops_per_update\":%.0f,"
                     "\"gemm_gflops_achieved\":%.1f,\"gemm_only_updates_per_s\":%.1f,"
                     "\"gemm_only_gflops\":%.1f,\"fraction_of_gemm_bound\":%.3f,"
-                    "\"cores_used\":%.2f,\"losses_finite\":%s}\n",
+                    "\"cores_used\":%.2f,\"losses_finite\":%s,\"native\":%s}\n",
                     EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION,
-                    o.str("preset").c_str(), variant.c_str(), hidden.c_str(), c.batchSize,
+                    o.str("preset").c_str(), o.str("variant").c_str(), hidden.c_str(), c.batchSize,
                     c.threads, updatesPerSecond, 1e6 / updatesPerSecond, inferUs, inferStochasticUs,
                     flops, flops * updatesPerSecond / 1e9, boundPerSecond,
                     flops * boundPerSecond / 1e9, updatesPerSecond / boundPerSecond,
-                    cpuSeconds / updateSeconds, finite ? "true" : "false");
+                    cpuSeconds / updateSeconds, finite ? "true" : "false",
+                    COTILT_NATIVE_BUILD ? "true" : "false");
         return finite ? 0 : 1;
     } catch (const BenchOptions::HelpRequested&) {
         std::printf(

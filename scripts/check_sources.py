@@ -1,0 +1,198 @@
+#!/usr/bin/env python3
+"""Source checks run by ctest (tests/checks): formatting and unit sizes.
+
+  check_sources.py format   every tracked .cpp/.h is as clang-format (root .clang-format) writes it
+  check_sources.py sizes    no function over 120 lines in agent/ sim/ robot/ app/, no .cpp over 600
+                            lines, README.md at most 300 lines; the units listed in
+                            tests/checks/source_limits.txt may stay over, but not grow
+
+The function finder is a brace matcher, not a parser: a function is a brace block
+at namespace or class level whose head has a parameter list; its length runs
+from the opening to the closing brace. Comments and string literals are blanked
+first. Lambdas and local classes count towards the function that holds them.
+"""
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+FUNCTION_MAX = 120
+CPP_MAX = 600
+README_MAX = 300
+SIZE_DIRS = ("agent", "sim", "robot", "app")
+LIMITS = os.path.join(ROOT, "tests", "checks", "source_limits.txt")
+
+
+def tracked_sources():
+    try:
+        out = subprocess.run(["git", "-C", ROOT, "ls-files", "*.cpp", "*.h"], check=True,
+                             capture_output=True, text=True).stdout.split()
+        if out:
+            return sorted(out)
+    except (OSError, subprocess.CalledProcessError):
+        pass
+    found = []  # not a git checkout (a source tarball): walk the tree
+    for top in ("agent", "sim", "robot", "app", "report", "ui", "tests", "fuzz", "base"):
+        for dirpath, _, files in os.walk(os.path.join(ROOT, top)):
+            found += [os.path.relpath(os.path.join(dirpath, f), ROOT)
+                      for f in files if f.endswith((".cpp", ".h"))]
+    return sorted(found)
+
+
+def check_format():
+    tool = shutil.which("clang-format-14") or shutil.which("clang-format")
+    if not tool:
+        print("check_sources: clang-format not found (package clang-format-14)")
+        return 1
+    files = tracked_sources()
+    bad = []
+    for i in range(0, len(files), 200):
+        chunk = files[i:i + 200]
+        r = subprocess.run([tool, "--dry-run", "--Werror", *chunk], cwd=ROOT,
+                           capture_output=True, text=True)
+        for line in r.stderr.splitlines():
+            m = re.match(r"^(\S+?):\d+:\d+: error:", line)
+            if m and m.group(1) not in bad:
+                bad.append(m.group(1))
+    for f in bad:
+        print(f"{f}: not formatted (run: {os.path.basename(tool)} -i {f})")
+    print(f"check_sources format: {len(files)} files, {len(bad)} not formatted")
+    return 1 if bad else 0
+
+
+def blank(src):
+    """Comments and string/char literals replaced by spaces, newlines kept."""
+    out = []
+    i, n = 0, len(src)
+    while i < n:
+        c = src[i]
+        if src.startswith("//", i):
+            j = src.find("\n", i)
+            j = n if j < 0 else j
+            out.append(" " * (j - i))
+            i = j
+        elif src.startswith("/*", i):
+            j = src.find("*/", i + 2)
+            j = n if j < 0 else j + 2
+            out.append(re.sub(r"[^\n]", " ", src[i:j]))
+            i = j
+        elif c == 'R' and src.startswith('R"', i):
+            m = re.match(r'R"([^(]*)\(', src[i:])
+            end = src.find(")" + m.group(1) + '"', i) if m else -1
+            j = n if end < 0 else end + len(m.group(1)) + 2
+            out.append(re.sub(r"[^\n]", " ", src[i:j]))
+            i = j
+        elif c in "\"'":
+            j = i + 1
+            while j < n and src[j] != c and src[j] != "\n":
+                j += 2 if src[j] == "\\" else 1
+            out.append(" " * (min(j, n - 1) + 1 - i))
+            i = j + 1
+        else:
+            out.append(c)
+            i += 1
+    return "".join(out)
+
+
+def long_functions(path):
+    text = blank(open(os.path.join(ROOT, path), encoding="utf-8").read())
+    stack = []  # (kind, line) with kind in ns, cls, fn, blk
+    head_start = 0
+    found = []
+    line = 1
+    for i, c in enumerate(text):
+        if c == "\n":
+            line += 1
+        elif c == "{":
+            head = text[head_start:i]
+            outer = all(k in ("ns", "cls") for k, _ in stack)
+            if re.search(r"\bnamespace\b[\w\s:]*$", head) or re.search(r'extern\s*$', head):
+                kind = "ns"
+            elif re.search(r"\b(class|struct|union|enum)\b[^()]*$", head):
+                kind = "cls"
+            elif outer and ")" in head and not re.search(r"=\s*$", head):
+                kind = "fn"
+            else:
+                kind = "blk"
+            stack.append((kind, line))
+            head_start = i + 1
+        elif c == "}":
+            if stack:
+                kind, start = stack.pop()
+                if kind == "fn" and line - start + 1 > FUNCTION_MAX:
+                    found.append((start, line - start + 1))
+            head_start = i + 1
+        elif c == ";":
+            head_start = i + 1
+    return found
+
+
+def function_name(path, start):
+    lines = open(os.path.join(ROOT, path), encoding="utf-8").read().split("\n")
+    head = " ".join(lines[max(0, start - 4):start])
+    names = re.findall(r"([~\w:]+)\s*\(", head)
+    return names[-1] if names else "?"
+
+
+def read_limits():
+    limits = {}
+    if not os.path.exists(LIMITS):
+        return limits
+    for raw in open(LIMITS, encoding="utf-8"):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        key, value = line.rsplit(None, 1)
+        limits[key] = int(value)
+    return limits
+
+
+def check_sizes():
+    limits = read_limits()
+    measured = {}
+    for path in tracked_sources():
+        if not path.startswith(tuple(d + "/" for d in SIZE_DIRS)):
+            continue
+        if path.endswith(".cpp"):
+            n = open(os.path.join(ROOT, path), encoding="utf-8").read().count("\n")
+            if n > CPP_MAX:
+                measured[f"file {path}"] = n
+        for start, length in long_functions(path):
+            measured[f"function {path}:{function_name(path, start)}"] = length
+    readme = open(os.path.join(ROOT, "README.md"), encoding="utf-8").read().count("\n")
+    if readme > README_MAX:
+        measured["file README.md"] = readme
+    failures = 0
+    for key, n in sorted(measured.items()):
+        allowed = limits.get(key)
+        if allowed is None:
+            limit = CPP_MAX if key.startswith("file") else FUNCTION_MAX
+            limit = README_MAX if key == "file README.md" else limit
+            print(f"{key}: {n} lines, over the limit of {limit} (split it)")
+            failures += 1
+        elif n > allowed:
+            print(f"{key}: {n} lines, grew past its listed {allowed} (tests/checks/source_limits.txt)")
+            failures += 1
+        else:
+            print(f"{key}: {n} lines (listed at {allowed}; still to split)")
+    for key in sorted(set(limits) - set(measured)):
+        print(f"{key}: now within the limits; remove it from tests/checks/source_limits.txt")
+        failures += 1
+    print(f"check_sources sizes: {len(measured)} over the limits, {failures} failures")
+    return 1 if failures else 0
+
+
+def main():
+    what = sys.argv[1] if len(sys.argv) > 1 else ""
+    if what == "format":
+        return check_format()
+    if what == "sizes":
+        return check_sizes()
+    print(__doc__)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
