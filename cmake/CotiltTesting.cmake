@@ -5,6 +5,8 @@ function(cotilt_add_test)
   cmake_parse_arguments(T "GL" "NAME;TIMEOUT" "SOURCES;LIBS" ${ARGN})
   add_executable(${T_NAME} ${T_SOURCES})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} Qt6::Test)
+  # tests/support/: helpers shared by the suites (#include "support/...").
+  target_include_directories(${T_NAME} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(${T_NAME} PRIVATE
     COTILT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")

@@ -23,7 +23,6 @@
 
 #include <QCoreApplication>
 #include <QTemporaryDir>
-#include <QThread>
 
 #include <algorithm>
 #include <atomic>
@@ -180,6 +179,57 @@ void printRobustnessHelp() {
         sacOverrideHelp);
 }
 
+// One run's figures and its learning curve, as one JSON line.
+void printRun(const Job& job, const sim::Layout& layout, const RunFigures& f, const RunResult& r) {
+    std::printf("{\"figure\":\"robustness_run\",\"layout\":%s,\"held_out\":%s,\"partner\":\"%s\","
+                "\"seed\":%llu,\"completed\":%s,\"final_mean\":%s,\"worst_after_block2\":%s,"
+                "\"collapse\":%s,\"steps_to_150\":%s,\"hh_mean\":%s,\"ratio_to_hh\":%s,"
+                "\"curve\":[",
+                jsonString(layout.name).c_str(), job.layout % 4 == 3 ? "true" : "false",
+                job.partner.c_str(), static_cast<unsigned long long>(job.seed),
+                f.completed ? "true" : "false", jsonNumber(f.finalMean, 1).c_str(),
+                jsonNumber(f.worstAfter2, 1).c_str(), f.collapse ? "true" : "false",
+                f.stepsTo150 < 0 ? "null" : std::to_string(f.stepsTo150).c_str(),
+                jsonNumber(f.hhMean, 1).c_str(), jsonNumber(f.ratio, 3).c_str());
+    for (std::size_t b = 0; b < r.outcome.learningCurve.size(); ++b)
+        std::printf("%s%s", b ? "," : "",
+                    jsonNumber(r.outcome.learningCurve[b].test.mean, 1).c_str());
+    std::printf("],\"wall_s\":%s}\n", jsonNumber(f.wall, 1).c_str());
+}
+
+// The suite's layouts (indices k % 4 == 3 held out) that --part and --subset
+// choose, each printed as a suite_layout record.
+std::map<int, sim::Layout> suiteLayouts(const BenchOptions& opt, const std::string& part,
+                                        int nLayouts, std::uint64_t suiteSeed) {
+    std::vector<int> chosen;
+    for (int k = 0; k < nLayouts; ++k) {
+        const bool heldOut = k % 4 == 3;
+        if (part == "all" || (part == "heldout") == heldOut)
+            chosen.push_back(k);
+    }
+    if (opt.given("subset")) {
+        const long long k = opt.integer("subset");
+        if (k < 1)
+            throw std::invalid_argument("option '--subset' must be >= 1");
+        if (std::size_t(k) < chosen.size())
+            chosen.resize(std::size_t(k));
+    }
+    std::map<int, sim::Layout> layouts;
+    for (int k : chosen) {
+        const sim::GeneratedLayout g = sim::generateLayoutOfSet(suiteSeed, k);
+        layouts[k] = g.layout;
+        std::printf("{\"figure\":\"suite_layout\",\"index\":%d,\"held_out\":%s,%s}\n", k,
+                    k % 4 == 3 ? "true" : "false",
+                    ("\"name\":" + jsonString(g.layout.name) + ",\"obstacles\":" +
+                     std::to_string(g.layout.obstacles.size()) + ",\"tray_m\":[" +
+                     jsonNumber(g.layout.traySize.x, 3) + "," + jsonNumber(g.layout.traySize.y, 3) +
+                     "],\"noise_mm\":" + jsonNumber(1000 * g.layout.positionNoiseStdM, 2))
+                        .c_str());
+    }
+    std::fflush(stdout);
+    return layouts;
+}
+
 int runRobustness(const Args& args) {
     int argc = 1;
     char name[] = "cotilt-bench";
@@ -238,38 +288,13 @@ int runRobustness(const Args& args) {
     const bool threaded = opt.integer("threaded") != 0;
 
     // The suite.
-    std::vector<int> chosen;
-    for (int k = 0; k < nLayouts; ++k) {
-        const bool heldOut = k % 4 == 3;
-        if (part == "all" || (part == "heldout") == heldOut)
-            chosen.push_back(k);
-    }
-    if (opt.given("subset")) {
-        const long long k = opt.integer("subset");
-        if (k < 1)
-            throw std::invalid_argument("option '--subset' must be >= 1");
-        if (std::size_t(k) < chosen.size())
-            chosen.resize(std::size_t(k));
-    }
-    std::map<int, sim::Layout> layouts;
-    for (int k : chosen) {
-        const sim::GeneratedLayout g = sim::generateLayoutOfSet(suiteSeed, k);
-        layouts[k] = g.layout;
-        std::printf("{\"figure\":\"suite_layout\",\"index\":%d,\"held_out\":%s,%s}\n", k,
-                    k % 4 == 3 ? "true" : "false",
-                    ("\"name\":" + jsonString(g.layout.name) + ",\"obstacles\":" +
-                     std::to_string(g.layout.obstacles.size()) + ",\"tray_m\":[" +
-                     jsonNumber(g.layout.traySize.x, 3) + "," + jsonNumber(g.layout.traySize.y, 3) +
-                     "],\"noise_mm\":" + jsonNumber(1000 * g.layout.positionNoiseStdM, 2))
-                        .c_str());
-    }
-    std::fflush(stdout);
+    const std::map<int, sim::Layout> layouts = suiteLayouts(opt, part, nLayouts, suiteSeed);
 
     std::vector<Job> jobList;
-    for (int k : chosen)
+    for (const auto& entry : layouts)
         for (const std::string& p : partners)
             for (int s = 0; s < seeds; ++s)
-                jobList.push_back({k, p, seed0 + quint64(s)});
+                jobList.push_back({entry.first, p, seed0 + quint64(s)});
 
     QTemporaryDir tmp;
     if (!tmp.isValid())
@@ -298,41 +323,14 @@ int runRobustness(const Args& args) {
             StudyDatabase db(dbPath);
             const RunFigures f = figuresOf(job, r, db);
             figures[i] = f;
-            std::printf(
-                "{\"figure\":\"robustness_run\",\"layout\":%s,\"held_out\":%s,\"partner\":\"%s\","
-                "\"seed\":%llu,\"completed\":%s,\"final_mean\":%s,\"worst_after_block2\":%s,"
-                "\"collapse\":%s,\"steps_to_150\":%s,\"hh_mean\":%s,\"ratio_to_hh\":%s,"
-                "\"curve\":[",
-                jsonString(layouts.at(job.layout).name).c_str(),
-                job.layout % 4 == 3 ? "true" : "false", job.partner.c_str(),
-                static_cast<unsigned long long>(job.seed), f.completed ? "true" : "false",
-                jsonNumber(f.finalMean, 1).c_str(), jsonNumber(f.worstAfter2, 1).c_str(),
-                f.collapse ? "true" : "false",
-                f.stepsTo150 < 0 ? "null" : std::to_string(f.stepsTo150).c_str(),
-                jsonNumber(f.hhMean, 1).c_str(), jsonNumber(f.ratio, 3).c_str());
-            for (std::size_t b = 0; b < r.outcome.learningCurve.size(); ++b)
-                std::printf("%s%s", b ? "," : "",
-                            jsonNumber(r.outcome.learningCurve[b].test.mean, 1).c_str());
-            std::printf("],\"wall_s\":%s}\n", jsonNumber(f.wall, 1).c_str());
+            printRun(job, layouts.at(job.layout), f, r);
             std::fflush(stdout);
             if (!f.completed)
                 std::fprintf(stderr, "cotilt-bench robustness: run %zu did not complete: %s\n",
                              i + 1, qPrintable(f.message));
         }
     };
-    if (jobs == 1) {
-        worker();
-    } else {
-        std::vector<QThread*> threads;
-        for (int j = 0; j < jobs; ++j) {
-            threads.push_back(QThread::create(worker));
-            threads.back()->start();
-        }
-        for (QThread* t : threads) {
-            t->wait();
-            delete t;
-        }
-    }
+    runOnThreads(jobs, worker);
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::vector<RunFigures> tuning, heldOut;

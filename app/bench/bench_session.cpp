@@ -6,11 +6,13 @@
 
 #include <QEventLoop>
 #include <QTemporaryDir>
+#include <QThread>
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
+#include <vector>
 
 namespace cotilt::bench {
 
@@ -105,6 +107,22 @@ agent::SacConfig sacOverrides(const std::string& preset, const std::string& spec
         return app::applySacOverrides(agent::SacConfig::preset(preset), spec);
     } catch (const std::invalid_argument& e) {
         throw std::invalid_argument(std::string("--sac: ") + e.what());
+    }
+}
+
+void runOnThreads(int jobs, const std::function<void()>& worker) {
+    if (jobs <= 1) {
+        worker();
+        return;
+    }
+    std::vector<QThread*> threads;
+    for (int j = 0; j < jobs; ++j) {
+        threads.push_back(QThread::create(worker));
+        threads.back()->start();
+    }
+    for (QThread* t : threads) {
+        t->wait();
+        delete t;
     }
 }
 

@@ -11,6 +11,7 @@
 
 #include <QString>
 
+#include <functional>
 #include <mutex>
 #include <string>
 
@@ -29,6 +30,11 @@ struct RunResult {
 // one session of `setup`; threaded: on the engine's own threads, as cotilt-run.
 RunResult runSession(const QString& dbPath, const QString& code, const app::SessionSetup& setup,
                      bool threaded, std::mutex& dbMutex);
+
+// Runs `worker` in this thread (jobs == 1) or on `jobs` threads at once, and
+// returns when every one has returned. The workers take their runs from a
+// shared counter themselves.
+void runOnThreads(int jobs, const std::function<void()>& worker);
 
 // --sac "field=value,..." on top of `preset` (app::applySacOverrides; listed in
 // sacOverrideHelp). Throws std::invalid_argument naming the option.

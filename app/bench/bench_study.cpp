@@ -23,7 +23,6 @@
 #include <QCoreApplication>
 #include <QEventLoop>
 #include <QTemporaryDir>
-#include <QThread>
 
 #include <algorithm>
 #include <atomic>
@@ -57,6 +56,104 @@ void printHelp() {
         "  --updates-scale X  multiply every offline burst (default 1; for quick looks)\n"
         "  --db FILE      keep the study database there (default: a temporary file)\n",
         sacOverrideHelp);
+}
+
+// --mode wall: the first session's wall time.
+void printWall(const RunResult& r, const Protocol& protocol, const std::string& preset,
+               const sim::Layout& layout, bool threaded) {
+    std::printf(
+        "{\"figure\":\"study_wall_time_s\",\"protocol\":\"%s\",\"preset\":\"%s\",\"layout\":\"%"
+        "s\","
+        "\"value\":%s,\"steps\":%d,\"updates\":%lld,\"test_trials\":%d,\"target_max\":60,"
+        "\"completed\":%s,\"threaded\":%s}\n",
+        qPrintable(protocol.name), preset.c_str(), layout.name.c_str(),
+        jsonNumber(r.outcome.wallSeconds, 1).c_str(), protocol.totalInteractionSteps(),
+        protocol.totalUpdates(), protocol.totalTestTrials(), r.outcome.completed ? "true" : "false",
+        threaded ? "true" : "false");
+}
+
+// --mode curve (and wall): each seed's learning curve and its ratio; curve:
+// the calibration figures over the seeds.
+void printCurves(const std::vector<RunResult>& results, const std::string& mode,
+                 const sim::Layout& layout, const QString& partner, const std::string& sac,
+                 double total) {
+    int goodSeeds = 0, collapses = 0, doubled = 0;
+    double block0 = 0, finalMean = 0, finalMin = 1e9, block0Max = 0;
+    for (const RunResult& r : results) {
+        const auto& curve = r.outcome.learningCurve;
+        for (const auto& p : curve)
+            std::printf("{\"figure\":\"learning_curve\",\"seed\":%llu,\"block\":%d,\"steps\":%"
+                        "d,\"mean\":%s,"
+                        "\"std\":%s,\"sem\":%s}\n",
+                        static_cast<unsigned long long>(r.seed), p.block, p.interactionSteps,
+                        jsonNumber(p.test.mean).c_str(), jsonNumber(p.test.std).c_str(),
+                        jsonNumber(p.test.sem).c_str());
+        if (curve.empty())
+            continue;
+        const double first = curve.front().test.mean;
+        const double last = curve.back().test.mean;
+        // The worst test block after the first training block: a collapse
+        // of the learned policy shows here (a curve that is not monotone).
+        double worstLater = 1e9;
+        for (std::size_t i = 2; i < curve.size(); ++i)
+            worstLater = std::min(worstLater, curve[i].test.mean);
+        const bool collapsed = learningCollapsed(curve);
+        std::printf("{\"figure\":\"curve_ratio\",\"seed\":%llu,\"block0_mean\":%s,\"last_"
+                    "mean\":%s,\"ratio\":%s,"
+                    "\"target_min\":2,\"block1_goals\":%d,\"worst_after_block1\":%s}\n",
+                    static_cast<unsigned long long>(r.seed), jsonNumber(first).c_str(),
+                    jsonNumber(last).c_str(), first > 0 ? jsonNumber(last / first).c_str() : "null",
+                    r.block1Goals, curve.size() > 2 ? jsonNumber(worstLater).c_str() : "null");
+        collapses += collapsed ? 1 : 0;
+        doubled += first > 0 && last / first >= 2.0 ? 1 : 0;
+        goodSeeds += r.block1Goals >= 2 ? 1 : 0;
+        block0 += first;
+        block0Max = std::max(block0Max, first);
+        finalMean += last;
+        finalMin = std::min(finalMin, last);
+    }
+    if (mode == "curve") {
+        const double n = static_cast<double>(results.size());
+        std::printf("{\"figure\":\"calibration\",\"layout\":\"%s\",\"partner\":\"%s\",\"seeds\":%d,"
+                    "\"block0_mean\":%s,\"block0_max\":%s,\"block0_target_max\":80,"
+                    "\"seeds_with_2_goals_in_block1\":%d,\"target_min_of_10\":9,"
+                    "\"final_mean\":%s,\"final_min\":%s,\"final_target_min\":170,"
+                    "\"seeds_doubled\":%d,\"seeds_with_a_block_below_100_after_block1\":%d,"
+                    "\"sac\":\"%s\",\"wall_s\":%s}\n",
+                    layout.name.c_str(), qPrintable(partner), static_cast<int>(results.size()),
+                    jsonNumber(block0 / n).c_str(), jsonNumber(block0Max).c_str(), goodSeeds,
+                    jsonNumber(finalMean / n).c_str(), jsonNumber(finalMin).c_str(), doubled,
+                    collapses, sac.c_str(), jsonNumber(total, 1).c_str());
+    }
+}
+
+// --mode compare: each subject's human–agent vs human–human test, and the count
+// of subjects with no significant difference (the paper's figure).
+void printComparison(const std::vector<RunResult>& results, const QString& dbPath, double total) {
+    StudyDatabase db(dbPath);
+    int same = 0;
+    int compared = 0;
+    for (const RunResult& r : results) {
+        const SubjectComparison c = compareSession(db, r.sessionId);
+        const bool noDifference = !c.test.valid || !(c.test.p < 0.05);
+        ++compared;
+        same += noDifference ? 1 : 0;
+        std::printf("{\"figure\":\"comparison\",\"subject\":\"%s\",\"partner\":\"%s\",\"human_"
+                    "agent_mean\":%s,"
+                    "\"human_agent_sem\":%s,\"human_human_mean\":%s,\"human_human_sem\":%s,"
+                    "\"t\":%s,\"df\":%s,"
+                    "\"p\":%s,\"block1_goals\":%d,\"no_significant_difference\":%s}\n",
+                    qPrintable(c.subjectCode), qPrintable(r.partner),
+                    jsonNumber(c.humanAgent.mean).c_str(), jsonNumber(c.humanAgent.sem).c_str(),
+                    jsonNumber(c.humanHuman.mean).c_str(), jsonNumber(c.humanHuman.sem).c_str(),
+                    jsonNumber(c.test.t).c_str(), jsonNumber(c.test.df).c_str(),
+                    jsonNumber(c.test.p, 4).c_str(), c.firstBlockGoals,
+                    noDifference ? "true" : "false");
+    }
+    std::printf("{\"figure\":\"subjects_no_significant_difference\",\"value\":%d,\"of\":%d,"
+                "\"target_min\":5,"
+                "\"paper\":5,\"wall_s\":%s}\n",
+                same, compared, jsonNumber(total, 1).c_str());
 }
 
 int runStudy(const Args& args) {
@@ -132,19 +229,7 @@ int runStudy(const Args& args) {
                          r.outcome.completed ? "completed" : qPrintable(r.outcome.message));
         }
     };
-    if (jobs == 1) {
-        worker();
-    } else {
-        std::vector<QThread*> threads;
-        for (int j = 0; j < jobs; ++j) {
-            threads.push_back(QThread::create(worker));
-            threads.back()->start();
-        }
-        for (QThread* t : threads) {
-            t->wait();
-            delete t;
-        }
-    }
+    runOnThreads(jobs, worker);
     const double total =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -152,96 +237,12 @@ int runStudy(const Args& args) {
     for (const RunResult& r : results)
         allCompleted &= r.outcome.completed;
 
-    if (mode == "wall") {
-        const RunResult& r = results.front();
-        std::printf(
-            "{\"figure\":\"study_wall_time_s\",\"protocol\":\"%s\",\"preset\":\"%s\",\"layout\":\"%"
-            "s\","
-            "\"value\":%s,\"steps\":%d,\"updates\":%lld,\"test_trials\":%d,\"target_max\":60,"
-            "\"completed\":%s,\"threaded\":%s}\n",
-            qPrintable(protocol.name), opt.str("preset").c_str(), layout.name.c_str(),
-            jsonNumber(r.outcome.wallSeconds, 1).c_str(), protocol.totalInteractionSteps(),
-            protocol.totalUpdates(), protocol.totalTestTrials(),
-            r.outcome.completed ? "true" : "false", threaded ? "true" : "false");
-    }
-    if (mode == "curve" || mode == "wall") {
-        int goodSeeds = 0, collapses = 0, doubled = 0;
-        double block0 = 0, finalMean = 0, finalMin = 1e9, block0Max = 0;
-        for (const RunResult& r : results) {
-            const auto& curve = r.outcome.learningCurve;
-            for (const auto& p : curve)
-                std::printf("{\"figure\":\"learning_curve\",\"seed\":%llu,\"block\":%d,\"steps\":%"
-                            "d,\"mean\":%s,"
-                            "\"std\":%s,\"sem\":%s}\n",
-                            static_cast<unsigned long long>(r.seed), p.block, p.interactionSteps,
-                            jsonNumber(p.test.mean).c_str(), jsonNumber(p.test.std).c_str(),
-                            jsonNumber(p.test.sem).c_str());
-            if (curve.empty())
-                continue;
-            const double first = curve.front().test.mean;
-            const double last = curve.back().test.mean;
-            // The worst test block after the first training block: a collapse
-            // of the learned policy shows here (a curve that is not monotone).
-            double worstLater = 1e9;
-            for (std::size_t i = 2; i < curve.size(); ++i)
-                worstLater = std::min(worstLater, curve[i].test.mean);
-            const bool collapsed = learningCollapsed(curve);
-            std::printf("{\"figure\":\"curve_ratio\",\"seed\":%llu,\"block0_mean\":%s,\"last_"
-                        "mean\":%s,\"ratio\":%s,"
-                        "\"target_min\":2,\"block1_goals\":%d,\"worst_after_block1\":%s}\n",
-                        static_cast<unsigned long long>(r.seed), jsonNumber(first).c_str(),
-                        jsonNumber(last).c_str(),
-                        first > 0 ? jsonNumber(last / first).c_str() : "null", r.block1Goals,
-                        curve.size() > 2 ? jsonNumber(worstLater).c_str() : "null");
-            collapses += collapsed ? 1 : 0;
-            doubled += first > 0 && last / first >= 2.0 ? 1 : 0;
-            goodSeeds += r.block1Goals >= 2 ? 1 : 0;
-            block0 += first;
-            block0Max = std::max(block0Max, first);
-            finalMean += last;
-            finalMin = std::min(finalMin, last);
-        }
-        if (mode == "curve") {
-            const double n = static_cast<double>(results.size());
-            std::printf(
-                "{\"figure\":\"calibration\",\"layout\":\"%s\",\"partner\":\"%s\",\"seeds\":%d,"
-                "\"block0_mean\":%s,\"block0_max\":%s,\"block0_target_max\":80,"
-                "\"seeds_with_2_goals_in_block1\":%d,\"target_min_of_10\":9,"
-                "\"final_mean\":%s,\"final_min\":%s,\"final_target_min\":170,"
-                "\"seeds_doubled\":%d,\"seeds_with_a_block_below_100_after_block1\":%d,"
-                "\"sac\":\"%s\",\"wall_s\":%s}\n",
-                layout.name.c_str(), qPrintable(setupFor(0).partnerSpec), runs,
-                jsonNumber(block0 / n).c_str(), jsonNumber(block0Max).c_str(), goodSeeds,
-                jsonNumber(finalMean / n).c_str(), jsonNumber(finalMin).c_str(), doubled, collapses,
-                opt.str("sac").c_str(), jsonNumber(total, 1).c_str());
-        }
-    }
-    if (compare) {
-        StudyDatabase db(dbPath);
-        int same = 0;
-        int compared = 0;
-        for (const RunResult& r : results) {
-            const SubjectComparison c = compareSession(db, r.sessionId);
-            const bool noDifference = !c.test.valid || !(c.test.p < 0.05);
-            ++compared;
-            same += noDifference ? 1 : 0;
-            std::printf("{\"figure\":\"comparison\",\"subject\":\"%s\",\"partner\":\"%s\",\"human_"
-                        "agent_mean\":%s,"
-                        "\"human_agent_sem\":%s,\"human_human_mean\":%s,\"human_human_sem\":%s,"
-                        "\"t\":%s,\"df\":%s,"
-                        "\"p\":%s,\"block1_goals\":%d,\"no_significant_difference\":%s}\n",
-                        qPrintable(c.subjectCode), qPrintable(r.partner),
-                        jsonNumber(c.humanAgent.mean).c_str(), jsonNumber(c.humanAgent.sem).c_str(),
-                        jsonNumber(c.humanHuman.mean).c_str(), jsonNumber(c.humanHuman.sem).c_str(),
-                        jsonNumber(c.test.t).c_str(), jsonNumber(c.test.df).c_str(),
-                        jsonNumber(c.test.p, 4).c_str(), c.firstBlockGoals,
-                        noDifference ? "true" : "false");
-        }
-        std::printf("{\"figure\":\"subjects_no_significant_difference\",\"value\":%d,\"of\":%d,"
-                    "\"target_min\":5,"
-                    "\"paper\":5,\"wall_s\":%s}\n",
-                    same, compared, jsonNumber(total, 1).c_str());
-    }
+    if (mode == "wall")
+        printWall(results.front(), protocol, opt.str("preset"), layout, threaded);
+    if (mode == "curve" || mode == "wall")
+        printCurves(results, mode, layout, setupFor(0).partnerSpec, opt.str("sac"), total);
+    if (compare)
+        printComparison(results, dbPath, total);
     return allCompleted ? 0 : 1;
 }
 

@@ -195,21 +195,19 @@ QVector<SessionOverview> sessionOverviews(const StudyDatabase& db) {
     return out;
 }
 
-StudyAnalysis analyzeStudy(const StudyDatabase& db) {
-    StudyAnalysis a;
-    a.path = db.path();
-    a.subjectCount = static_cast<int>(db.subjects(true).size());
-    a.sessions = sessionOverviews(db);
-    std::map<qint64, QString> codes;
-    for (const SubjectRecord& s : db.subjects(true))
-        codes[s.id] = s.code;
+namespace {
 
-    // Which sessions count.
-    struct Candidate {
-        SessionRecord session;
-        Protocol protocol;
-    };
-    std::map<QString, std::map<QString, std::vector<Candidate>>> completed; // protocol, subject
+// A completed session that may count for its subject, with its protocol.
+struct Candidate {
+    SessionRecord session;
+    Protocol protocol;
+};
+using CandidatesByProtocol = std::map<QString, std::map<QString, std::vector<Candidate>>>;
+
+// Which sessions count: completed ones, by protocol and subject; the rest go
+// to a.excluded with the reason.
+CandidatesByProtocol completedSessions(StudyAnalysis& a) {
+    CandidatesByProtocol completed; // protocol, subject
     for (const SessionOverview& o : a.sessions) {
         const SessionRecord& s = o.session;
         std::optional<Protocol> protocol;
@@ -233,8 +231,168 @@ StudyAnalysis analyzeStudy(const StudyDatabase& db) {
         }
         completed[protocol->name][o.subjectCode].push_back({s, *protocol});
     }
+    return completed;
+}
 
-    for (auto& [protocolName, bySubject] : completed) {
+// The subject's session that counts (their latest completed one) joins the
+// group: its curves, its comparison of the conditions.
+void addSubject(const StudyDatabase& db, const QString& code, const Candidate& chosen,
+                ProtocolGroup& g) {
+    const SessionRecord& s = chosen.session;
+    if (g.sessions.isEmpty()) {
+        g.protocol = chosen.protocol;
+        g.protocolJson = s.protocolJson;
+        g.layoutJson = s.layoutJson;
+        g.layoutName = QJsonDocument::fromJson(s.layoutJson.toUtf8())
+                           .object()
+                           .value(QStringLiteral("name"))
+                           .toString();
+    }
+    g.sessions.push_back(s);
+    g.subjectCodes << code;
+    addDistinct(g.presets, s.preset);
+    addDistinct(g.partners, s.partner);
+    addDistinct(g.backends, s.backend);
+
+    const QVector<BlockScores> test = db.scoresByBlock(s.id, Phase::Test);
+    const QVector<BlockScores> probe = db.scoresByBlock(s.id, Phase::Probe);
+    const QVector<BlockScores> hh = db.scoresByBlock(s.id, Phase::HumanHuman);
+    const QVector<BlockScores> train = db.scoresByBlock(s.id, Phase::Train);
+    SubjectCurve curve;
+    curve.subjectCode = code;
+    curve.sessionId = s.id;
+    curve.test = learningCurve(test, chosen.protocol);
+    curve.probe = learningCurve(probe, chosen.protocol);
+    g.curves.push_back(curve);
+
+    SubjectComparison c = compareConditions(test, hh, train, chosen.protocol);
+    c.sessionId = s.id;
+    c.subjectId = s.subjectId;
+    c.subjectCode = code;
+    if (c.humanAgent.n > 0 && c.humanHuman.n > 0) {
+        QVector<int> ha;
+        if (const BlockScores* last = findBlock(test, c.lastBlock))
+            ha = last->scores;
+        QVector<int> hhScores;
+        for (const BlockScores& b : hh)
+            hhScores += b.scores;
+        g.subjects.push_back({c, hedgesGIndependent(toDoubles(ha), toDoubles(hhScores))});
+    }
+}
+
+// The group's curves and tests across subjects, and what is missing, in words.
+void finishGroup(ProtocolGroup& g) {
+    g.groupCurve = groupCurveOf(g.curves, false, g.protocol);
+    g.groupProbe = groupCurveOf(g.curves, true, g.protocol);
+
+    std::vector<double> ha, hh;
+    for (const SubjectEffect& e : g.subjects) {
+        ha.push_back(e.comparison.humanAgent.mean);
+        hh.push_back(e.comparison.humanHuman.mean);
+    }
+    g.humanAgent = meanInterval(ha);
+    g.humanHuman = meanInterval(hh);
+    g.pairedT = pairedTTest(ha, hh);
+    g.wilcoxon = wilcoxonSignedRank(ha, hh);
+    g.pairedG = hedgesGPaired(ha, hh);
+
+    const int n = static_cast<int>(g.sessions.size());
+    const QString& protocolName = g.protocolName;
+    if (g.protocol.lastTestBlock() < 0) {
+        g.missing << QStringLiteral("the protocol %1 has no test trials: no learning curve")
+                         .arg(protocolName);
+    } else if (g.groupCurve.empty()) {
+        g.missing << QStringLiteral("no completed test trial was recorded: no learning curve");
+    }
+    if (n == 1) {
+        g.missing << QStringLiteral(
+            "one subject only: the group curve has no confidence interval and the tests "
+            "across subjects need at least 2 subjects (Hedges' g at least 3)");
+    }
+    if (g.protocol.humanHumanTrials == 0) {
+        g.missing << QStringLiteral("the protocol %1 has no human–human trials: no figure (b) "
+                                    "and no comparison of the conditions")
+                         .arg(protocolName);
+    } else if (g.subjects.empty()) {
+        g.missing << QStringLiteral(
+            "no subject has both human–agent and human–human trials: no comparison");
+    } else {
+        if (!g.pairedT.valid && n > 1)
+            g.missing << QStringLiteral("paired t-test: %1").arg(g.pairedT.why);
+        if (!g.wilcoxon.valid && n > 1)
+            g.missing << QStringLiteral("Wilcoxon signed-rank test: %1").arg(g.wilcoxon.why);
+        if (!g.pairedG.valid && n > 2)
+            g.missing << QStringLiteral("Hedges' g: %1").arg(g.pairedG.why);
+    }
+}
+
+// Events per session, by kind.
+std::vector<EventCounts> eventCountsOf(const StudyDatabase& db,
+                                       const QVector<SessionOverview>& sessions) {
+    std::map<qint64, EventCounts> counts;
+    QSqlQuery q = run(db, QStringLiteral("SELECT session_id, type, count(*) FROM events GROUP "
+                                         "BY session_id, type ORDER BY session_id, type"));
+    while (next(db, q)) {
+        EventCounts& c = counts[q.value(0).toLongLong()];
+        c.sessionId = q.value(0).toLongLong();
+        const QString type = q.value(1).toString();
+        const int n = q.value(2).toInt();
+        c.byType[type] += n;
+        if (type == QLatin1String("fault"))
+            c.faults += n;
+        else if (type == QLatin1String("e-stop"))
+            c.estops += n;
+        else if (isSafetyEvent(type))
+            c.safety += n;
+        else if (type == QLatin1String("pause"))
+            c.pauses += n;
+        else if (type == QLatin1String("overrun"))
+            c.overruns += n;
+    }
+    std::vector<EventCounts> out;
+    for (const SessionOverview& o : sessions) {
+        EventCounts c = counts.count(o.session.id) ? counts[o.session.id] : EventCounts{};
+        c.sessionId = o.session.id;
+        c.subjectCode = o.subjectCode;
+        out.push_back(c);
+    }
+    return out;
+}
+
+// Where the figures came from: the file, its schema, seeds and checkpoints.
+Provenance provenanceOf(const StudyDatabase& db, const QVector<SessionOverview>& sessions) {
+    Provenance p;
+    p.databasePath = QFileInfo(db.path()).absoluteFilePath();
+    p.databaseSha256 = fileSha256(db.path());
+    p.databaseBytes = QFileInfo(db.path()).size();
+    const QFileInfo wal(db.path() + QStringLiteral("-wal"));
+    p.hasWriteAheadLog = wal.exists() && wal.size() > 0;
+    p.schemaVersion = db.schemaVersion();
+    QSqlQuery q = run(db, QStringLiteral("SELECT key, value FROM meta"));
+    while (next(db, q)) {
+        if (q.value(0).toString() == QLatin1String("app_version"))
+            p.createdBy = q.value(1).toString();
+        else if (q.value(0).toString() == QLatin1String("created"))
+            p.created = q.value(1).toString();
+    }
+    for (const SessionOverview& o : sessions) {
+        p.seeds.emplace_back(o.session.id, o.session.seed);
+        for (const CheckpointRecord& c : db.checkpoints(o.session.id)) {
+            p.checkpoints.push_back(
+                {c.sessionId, c.attempt, c.block, c.path, c.sha256, c.sizeBytes, c.interrupted});
+        }
+    }
+    return p;
+}
+
+} // namespace
+
+StudyAnalysis analyzeStudy(const StudyDatabase& db) {
+    StudyAnalysis a;
+    a.path = db.path();
+    a.subjectCount = static_cast<int>(db.subjects(true).size());
+    a.sessions = sessionOverviews(db);
+    for (auto& [protocolName, bySubject] : completedSessions(a)) {
         ProtocolGroup g;
         g.protocolName = protocolName;
         for (auto& [code, candidates] : bySubject) {
@@ -251,89 +409,9 @@ StudyAnalysis analyzeStudy(const StudyDatabase& db) {
                                           .arg(chosen.session.id)
                                           .arg(protocolName)});
             }
-            const SessionRecord& s = chosen.session;
-            if (g.sessions.isEmpty()) {
-                g.protocol = chosen.protocol;
-                g.protocolJson = s.protocolJson;
-                g.layoutJson = s.layoutJson;
-                g.layoutName = QJsonDocument::fromJson(s.layoutJson.toUtf8())
-                                   .object()
-                                   .value(QStringLiteral("name"))
-                                   .toString();
-            }
-            g.sessions.push_back(s);
-            g.subjectCodes << code;
-            addDistinct(g.presets, s.preset);
-            addDistinct(g.partners, s.partner);
-            addDistinct(g.backends, s.backend);
-
-            const QVector<BlockScores> test = db.scoresByBlock(s.id, Phase::Test);
-            const QVector<BlockScores> probe = db.scoresByBlock(s.id, Phase::Probe);
-            const QVector<BlockScores> hh = db.scoresByBlock(s.id, Phase::HumanHuman);
-            const QVector<BlockScores> train = db.scoresByBlock(s.id, Phase::Train);
-            SubjectCurve curve;
-            curve.subjectCode = code;
-            curve.sessionId = s.id;
-            curve.test = learningCurve(test, chosen.protocol);
-            curve.probe = learningCurve(probe, chosen.protocol);
-            g.curves.push_back(curve);
-
-            SubjectComparison c = compareConditions(test, hh, train, chosen.protocol);
-            c.sessionId = s.id;
-            c.subjectId = s.subjectId;
-            c.subjectCode = code;
-            if (c.humanAgent.n > 0 && c.humanHuman.n > 0) {
-                QVector<int> ha;
-                if (const BlockScores* last = findBlock(test, c.lastBlock))
-                    ha = last->scores;
-                QVector<int> hhScores;
-                for (const BlockScores& b : hh)
-                    hhScores += b.scores;
-                g.subjects.push_back({c, hedgesGIndependent(toDoubles(ha), toDoubles(hhScores))});
-            }
+            addSubject(db, code, chosen, g);
         }
-        g.groupCurve = groupCurveOf(g.curves, false, g.protocol);
-        g.groupProbe = groupCurveOf(g.curves, true, g.protocol);
-
-        std::vector<double> ha, hh;
-        for (const SubjectEffect& e : g.subjects) {
-            ha.push_back(e.comparison.humanAgent.mean);
-            hh.push_back(e.comparison.humanHuman.mean);
-        }
-        g.humanAgent = meanInterval(ha);
-        g.humanHuman = meanInterval(hh);
-        g.pairedT = pairedTTest(ha, hh);
-        g.wilcoxon = wilcoxonSignedRank(ha, hh);
-        g.pairedG = hedgesGPaired(ha, hh);
-
-        // What is missing, in words.
-        const int n = static_cast<int>(g.sessions.size());
-        if (g.protocol.lastTestBlock() < 0) {
-            g.missing << QStringLiteral("the protocol %1 has no test trials: no learning curve")
-                             .arg(protocolName);
-        } else if (g.groupCurve.empty()) {
-            g.missing << QStringLiteral("no completed test trial was recorded: no learning curve");
-        }
-        if (n == 1) {
-            g.missing << QStringLiteral(
-                "one subject only: the group curve has no confidence interval and the tests "
-                "across subjects need at least 2 subjects (Hedges' g at least 3)");
-        }
-        if (g.protocol.humanHumanTrials == 0) {
-            g.missing << QStringLiteral("the protocol %1 has no human–human trials: no figure (b) "
-                                        "and no comparison of the conditions")
-                             .arg(protocolName);
-        } else if (g.subjects.empty()) {
-            g.missing << QStringLiteral(
-                "no subject has both human–agent and human–human trials: no comparison");
-        } else {
-            if (!g.pairedT.valid && n > 1)
-                g.missing << QStringLiteral("paired t-test: %1").arg(g.pairedT.why);
-            if (!g.wilcoxon.valid && n > 1)
-                g.missing << QStringLiteral("Wilcoxon signed-rank test: %1").arg(g.wilcoxon.why);
-            if (!g.pairedG.valid && n > 2)
-                g.missing << QStringLiteral("Hedges' g: %1").arg(g.pairedG.why);
-        }
+        finishGroup(g);
         a.groups.push_back(std::move(g));
     }
     std::sort(a.excluded.begin(), a.excluded.end(),
@@ -344,61 +422,8 @@ StudyAnalysis analyzeStudy(const StudyDatabase& db) {
         a.missing << QStringLiteral("the study has no sessions yet");
     else if (a.groups.empty())
         a.missing << QStringLiteral("no session is completed: there is nothing to analyse yet");
-
-    // Events per session.
-    {
-        std::map<qint64, EventCounts> counts;
-        QSqlQuery q = run(db, QStringLiteral("SELECT session_id, type, count(*) FROM events GROUP "
-                                             "BY session_id, type ORDER BY session_id, type"));
-        while (next(db, q)) {
-            EventCounts& c = counts[q.value(0).toLongLong()];
-            c.sessionId = q.value(0).toLongLong();
-            const QString type = q.value(1).toString();
-            const int n = q.value(2).toInt();
-            c.byType[type] += n;
-            if (type == QLatin1String("fault"))
-                c.faults += n;
-            else if (type == QLatin1String("e-stop"))
-                c.estops += n;
-            else if (isSafetyEvent(type))
-                c.safety += n;
-            else if (type == QLatin1String("pause"))
-                c.pauses += n;
-            else if (type == QLatin1String("overrun"))
-                c.overruns += n;
-        }
-        for (const SessionOverview& o : a.sessions) {
-            EventCounts c = counts.count(o.session.id) ? counts[o.session.id] : EventCounts{};
-            c.sessionId = o.session.id;
-            c.subjectCode = o.subjectCode;
-            a.events.push_back(c);
-        }
-    }
-
-    // Provenance.
-    Provenance& p = a.provenance;
-    p.databasePath = QFileInfo(db.path()).absoluteFilePath();
-    p.databaseSha256 = fileSha256(db.path());
-    p.databaseBytes = QFileInfo(db.path()).size();
-    const QFileInfo wal(db.path() + QStringLiteral("-wal"));
-    p.hasWriteAheadLog = wal.exists() && wal.size() > 0;
-    p.schemaVersion = db.schemaVersion();
-    {
-        QSqlQuery q = run(db, QStringLiteral("SELECT key, value FROM meta"));
-        while (next(db, q)) {
-            if (q.value(0).toString() == QLatin1String("app_version"))
-                p.createdBy = q.value(1).toString();
-            else if (q.value(0).toString() == QLatin1String("created"))
-                p.created = q.value(1).toString();
-        }
-    }
-    for (const SessionOverview& o : a.sessions) {
-        p.seeds.emplace_back(o.session.id, o.session.seed);
-        for (const CheckpointRecord& c : db.checkpoints(o.session.id)) {
-            p.checkpoints.push_back(
-                {c.sessionId, c.attempt, c.block, c.path, c.sha256, c.sizeBytes, c.interrupted});
-        }
-    }
+    a.events = eventCountsOf(db, a.sessions);
+    a.provenance = provenanceOf(db, a.sessions);
     return a;
 }
 

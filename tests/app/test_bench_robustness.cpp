@@ -6,6 +6,8 @@
 // beside it, the held-out layout is reported on its own, and bad options are
 // refused with exit code 2.
 
+#include "support/run_program.h"
+
 #include <QJsonArray>
 #include <QJsonDocument>
 #include <QJsonObject>
@@ -17,25 +19,10 @@
 
 namespace {
 
-struct Run {
-    int exitCode = -1;
-    QString out, err;
-};
+using Run = cotilt::testing::ProgramRun;
 
 Run bench(const QStringList& args) {
-    QProcess p;
-    p.start(COTILT_BENCH_BINARY, args);
-    Run r;
-    if (!p.waitForFinished(120000)) {
-        p.kill();
-        p.waitForFinished();
-        r.err = "timed out";
-        return r;
-    }
-    r.exitCode = p.exitStatus() == QProcess::NormalExit ? p.exitCode() : -2;
-    r.out = QString::fromUtf8(p.readAllStandardOutput());
-    r.err = QString::fromUtf8(p.readAllStandardError());
-    return r;
+    return cotilt::testing::runProgram(COTILT_BENCH_BINARY, args);
 }
 
 std::vector<QJsonObject> records(const QString& out, const QString& figure) {

@@ -9,6 +9,7 @@
 #include "cotilt/app/study_database.h"
 #include "cotilt/robot/rig_calibration.h"
 #include "cotilt/robot/rig_environment.h"
+#include "support/run_program.h"
 
 #include <QCryptographicHash>
 #include <QFile>
@@ -22,32 +23,14 @@ using namespace cotilt::app;
 
 namespace {
 
-struct Run {
-    int exitCode = -1;
-    QString out;
-    QString err;
-};
+using Run = cotilt::testing::ProgramRun;
 
 Run cotiltRun(const QStringList& args, int timeoutMs = 60000) {
-    QProcess p;
-    p.start(COTILT_RUN_BINARY, args);
-    Run r;
-    if (!p.waitForFinished(timeoutMs)) {
-        p.kill();
-        p.waitForFinished();
-        r.err = "timed out";
-        return r;
-    }
-    r.exitCode = p.exitStatus() == QProcess::NormalExit ? p.exitCode() : -2;
-    r.out = QString::fromUtf8(p.readAllStandardOutput());
-    r.err = QString::fromUtf8(p.readAllStandardError());
-    return r;
+    return cotilt::testing::runProgram(COTILT_RUN_BINARY, args, timeoutMs);
 }
 
 void writeFile(const QString& path, const QByteArray& text) {
-    QFile f(path);
-    QVERIFY(f.open(QIODevice::WriteOnly));
-    f.write(text);
+    QVERIFY2(cotilt::testing::writeTextFile(path, text), qPrintable(path));
 }
 
 QByteArray sha(const QString& path) {

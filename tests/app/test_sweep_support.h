@@ -3,6 +3,7 @@
 // spec, reading a job's scores.
 
 #include "cotilt/app/study_database.h"
+#include "support/run_program.h"
 
 #include <QDir>
 #include <QFile>
@@ -11,33 +12,14 @@
 
 namespace sweeptest {
 
-struct Run {
-    int exitCode = -1;
-    QString out;
-    QString err;
-};
+using Run = cotilt::testing::ProgramRun;
 
 inline Run cotiltSweep(const QStringList& args, int timeoutMs = 120000) {
-    QProcess p;
-    p.start(COTILT_SWEEP_BINARY, args);
-    Run r;
-    if (!p.waitForFinished(timeoutMs)) {
-        p.kill();
-        p.waitForFinished();
-        r.err = "timed out";
-        return r;
-    }
-    r.exitCode = p.exitStatus() == QProcess::NormalExit ? p.exitCode() : -2;
-    r.out = QString::fromUtf8(p.readAllStandardOutput());
-    r.err = QString::fromUtf8(p.readAllStandardError());
-    return r;
+    return cotilt::testing::runProgram(COTILT_SWEEP_BINARY, args, timeoutMs);
 }
 
 inline bool writeFile(const QString& path, const QByteArray& text) {
-    QFile f(path);
-    if (!f.open(QIODevice::WriteOnly))
-        return false;
-    return f.write(text) == text.size();
+    return cotilt::testing::writeTextFile(path, text);
 }
 
 // Every episode of a job's database as "attempt/block/phase/idx: steps score",
