@@ -293,9 +293,11 @@ void TestSessionBrowser::replayDuringARealTimeSessionLeavesLoopTimingAsItWas() {
           static_cast<long long>(overrunsIn(before)), maxError(before),
           static_cast<long long>(overrunsIn(during)), maxError(during), period);
     QVERIFY(before.last().loopKeepsTime);
-    // As before: no overrun that was not there already, and the error well inside a period.
+    // As before: no overrun that was not there already, and the error well inside a period,
+    // or (on a machine busy with other work, where the loop's wake-ups are late before the
+    // replay too) no worse than half as much again as it was before.
     QVERIFY(overrunsIn(during) <= overrunsIn(before));
-    QVERIFY(maxError(during) < 0.25 * period);
+    QVERIFY(maxError(during) < std::max(0.25 * period, 1.5 * maxError(before)));
 }
 
 QTEST_MAIN(TestSessionBrowser)

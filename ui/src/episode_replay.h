@@ -10,9 +10,7 @@
 #include "chart_widget.h"
 #include "tray_renderer.h"
 
-#include "cotilt/app/records.h"
-#include "cotilt/app/study_database.h"
-#include "cotilt/sim/layout.h"
+#include "cotilt/app/replay_episode.h"
 
 #include <QElapsedTimer>
 #include <QTimer>
@@ -30,17 +28,8 @@ namespace cotilt::ui {
 
 class TrayView;
 
-struct ReplayEpisode {
-    app::EpisodeRecord episode;
-    QString subjectCode;
-    QVector<app::TransitionRecord> transitions; // in step order
-    sim::Layout layout;
-    bool layoutKnown = false;
-};
-// Reads one episode (its row, its transitions, the session's layout). Throws
-// app::StorageError when the episode does not exist or has no transitions.
-ReplayEpisode loadReplayEpisode(const app::StudyDatabase& db, qint64 sessionId, int attempt,
-                                qint64 seq);
+using app::loadReplayEpisode;
+using app::ReplayEpisode;
 
 class ReplayController : public QObject {
     Q_OBJECT
