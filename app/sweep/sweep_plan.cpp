@@ -8,6 +8,7 @@
 #include "cotilt/app/sac_spec.h"
 #include "cotilt/app/simulated_person.h"
 #include "cotilt/sim/layout.h"
+#include "cotilt/sim/layout_generator.h"
 
 #include <QCryptographicHash>
 #include <QDateTime>
@@ -33,6 +34,7 @@ using Reader = app::JsonReader<SweepError>;
 
 const std::set<QString> kTopKeys = {"name", "description", "grid"};
 const std::set<QString> kGridKeys = {"protocols", "layouts", "partners", "presets", "sac", "seeds"};
+const std::set<QString> kGeneratedLayoutKeys = {"generate", "seed", "part"};
 const std::set<QString> kSeedRangeKeys = {"first", "count"};
 
 QJsonArray axis(const Reader& r, const QJsonObject& grid, const QString& key, bool required,
@@ -241,6 +243,125 @@ Manifest Manifest::load(const QString& dir) {
     return m;
 }
 
+namespace {
+
+using Inputs = std::vector<std::pair<QString, QByteArray>>;
+
+void readProtocols(const Reader& r, const QJsonObject& grid, const QString& specDir,
+                   const QString& resourcesDir, std::vector<QString>& labels,
+                   std::vector<QString>& files, Inputs* inputs) {
+    const QJsonArray protocols = axis(r, grid, "protocols", true, {});
+    for (qsizetype i = 0; i < protocols.size(); ++i) {
+        const QString field = QStringLiteral("grid.protocols[%1]").arg(i);
+        const QString value = r.string(protocols.at(i), field);
+        const QString source = looksLikeFile(value) ? fileFor(r, field, value, specDir) : value;
+        app::Protocol p;
+        try {
+            p = app::loadProtocol(source, resourcesDir);
+        } catch (const std::exception& e) {
+            r.fail(field, QString::fromUtf8(e.what()));
+        }
+        const QString rel = QStringLiteral("inputs/protocol-%1.json").arg(i);
+        labels.push_back(value);
+        files.push_back(rel);
+        if (inputs)
+            inputs->emplace_back(rel, p.toJson());
+    }
+}
+
+// grid.layouts[i] as {"generate": N, "seed": S, "part": "all" | "tuning" | "heldout"}: the
+// layouts k = 0..N-1 of the generated set S (those with k % 4 == 3 are the held-out part, as
+// in cotilt-bench robustness), labelled by their names, gen-<S>-<k>.
+std::vector<sim::Layout> generatedLayouts(const Reader& r, const QJsonObject& o,
+                                          const QString& field) {
+    r.rejectUnknownKeys(o, field + QStringLiteral("."), kGeneratedLayoutKeys);
+    const long long count =
+        r.integer(r.required(o, field + ".", "generate"), field + ".generate", 1, 1000);
+    const long long seed =
+        r.integer(r.required(o, field + ".", "seed"), field + ".seed", 0, (1LL << 53) - 1);
+    const QString part =
+        o.contains("part") ? r.string(o.value("part"), field + ".part") : QStringLiteral("all");
+    if (part != "all" && part != "tuning" && part != "heldout")
+        r.fail(field + ".part",
+               QStringLiteral("must be all, tuning or heldout, got \"%1\"").arg(part));
+    std::vector<sim::Layout> out;
+    for (int k = 0; k < count; ++k) {
+        const bool heldOut = k % 4 == 3;
+        if (part != "all" && (part == "heldout") != heldOut)
+            continue;
+        try {
+            out.push_back(sim::generateLayoutOfSet(static_cast<std::uint64_t>(seed), k).layout);
+        } catch (const std::exception& e) {
+            r.fail(field, QStringLiteral("layout %1 of set %2: %3").arg(k).arg(seed).arg(e.what()));
+        }
+    }
+    if (out.empty())
+        r.fail(field,
+               QStringLiteral("part \"%1\" of %2 generated layouts is empty").arg(part).arg(count));
+    return out;
+}
+
+void readLayouts(const Reader& r, const QJsonObject& grid, const QString& specDir,
+                 const QString& resourcesDir, std::vector<QString>& labels,
+                 std::vector<QString>& files, Inputs* inputs) {
+    auto add = [&](const QString& label, const sim::Layout& layout) {
+        const QString rel = QStringLiteral("inputs/layout-%1.json").arg(labels.size());
+        labels.push_back(label);
+        files.push_back(rel);
+        if (inputs)
+            inputs->emplace_back(rel, QByteArray::fromStdString(sim::layoutToJson(layout)));
+    };
+    const QJsonArray layouts = axis(r, grid, "layouts", true, {});
+    for (qsizetype i = 0; i < layouts.size(); ++i) {
+        const QString field = QStringLiteral("grid.layouts[%1]").arg(i);
+        if (layouts.at(i).isObject()) {
+            for (const sim::Layout& g : generatedLayouts(r, layouts.at(i).toObject(), field))
+                add(QString::fromStdString(g.name), g);
+            continue;
+        }
+        const QString value = r.string(layouts.at(i), field);
+        const QString source = looksLikeFile(value) ? fileFor(r, field, value, specDir) : value;
+        sim::Layout layout;
+        try {
+            layout = sim::resolveLayout(source.toStdString(), resourcesDir.toStdString());
+        } catch (const std::exception& e) {
+            r.fail(field, QString::fromUtf8(e.what()));
+        }
+        add(value, layout);
+    }
+}
+
+// grid.seeds: an array of distinct seeds, or {"first": S, "count": N}.
+std::vector<quint64> readSeeds(const Reader& r, const QJsonObject& grid) {
+    std::vector<quint64> seeds;
+    const QJsonValue seedValue = r.required(grid, QStringLiteral("grid."), "seeds");
+    if (seedValue.isObject()) {
+        const QJsonObject range = seedValue.toObject();
+        r.rejectUnknownKeys(range, QStringLiteral("grid.seeds."), kSeedRangeKeys);
+        const long long first = r.integer(r.required(range, "grid.seeds.", "first"),
+                                          "grid.seeds.first", 0, (1LL << 53) - 1);
+        const long long count =
+            r.integer(r.required(range, "grid.seeds.", "count"), "grid.seeds.count", 0, 1000000);
+        if (count == 0)
+            r.fail("grid.seeds.count", QStringLiteral("0: the grid needs at least one seed"));
+        for (long long k = 0; k < count; ++k)
+            seeds.push_back(static_cast<quint64>(first + k));
+    } else {
+        const QJsonArray a = axis(r, grid, "seeds", true, {});
+        std::set<quint64> seen;
+        for (qsizetype i = 0; i < a.size(); ++i) {
+            const QString field = QStringLiteral("grid.seeds[%1]").arg(i);
+            const auto s = static_cast<quint64>(r.integer(a.at(i), field, 0, (1LL << 53) - 1));
+            if (!seen.insert(s).second)
+                r.fail(field, QStringLiteral("seed %1 is listed twice").arg(s));
+            seeds.push_back(s);
+        }
+    }
+    return seeds;
+}
+
+} // namespace
+
 Manifest parseSpec(const QByteArray& json, const QString& specPath, const QString& resourcesDir,
                    std::vector<std::pair<QString, QByteArray>>* inputs) {
     const Reader r(specPath);
@@ -266,40 +387,8 @@ Manifest parseSpec(const QByteArray& json, const QString& specPath, const QStrin
 
     // Protocols and layouts: read, checked and resolved once each.
     std::vector<QString> protocolLabels, protocolFiles, layoutLabels, layoutFiles;
-    const QJsonArray protocols = axis(r, grid, "protocols", true, {});
-    for (qsizetype i = 0; i < protocols.size(); ++i) {
-        const QString field = QStringLiteral("grid.protocols[%1]").arg(i);
-        const QString value = r.string(protocols.at(i), field);
-        const QString source = looksLikeFile(value) ? fileFor(r, field, value, specDir) : value;
-        app::Protocol p;
-        try {
-            p = app::loadProtocol(source, resourcesDir);
-        } catch (const std::exception& e) {
-            r.fail(field, QString::fromUtf8(e.what()));
-        }
-        const QString rel = QStringLiteral("inputs/protocol-%1.json").arg(i);
-        protocolLabels.push_back(value);
-        protocolFiles.push_back(rel);
-        if (inputs)
-            inputs->emplace_back(rel, p.toJson());
-    }
-    const QJsonArray layouts = axis(r, grid, "layouts", true, {});
-    for (qsizetype i = 0; i < layouts.size(); ++i) {
-        const QString field = QStringLiteral("grid.layouts[%1]").arg(i);
-        const QString value = r.string(layouts.at(i), field);
-        const QString source = looksLikeFile(value) ? fileFor(r, field, value, specDir) : value;
-        sim::Layout layout;
-        try {
-            layout = sim::resolveLayout(source.toStdString(), resourcesDir.toStdString());
-        } catch (const std::exception& e) {
-            r.fail(field, QString::fromUtf8(e.what()));
-        }
-        const QString rel = QStringLiteral("inputs/layout-%1.json").arg(i);
-        layoutLabels.push_back(value);
-        layoutFiles.push_back(rel);
-        if (inputs)
-            inputs->emplace_back(rel, QByteArray::fromStdString(sim::layoutToJson(layout)));
-    }
+    readProtocols(r, grid, specDir, resourcesDir, protocolLabels, protocolFiles, inputs);
+    readLayouts(r, grid, specDir, resourcesDir, layoutLabels, layoutFiles, inputs);
     std::vector<QString> partners;
     const QJsonArray partnerArray = axis(r, grid, "partners", true, {});
     for (qsizetype i = 0; i < partnerArray.size(); ++i) {
@@ -342,30 +431,7 @@ Manifest parseSpec(const QByteArray& json, const QString& specPath, const QStrin
         }
         sacs.push_back(text);
     }
-    std::vector<quint64> seeds;
-    const QJsonValue seedValue = r.required(grid, QStringLiteral("grid."), "seeds");
-    if (seedValue.isObject()) {
-        const QJsonObject range = seedValue.toObject();
-        r.rejectUnknownKeys(range, QStringLiteral("grid.seeds."), kSeedRangeKeys);
-        const long long first = r.integer(r.required(range, "grid.seeds.", "first"),
-                                          "grid.seeds.first", 0, (1LL << 53) - 1);
-        const long long count =
-            r.integer(r.required(range, "grid.seeds.", "count"), "grid.seeds.count", 0, 1000000);
-        if (count == 0)
-            r.fail("grid.seeds.count", QStringLiteral("0: the grid needs at least one seed"));
-        for (long long k = 0; k < count; ++k)
-            seeds.push_back(static_cast<quint64>(first + k));
-    } else {
-        const QJsonArray a = axis(r, grid, "seeds", true, {});
-        std::set<quint64> seen;
-        for (qsizetype i = 0; i < a.size(); ++i) {
-            const QString field = QStringLiteral("grid.seeds[%1]").arg(i);
-            const auto s = static_cast<quint64>(r.integer(a.at(i), field, 0, (1LL << 53) - 1));
-            if (!seen.insert(s).second)
-                r.fail(field, QStringLiteral("seed %1 is listed twice").arg(s));
-            seeds.push_back(s);
-        }
-    }
+    const std::vector<quint64> seeds = readSeeds(r, grid);
 
     const size_t cellCount = protocolLabels.size() * layoutLabels.size() * partners.size() *
                              presets.size() * sacs.size();

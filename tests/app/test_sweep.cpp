@@ -12,6 +12,8 @@
 #include "cotilt/app/csv_export.h"
 #include "cotilt/app/schema.h"
 #include "cotilt/app/study_database.h"
+#include "cotilt/sim/layout.h"
+#include "cotilt/sim/layout_generator.h"
 
 #include <QJsonDocument>
 #include <QJsonObject>
@@ -91,6 +93,21 @@ private slots:
              R"({"name": "x", "grid": {"protocols": ["smoke"], "layouts": ["paper"],
                  "partners": ["expert"], "seeds": [3, 3]}})",
              {"grid.seeds[1]", "twice"}},
+            {"generated layouts: a part that does not exist",
+             R"({"name": "x", "grid": {"protocols": ["smoke"],
+                 "layouts": [{"generate": 4, "seed": 7, "part": "some"}], "partners": ["expert"],
+                 "seeds": [1]}})",
+             {"grid.layouts[0].part", "tuning or heldout"}},
+            {"generated layouts: an unknown key",
+             R"({"name": "x", "grid": {"protocols": ["smoke"],
+                 "layouts": [{"generate": 4, "seeds": 7}], "partners": ["expert"],
+                 "seeds": [1]}})",
+             {"grid.layouts[0].seeds", "unknown key"}},
+            {"generated layouts: none",
+             R"({"name": "x", "grid": {"protocols": ["smoke"],
+                 "layouts": [{"generate": 0, "seed": 7}], "partners": ["expert"],
+                 "seeds": [1]}})",
+             {"grid.layouts[0].generate"}},
             {"bad SacConfig value",
              R"({"name": "x", "grid": {"protocols": ["smoke"], "layouts": ["paper"],
                  "partners": ["expert"], "seeds": [1], "sac": [{"batchSize": 0}]}})",
@@ -110,6 +127,37 @@ private slots:
         QCOMPARE(r.exitCode, 3);
         QVERIFY2(r.err.contains("grid.layouts[1]"), qPrintable(r.err));
         QVERIFY(!QFileInfo::exists(tmp.filePath("out")));
+    }
+
+    void generatedLayoutsAreAnAxis() {
+        // A named layout and the held-out part of a generated set of 4 (k = 3 only): two cells,
+        // the generated layout resolved into inputs/ as the generator makes it. (Each generated
+        // layout costs about a second: its solvability check follows a path.)
+        QTemporaryDir tmp;
+        writeFile(tmp.filePath("spec.json"), R"({"name": "gen", "grid": {"protocols": ["smoke"],
+            "layouts": ["paper", {"generate": 4, "seed": 2026, "part": "heldout"}],
+            "partners": ["expert"], "seeds": [1]}})");
+        const Manifest m =
+            planSweep(tmp.filePath("spec.json"), tmp.filePath("sw"), COTILT_RESOURCES_DIR);
+        QCOMPARE(m.cells.size(), std::size_t(2));
+        QCOMPARE(m.cells[0].layout, QString("paper"));
+        QCOMPARE(m.cells[1].layout, QString("gen-2026-3"));
+        QFile f(tmp.filePath("sw/" + m.cells[1].layoutFile));
+        QVERIFY2(f.open(QIODevice::ReadOnly), qPrintable(m.cells[1].layoutFile));
+        const sim::Layout stored = sim::parseLayout(f.readAll().toStdString(), "stored");
+        QCOMPARE(
+            QByteArray::fromStdString(sim::layoutToJson(stored)),
+            QByteArray::fromStdString(sim::layoutToJson(sim::generateLayoutOfSet(2026, 3).layout)));
+        // The tuning part of a set of 2: k = 0 and 1, each run for both seeds.
+        writeFile(tmp.filePath("spec2.json"), R"({"name": "gen2", "grid": {"protocols": ["smoke"],
+            "layouts": [{"generate": 2, "seed": 2026, "part": "tuning"}],
+            "partners": ["expert"], "seeds": [1, 2]}})");
+        const Manifest t =
+            planSweep(tmp.filePath("spec2.json"), tmp.filePath("sw2"), COTILT_RESOURCES_DIR);
+        QCOMPARE(t.cells.size(), std::size_t(2));
+        QCOMPARE(t.jobs.size(), std::size_t(4));
+        QCOMPARE(t.cells[0].layout, QString("gen-2026-0"));
+        QCOMPARE(t.cells[1].layout, QString("gen-2026-1"));
     }
 
     void planIsStableAndRefusesAnotherSpecsFolder() {
