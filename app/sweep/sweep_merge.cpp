@@ -145,6 +145,83 @@ void writeCsv(const QString& path, const QVector<QStringList>& rows) {
             QStringLiteral("%1: cannot write: %2").arg(path, f.errorString()).toStdString());
 }
 
+// The rows of summary.csv (one per grid cell) and jobs.csv (one per merged
+// session of this sweep in `out`).
+void summaryTables(const StudyDatabase& out, const Manifest& m, MergeSummary& summary,
+                   QVector<QStringList>& rows, QVector<QStringList>& jobRows) {
+    std::map<QString, std::vector<SessionFigures>> byCell;
+    std::map<QString, int> planned;
+    for (const Job& j : m.jobs)
+        ++planned[m.cellOf(j).id];
+    jobRows.push_back({"session_id", "subject", "job", "cell", "seed", "protocol", "layout",
+                       "partner", "preset", "sac", "final_test_mean", "block0_test_mean",
+                       "block1_goals", "collapsed", "steps_to_150"});
+    for (const SessionProvenance& p : out.provenances()) {
+        if (p.sweepSha256 != m.specSha256)
+            continue;
+        const auto s = out.session(p.sessionId);
+        const Job* j = m.job(p.jobId);
+        if (!s || !j)
+            continue;
+        ++summary.sessions;
+        const SessionFigures f = figures(out, *s);
+        byCell[p.cellId].push_back(f);
+        const Cell& c = m.cellOf(*j);
+        const auto subject = out.subject(s->subjectId);
+        jobRows.push_back({QString::number(s->id), subject ? subject->code : QString(), j->id, c.id,
+                           QString::number(j->seed), c.protocol, c.layout, c.partner, c.preset,
+                           c.sac, num(f.finalMean), num(f.block0), QString::number(f.goals1),
+                           f.collapsed ? "1" : "0",
+                           f.steps150 < 0 ? QString() : QString::number(f.steps150)});
+    }
+    rows.push_back({"cell", "protocol", "layout", "partner", "preset", "sac", "jobs", "n",
+                    "final_test_mean", "final_test_sem", "collapses", "reached_150",
+                    "steps_to_150_mean", "steps_to_150_sem", "block0_test_mean", "block0_test_sem",
+                    "block1_goals_mean", "block1_goals_sem"});
+    for (const Cell& c : m.cells) {
+        std::vector<double> finals, block0, goals, steps;
+        int collapses = 0;
+        for (const SessionFigures& f : byCell[c.id]) {
+            if (std::isfinite(f.finalMean))
+                finals.push_back(f.finalMean);
+            if (std::isfinite(f.block0))
+                block0.push_back(f.block0);
+            goals.push_back(f.goals1);
+            if (f.steps150 >= 0)
+                steps.push_back(f.steps150);
+            collapses += f.collapsed ? 1 : 0;
+        }
+        const Summary fs = summarize(finals), b0 = summarize(block0), g = summarize(goals),
+                      st = summarize(steps);
+        rows.push_back({c.id, c.protocol, c.layout, c.partner, c.preset, c.sac,
+                        QString::number(planned[c.id]), QString::number(byCell[c.id].size()),
+                        num(fs.mean), num(fs.sem), QString::number(collapses),
+                        QString::number(steps.size()), num(st.mean), num(st.sem), num(b0.mean),
+                        num(b0.sem), num(g.mean), num(g.sem)});
+    }
+}
+
+// One completed job's sessions copied into `out` (inside the caller's
+// transaction), each with the job's provenance.
+void mergeJob(const QString& sweepDir, const Manifest& m, const Job& j, StudyDatabase& out) {
+    const StudyDatabase in(jobPaths(sweepDir, j.id).db);
+    const Cell& cell = m.cellOf(j);
+    SessionProvenance p;
+    p.sweepSha256 = m.specSha256;
+    p.jobId = j.id;
+    p.cellId = cell.id;
+    QJsonObject cellJson = cell.toJson();
+    cellJson.insert("seed", QString::number(j.seed));
+    p.cellJson = QString::fromUtf8(QJsonDocument(cellJson).toJson(QJsonDocument::Compact));
+    const auto sessions = in.sessions();
+    for (const SessionRecord& s : sessions) {
+        const auto subject = in.subject(s.subjectId);
+        const QString code =
+            sessions.size() == 1 || !subject ? j.id : j.id + QLatin1Char('-') + subject->code;
+        copySession(in, out, s, code, p);
+    }
+}
+
 } // namespace
 
 MergeSummary mergeSweep(const QString& sweepDir, const Manifest& m, const QString& outputPath) {
@@ -219,25 +296,8 @@ MergeSummary mergeSweep(const QString& sweepDir, const Manifest& m, const QStrin
         try {
             out->transaction([&] {
                 for (size_t k = first; k < last; ++k) {
-                    const Job* j = current = todo[k];
-                    const StudyDatabase in(jobPaths(sweepDir, j->id).db);
-                    const Cell& cell = m.cellOf(*j);
-                    SessionProvenance p;
-                    p.sweepSha256 = m.specSha256;
-                    p.jobId = j->id;
-                    p.cellId = cell.id;
-                    QJsonObject cellJson = cell.toJson();
-                    cellJson.insert("seed", QString::number(j->seed));
-                    p.cellJson =
-                        QString::fromUtf8(QJsonDocument(cellJson).toJson(QJsonDocument::Compact));
-                    const auto sessions = in.sessions();
-                    for (const SessionRecord& s : sessions) {
-                        const auto subject = in.subject(s.subjectId);
-                        const QString code = sessions.size() == 1 || !subject
-                                                 ? j->id
-                                                 : j->id + QLatin1Char('-') + subject->code;
-                        copySession(in, *out, s, code, p);
-                    }
+                    current = todo[k];
+                    mergeJob(sweepDir, m, *current, *out);
                 }
             });
         } catch (const SweepError&) {
@@ -255,58 +315,8 @@ MergeSummary mergeSweep(const QString& sweepDir, const Manifest& m, const QStrin
     }
 
     // summary.csv: one row per grid cell; jobs.csv: one per merged session.
-    std::map<QString, std::vector<SessionFigures>> byCell;
-    std::map<QString, int> planned;
-    for (const Job& j : m.jobs)
-        ++planned[m.cellOf(j).id];
-    QVector<QStringList> jobRows;
-    jobRows.push_back({"session_id", "subject", "job", "cell", "seed", "protocol", "layout",
-                       "partner", "preset", "sac", "final_test_mean", "block0_test_mean",
-                       "block1_goals", "collapsed", "steps_to_150"});
-    for (const SessionProvenance& p : out->provenances()) {
-        if (p.sweepSha256 != m.specSha256)
-            continue;
-        const auto s = out->session(p.sessionId);
-        const Job* j = m.job(p.jobId);
-        if (!s || !j)
-            continue;
-        ++summary.sessions;
-        const SessionFigures f = figures(*out, *s);
-        byCell[p.cellId].push_back(f);
-        const Cell& c = m.cellOf(*j);
-        const auto subject = out->subject(s->subjectId);
-        jobRows.push_back({QString::number(s->id), subject ? subject->code : QString(), j->id, c.id,
-                           QString::number(j->seed), c.protocol, c.layout, c.partner, c.preset,
-                           c.sac, num(f.finalMean), num(f.block0), QString::number(f.goals1),
-                           f.collapsed ? "1" : "0",
-                           f.steps150 < 0 ? QString() : QString::number(f.steps150)});
-    }
-    QVector<QStringList> rows;
-    rows.push_back({"cell", "protocol", "layout", "partner", "preset", "sac", "jobs", "n",
-                    "final_test_mean", "final_test_sem", "collapses", "reached_150",
-                    "steps_to_150_mean", "steps_to_150_sem", "block0_test_mean", "block0_test_sem",
-                    "block1_goals_mean", "block1_goals_sem"});
-    for (const Cell& c : m.cells) {
-        std::vector<double> finals, block0, goals, steps;
-        int collapses = 0;
-        for (const SessionFigures& f : byCell[c.id]) {
-            if (std::isfinite(f.finalMean))
-                finals.push_back(f.finalMean);
-            if (std::isfinite(f.block0))
-                block0.push_back(f.block0);
-            goals.push_back(f.goals1);
-            if (f.steps150 >= 0)
-                steps.push_back(f.steps150);
-            collapses += f.collapsed ? 1 : 0;
-        }
-        const Summary fs = summarize(finals), b0 = summarize(block0), g = summarize(goals),
-                      st = summarize(steps);
-        rows.push_back({c.id, c.protocol, c.layout, c.partner, c.preset, c.sac,
-                        QString::number(planned[c.id]), QString::number(byCell[c.id].size()),
-                        num(fs.mean), num(fs.sem), QString::number(collapses),
-                        QString::number(steps.size()), num(st.mean), num(st.sem), num(b0.mean),
-                        num(b0.sem), num(g.mean), num(g.sem)});
-    }
+    QVector<QStringList> rows, jobRows;
+    summaryTables(*out, m, summary, rows, jobRows);
     const QDir folder = QFileInfo(output).absoluteDir();
     summary.summaryCsv = folder.filePath("summary.csv");
     summary.jobsCsv = folder.filePath("jobs.csv");
