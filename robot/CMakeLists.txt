@@ -35,5 +35,9 @@ target_link_libraries(cotilt_robot PUBLIC Qt6::Core Qt6::Network)
 target_sources(cotilt_robot PRIVATE
   include/cotilt/robot/rig_environment.h
   src/rig_environment.cpp
+  include/cotilt/robot/safety_event_coalescer.h
+  src/safety_event_coalescer.cpp
+  include/cotilt/robot/rig_reset.h
+  src/rig_reset.cpp
 )
 target_link_libraries(cotilt_robot PUBLIC cotilt_sim)

@@ -1,7 +1,6 @@
 #include "cotilt/robot/rig_environment.h"
 
-#include "cotilt/sim/path.h"
-#include "cotilt/sim/tray_world.h"
+#include "cotilt/robot/rig_reset.h"
 
 #include <QCryptographicHash>
 #include <QElapsedTimer>
@@ -15,8 +14,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <deque>
 #include <stdexcept>
 #include <thread>
 
@@ -68,20 +65,18 @@ void sleepSeconds(double s) {
     }
 }
 
-// The segment a–b keeps the ball a radius clear of every obstacle.
-bool clearPath(const sim::Layout& L, sim::Vec2 a, sim::Vec2 b) {
-    const double length = std::hypot(b.x - a.x, b.y - a.y);
-    const int n = std::max(1, static_cast<int>(std::ceil(length / 0.004)));
-    for (int i = 0; i <= n; ++i) {
-        const double f = static_cast<double>(i) / n;
-        const sim::Vec2 p{a.x + f * (b.x - a.x), a.y + f * (b.y - a.y)};
-        for (const auto& o : L.obstacles) {
-            if (sim::signedDistance(o, p) < L.ballRadiusM * 0.95) {
-                return false;
-            }
-        }
-    }
-    return true;
+// The reset procedure's view of one snapshot.
+RigResetSample resetSampleOf(const RigSnapshot& snap) {
+    RigResetSample s;
+    s.timeS = snap.timeS;
+    s.frameNumber = snap.mocap.frameNumber;
+    s.ballTracked = snap.mocap.ballTracked;
+    s.ballTimeS = snap.mocap.timeS;
+    s.ballX = snap.mocap.ballX;
+    s.ballY = snap.mocap.ballY;
+    s.tiltXRad = snap.tilt.xRad;
+    s.tiltYRad = snap.tilt.yRad;
+    return s;
 }
 
 } // namespace
@@ -298,14 +293,7 @@ bool RigEnvironment::hold(bool held, std::string* faultReasonOut) {
         m_activeSinceTake = true;
         m_io->teleopActive.store(false);
         // What came before the hold counts as in a step.
-        std::string why;
-        for (const SafetyEvent& e : m_rig->setHold(true)) {
-            if (why.empty() && isFaultEvent(e.type) && !isIdleEvent(e.type)) {
-                why = describe(e);
-            }
-            record(e);
-        }
-        if (!why.empty()) {
+        if (const std::string why = recordEvents(m_rig->setHold(true), isIdleEvent); !why.empty()) {
             setFault(why);
         }
     } else if (held) {
@@ -327,13 +315,7 @@ bool RigEnvironment::hold(bool held, std::string* faultReasonOut) {
 }
 
 void RigEnvironment::collectWhileHeld(const std::vector<SafetyEvent>& events) {
-    std::string why;
-    for (const SafetyEvent& e : events) {
-        if (why.empty() && isFaultEvent(e.type) && !isHeldEvent(e.type)) {
-            why = describe(e);
-        }
-        record(e);
-    }
+    std::string why = recordEvents(events, isHeldEvent);
     if (why.empty()) {
         const RigSnapshot snap = m_rig->snapshot();
         if (!snap.robotConnected || !snap.motionConnected) {
@@ -357,11 +339,9 @@ std::vector<sim::WorldEvent> RigEnvironment::takeEvents() {
     // A drain with nothing stepped since the previous one: the segment is
     // over, so whatever has ended is reported now rather than after the
     // coalescing window.
-    flushOpen(now(), !m_activeSinceTake);
+    m_coalescer.flush(now(), !m_activeSinceTake);
     m_activeSinceTake = false;
-    std::vector<sim::WorldEvent> out;
-    out.swap(m_world);
-    return out;
+    return m_coalescer.take();
 }
 
 bool RigEnvironment::faulted() const {
@@ -392,144 +372,29 @@ void RigEnvironment::setFault(const std::string& why) {
                              .arg(QString::fromStdString(why)));
 }
 
-void RigEnvironment::queue(const std::string& type, const std::string& text, double timeS) {
-    constexpr std::size_t kMaxKept = 10000; // a caller that never takes them loses the oldest
-    if (m_world.size() >= kMaxKept) {
-        m_world.erase(m_world.begin());
-    }
-    char clock[48];
-    std::snprintf(clock, sizeof clock, " [rig t=%.3f s]", timeS);
-    m_world.push_back({type, text + clock, timeS});
-}
-
-void RigEnvironment::begin(const std::string& key, const std::string& type,
-                           const std::string& endType, const SafetyEvent& e, bool oneShot) {
-    for (Open& o : m_open) {
-        if (o.key == key) {
-            // Again within the coalescing window: one intervention, counted.
-            ++o.onsets;
-            o.active = !oneShot;
-            if (oneShot) {
-                o.offAtS = e.timeS;
-            }
-            return;
-        }
-    }
-    queue(type, safetyEventName(e.type) + ": " + e.detail, e.timeS);
-    Open o;
-    o.key = key;
-    o.type = type;
-    o.endType = endType;
-    o.sinceS = e.timeS;
-    o.offAtS = e.timeS;
-    o.active = !oneShot;
-    o.onsets = 1;
-    m_open.push_back(std::move(o));
-}
-
-void RigEnvironment::end(const std::string& key, const SafetyEvent& e) {
-    for (Open& o : m_open) {
-        if (o.key == key && o.active) {
-            o.active = false;
-            o.offAtS = e.timeS;
-            o.endDetail = e.detail;
-        }
-    }
-}
-
-void RigEnvironment::flushOpen(double nowS, bool force) {
-    for (auto it = m_open.begin(); it != m_open.end();) {
-        if (it->active || (!force && nowS - it->offAtS < kCoalesceS)) {
-            ++it;
-            continue;
-        }
-        char span[96];
-        std::snprintf(span, sizeof span, "%d onset%s in %.3f s", it->onsets,
-                      it->onsets == 1 ? "" : "s", it->offAtS - it->sinceS);
-        if (!it->endType.empty()) {
-            queue(it->endType, it->key + ": " + it->endDetail + " (" + span + ")", it->offAtS);
-        } else if (it->onsets > 1) {
-            queue(it->type, it->key + ": repeated, " + span + " (coalesced)", it->offAtS);
-        }
-        it = m_open.erase(it);
-    }
-}
-
 void RigEnvironment::record(const SafetyEvent& e) {
     if (m_listener) {
         m_listener(e);
     }
-    const std::string name = safetyEventName(e.type);
-    // The first word of the detail names the axis ("tilt about x") or the
-    // command's source ("agent command ...").
-    auto firstWord = [&](std::size_t skip) {
-        const std::string rest = e.detail.substr(std::min(skip, e.detail.size()));
-        return rest.substr(0, rest.find_first_of(" :"));
-    };
-    switch (e.type) {
-    case SafetyEventType::TiltLimit:
-        begin("tilt_limit " + firstWord(11), "safety-clamp", "safety-clamp-end", e, false);
-        break;
-    case SafetyEventType::TiltLimitCleared:
-        end("tilt_limit " + firstWord(11), e);
-        break;
-    case SafetyEventType::CommandClipped:
-    case SafetyEventType::NonFiniteCommand:
-        begin(name + " " + firstWord(0), "safety-clamp", {}, e, true);
-        break;
-    case SafetyEventType::MocapDropout:
-        begin("mocap_dropout", "mocap-dropout", "mocap-dropout-end", e, false);
-        break;
-    case SafetyEventType::MocapTrackingRestored:
-        end("mocap_dropout", e);
-        break;
-    case SafetyEventType::ConnectionLost:
-        begin(name, "link-lost", {}, e, true);
-        break;
-    case SafetyEventType::BadInput:
-        begin(name, "safety-input", {}, e, true);
-        break;
-    case SafetyEventType::EmergencyStopReleased:
-    case SafetyEventType::RobotFaultAcknowledged:
-        queue("safety-release", name + ": " + e.detail, e.timeS);
-        break;
-    case SafetyEventType::MotionResumed:
-        if (!m_motionSeen) {
-            m_motionSeen = true; // the start-up halts are over
-        } else if (m_halted) {
-            char held[64];
-            std::snprintf(held, sizeof held, " after %.3f s halted", e.timeS - m_haltedSinceS);
-            queue("safety-resume", name + ": " + e.detail + held, e.timeS);
+    m_coalescer.add(e);
+}
+
+std::string RigEnvironment::recordEvents(const std::vector<SafetyEvent>& events,
+                                         bool (*excused)(SafetyEventType)) {
+    std::string why;
+    for (const SafetyEvent& e : events) {
+        if (why.empty() && isFaultEvent(e.type) && !(excused && excused(e.type))) {
+            why = describe(e);
         }
-        m_halted = false;
-        break;
-    case SafetyEventType::AgentStale:
-    case SafetyEventType::PersonStale:
-    case SafetyEventType::MocapStale:
-    case SafetyEventType::MocapDropoutStop:
-    case SafetyEventType::RobotStateStale:
-    case SafetyEventType::RobotNotRunning:
-    case SafetyEventType::RobotSafetyStop:
-    case SafetyEventType::EmergencyStop:
-    case SafetyEventType::TiltImplausible:
-        if (!m_motionSeen) {
-            break; // a new environment's state before anything moved
-        }
-        if (!m_halted) {
-            m_halted = true;
-            m_haltedSinceS = e.timeS;
-        }
-        queue("safety-halt", name + ": " + e.detail, e.timeS);
-        break;
+        record(e);
     }
+    return why;
 }
 
 void RigEnvironment::collectEvents(std::string* faultOut) {
-    for (const SafetyEvent& e : m_rig->takeEvents()) {
-        if (faultOut && faultOut->empty() && isFaultEvent(e.type)) {
-            *faultOut = describe(e);
-        }
-        record(e);
+    const std::string why = recordEvents(m_rig->takeEvents(), nullptr);
+    if (faultOut && faultOut->empty()) {
+        *faultOut = why;
     }
 }
 
@@ -622,15 +487,14 @@ sim::StepResult RigEnvironment::step(double rateCommandX, double rateCommandY) {
                 r.goalReached = true;
             }
         }
-        for (const SafetyEvent& e : m_rig->takeEvents()) {
+        const std::vector<SafetyEvent> events = m_rig->takeEvents();
+        for (const SafetyEvent& e : events) {
             if (e.type == SafetyEventType::TiltLimit) {
-                (e.detail.rfind("tilt about x", 0) == 0 ? r.limitX : r.limitY) = true;
+                r.limitX = r.limitX || e.axis == SafetyAxis::X;
+                r.limitY = r.limitY || e.axis == SafetyAxis::Y;
             }
-            if (why.empty() && isFaultEvent(e.type)) {
-                why = describe(e);
-            }
-            record(e);
         }
+        why = recordEvents(events, nullptr);
         if (checkFault(snap, &why)) {
             break;
         }
@@ -652,145 +516,53 @@ sim::StepResult RigEnvironment::step(double rateCommandX, double rateCommandY) {
 }
 
 sim::Observation RigEnvironment::reset(const sim::ResetOptions& options) {
-    const double limit = m_settings.resetTiltRad;
-    if (!std::isfinite(options.tiltXRad) || !std::isfinite(options.tiltYRad) ||
-        std::abs(options.tiltXRad) > limit || std::abs(options.tiltYRad) > limit) {
-        throw std::invalid_argument("rig reset: start tilts must be finite and within ±" +
-                                    std::to_string(limit) + " rad");
-    }
+    RigResetProcedure::checkStartTilts(options, m_settings.resetTiltRad);
     if (m_held) {
         hold(false, nullptr); // a fault is reported by the next step
     }
     m_activeSinceTake = true;
     m_io->teleopActive.store(false);
     m_scheduled = false;
-    std::string why;
-    {
-        // Idle stale commands are expected; anything else is a fault.
-        std::string first;
-        for (const SafetyEvent& e : m_rig->takeEvents()) {
-            if (first.empty() && isFaultEvent(e.type) && !isIdleEvent(e.type)) {
-                first = describe(e);
-            }
-            record(e);
-        }
-        why = first;
-    }
-    if (!why.empty()) {
+    // Idle stale commands are expected; anything else is a fault.
+    if (const std::string why = recordEvents(m_rig->takeEvents(), isIdleEvent); !why.empty()) {
         setFault(why);
     }
     if (faulted()) {
         return m_last;
     }
 
-    const sim::Layout& L = m_settings.layout;
-    std::uniform_real_distribution<double> ux(-1.0, 1.0);
-    const sim::Vec2 target{L.start.centre.x + ux(m_rng) * L.start.halfExtents.x,
-                           L.start.centre.y + ux(m_rng) * L.start.halfExtents.y};
-    // The path run backwards from the goal, ending at the target.
-    std::vector<sim::Vec2> route(L.path.rbegin(), L.path.rend());
-    route.push_back(target);
-    sim::Layout guide = L;
-    guide.tiltLimitRad = limit;
-    const double velocityWindowS = 0.1;
-    guide.periodS = velocityWindowS;
-    const double maxRate = L.maxTiltRateRadPerS;
-
-    struct Sample {
-        double t, x, y;
-    };
-    std::deque<Sample> samples;
-    bool placing = true;
-    const double startS = now();
-    std::int32_t lastFrame = -1;
-    sim::Observation obs = m_last;
+    RigResetSettings rs;
+    rs.tiltRad = m_settings.resetTiltRad;
+    rs.timeoutS = m_settings.resetTimeoutS;
+    rs.startToleranceM = m_settings.startToleranceM;
+    rs.settleSpeedMPerS = m_settings.settleSpeedMPerS;
+    rs.startTiltToleranceRad = m_settings.startTiltToleranceRad;
+    const sim::Vec2 target = RigResetProcedure::drawTarget(m_settings.layout, m_rng);
+    RigResetProcedure procedure(m_settings.layout, rs, target, options, now(), m_last);
     RigSnapshot snap;
     for (;;) {
         sleepSeconds(m_settings.pollMs * 1e-3);
         snap = m_rig->snapshot();
-        std::string hard;
-        for (const SafetyEvent& e : m_rig->takeEvents()) {
-            if (hard.empty() && isFaultEvent(e.type) && !isIdleEvent(e.type)) {
-                hard = describe(e);
-            }
-            record(e);
-        }
+        std::string hard = recordEvents(m_rig->takeEvents(), isIdleEvent);
         if (checkFault(snap, &hard)) {
             setFault("reset: " + hard);
             break;
         }
-        if (snap.mocap.frameNumber != lastFrame && snap.mocap.ballTracked) {
-            lastFrame = snap.mocap.frameNumber;
-            samples.push_back({snap.mocap.timeS, snap.mocap.ballX, snap.mocap.ballY});
-            while (samples.size() > 2 && samples.front().t < snap.mocap.timeS - velocityWindowS) {
-                samples.pop_front();
-            }
+        const RigResetProcedure::Commands c = procedure.update(resetSampleOf(snap));
+        m_rig->setAgentAction(c.agent);
+        m_rig->setPersonCommand(c.person);
+        if (procedure.phase() == RigResetProcedure::Phase::TimedOut) {
+            setFault(procedure.failure());
         }
-        obs.ballX = snap.mocap.ballX;
-        obs.ballY = snap.mocap.ballY;
-        obs.tiltX = snap.tilt.xRad;
-        obs.tiltY = snap.tilt.yRad;
-        if (samples.size() >= 2 && samples.back().t - samples.front().t > 1e-3) {
-            const double dt = samples.back().t - samples.front().t;
-            obs.ballVx = (samples.back().x - samples.front().x) / dt;
-            obs.ballVy = (samples.back().y - samples.front().y) / dt;
-        }
-        double cx = 0.0, cy = 0.0;
-        if (placing) {
-            const sim::Vec2 ball{obs.ballX, obs.ballY};
-            std::size_t aim = 0;
-            for (std::size_t i = route.size(); i-- > 0;) {
-                if (clearPath(L, ball, route[i])) {
-                    aim = i;
-                    break;
-                }
-            }
-            const auto c = sim::pathFollowingCommands(obs, route[aim], guide);
-            cx = c.rateCommandX;
-            cy = c.rateCommandY;
-            const bool inStart = std::abs(obs.ballX - L.start.centre.x) <=
-                                     L.start.halfExtents.x + m_settings.startToleranceM &&
-                                 std::abs(obs.ballY - L.start.centre.y) <=
-                                     L.start.halfExtents.y + m_settings.startToleranceM;
-            // Judged only on a full velocity window: marker noise over a
-            // frame or two looks like motion.
-            const bool windowFull = samples.size() >= 2 &&
-                                    samples.back().t - samples.front().t >= 0.8 * velocityWindowS;
-            if (inStart && windowFull &&
-                std::hypot(obs.ballVx, obs.ballVy) < m_settings.settleSpeedMPerS) {
-                placing = false;
-            }
-        }
-        if (!placing) {
-            const double ex = options.tiltXRad - obs.tiltX;
-            const double ey = options.tiltYRad - obs.tiltY;
-            if (std::abs(ex) <= m_settings.startTiltToleranceRad &&
-                std::abs(ey) <= m_settings.startTiltToleranceRad) {
-                m_rig->setAgentAction(0.0);
-                m_rig->setPersonCommand(0.0);
-                break;
-            }
-            constexpr double kTiltGainPerS = 4.0;
-            cx = std::clamp(kTiltGainPerS * ex / maxRate, -1.0, 1.0);
-            cy = std::clamp(kTiltGainPerS * ey / maxRate, -1.0, 1.0);
-        }
-        m_rig->setAgentAction(cx);
-        m_rig->setPersonCommand(cy);
-        if (snap.timeS - startS > m_settings.resetTimeoutS) {
-            char where[96];
-            std::snprintf(where, sizeof where, "ball at (%.3f, %.3f) m, target (%.3f, %.3f) m",
-                          obs.ballX, obs.ballY, target.x, target.y);
-            setFault(
-                std::string("reset: the ball could not be placed in the start region within ") +
-                std::to_string(m_settings.resetTimeoutS) + " s (" + where + ")");
+        if (procedure.finished()) {
             break;
         }
     }
-    m_last = obs;
+    m_last = procedure.observation();
     m_lastBallTimeS = snap.mocap.timeS;
     m_lastFrame = snap.mocap.frameNumber;
     m_handLostSinceS = -1.0;
-    return obs;
+    return m_last;
 }
 
 } // namespace cotilt::robot

@@ -116,6 +116,30 @@ std::string safetyEventName(SafetyEventType type) {
     return "unknown";
 }
 
+std::string safetyAxisName(SafetyAxis axis) {
+    switch (axis) {
+    case SafetyAxis::X:
+        return "x";
+    case SafetyAxis::Y:
+        return "y";
+    case SafetyAxis::None:
+        break;
+    }
+    return {};
+}
+
+std::string commandSourceName(CommandSource source) {
+    switch (source) {
+    case CommandSource::Agent:
+        return "agent";
+    case CommandSource::Person:
+        return "person";
+    case CommandSource::None:
+        break;
+    }
+    return {};
+}
+
 SafetySupervisor::SafetySupervisor(const SafetyConfig& config)
     : m_config(config) {
     if (std::string why = m_config.validate(); !why.empty()) {
@@ -127,13 +151,14 @@ SafetySupervisor::SafetySupervisor(const SafetyConfig& config)
     }
 }
 
-void SafetySupervisor::record(SafetyEventType type, double timeS, std::string detail) {
+void SafetySupervisor::record(SafetyEventType type, double timeS, std::string detail,
+                              SafetyAxis axis, CommandSource source) {
     // Bounded: a caller that never drains keeps the newest events.
     constexpr std::size_t kMaxEvents = 10000;
     if (m_events.size() >= kMaxEvents) {
         m_events.erase(m_events.begin());
     }
-    m_events.push_back({type, timeS, std::move(detail)});
+    m_events.push_back({type, timeS, std::move(detail), axis, source});
 }
 
 std::vector<SafetyEvent> SafetySupervisor::takeEvents() {
@@ -143,24 +168,27 @@ std::vector<SafetyEvent> SafetySupervisor::takeEvents() {
 }
 
 void SafetySupervisor::acceptCommand(Command& cmd, double command, double timeS,
-                                     const char* source) {
+                                     CommandSource source) {
+    const std::string name = commandSourceName(source);
     if (!std::isfinite(timeS)) {
         record(SafetyEventType::BadInput, m_lastTickS,
-               std::string(source) + " command with a non-finite timestamp ignored");
+               name + " command with a non-finite timestamp ignored", SafetyAxis::None, source);
         return;
     }
     const bool nonFinite = !std::isfinite(command);
     if (nonFinite && !cmd.nonFinite) {
         record(SafetyEventType::NonFiniteCommand, timeS,
-               std::string(source) + " command is " + (std::isnan(command) ? "NaN" : "infinite") +
-                   "; treated as zero");
+               name + " command is " + (std::isnan(command) ? "NaN" : "infinite") +
+                   "; treated as zero",
+               SafetyAxis::None, source);
     }
     const double finite = nonFinite ? 0.0 : command;
     const bool clipped = std::abs(finite) > 1.0;
     if (clipped && !cmd.clipped) {
         record(SafetyEventType::CommandClipped, timeS,
-               std::string(source) + " command " + std::to_string(finite) +
-                   " is outside [-1, 1]; clipped to the maximum rate");
+               name + " command " + std::to_string(finite) +
+                   " is outside [-1, 1]; clipped to the maximum rate",
+               SafetyAxis::None, source);
     }
     cmd.value = std::clamp(finite, -1.0, 1.0);
     cmd.timeS = timeS;
@@ -170,11 +198,11 @@ void SafetySupervisor::acceptCommand(Command& cmd, double command, double timeS,
 }
 
 void SafetySupervisor::setAgentCommand(double command, double timeS) {
-    acceptCommand(m_agent, command, timeS, "agent");
+    acceptCommand(m_agent, command, timeS, CommandSource::Agent);
 }
 
 void SafetySupervisor::setPersonCommand(double command, double timeS) {
-    acceptCommand(m_person, command, timeS, "person");
+    acceptCommand(m_person, command, timeS, CommandSource::Person);
 }
 
 void SafetySupervisor::setRobotState(double timeS, int robotMode, int safetyMode,
@@ -274,7 +302,7 @@ void SafetySupervisor::setHold(bool held, double timeS) {
 }
 
 double SafetySupervisor::stepAxis(Axis& axis, double target, bool hardStop, double dt,
-                                  double heldDt, double nowS, const char* name) {
+                                  double heldDt, double nowS, SafetyAxis which) {
     const double accel = m_config.maxAccelRadPerS2;
     const double hold = m_config.commandHoldS;
     const double limit = m_config.tiltLimitRad - m_config.tiltMarginRad;
@@ -320,13 +348,15 @@ double SafetySupervisor::stepAxis(Axis& axis, double target, bool hardStop, doub
     if (limiting && !axis.limiting) {
         axis.limitingSinceS = nowS;
         record(SafetyEventType::TiltLimit, nowS,
-               std::string("tilt about ") + name + " at " + radians(axis.tilt) +
+               "tilt about " + safetyAxisName(which) + " at " + radians(axis.tilt) +
                    ": rate toward the limit ±" + radians(m_config.tiltLimitRad) + " (margin " +
-                   radians(m_config.tiltMarginRad) + ") reduced");
+                   radians(m_config.tiltMarginRad) + ") reduced",
+               which);
     } else if (!limiting && axis.limiting) {
         record(SafetyEventType::TiltLimitCleared, nowS,
-               std::string("tilt about ") + name + " at " + radians(axis.tilt) +
-                   ": rate no longer reduced after " + seconds(nowS - axis.limitingSinceS));
+               "tilt about " + safetyAxisName(which) + " at " + radians(axis.tilt) +
+                   ": rate no longer reduced after " + seconds(nowS - axis.limitingSinceS),
+               which);
     }
     axis.limiting = limiting;
     axis.rate = rate;
@@ -464,8 +494,8 @@ SafetyOutput SafetySupervisor::update(double nowS) {
     const double targetX = out.halted ? 0.0 : m_agent.value * m_config.maxRateRadPerS;
     const double targetY =
         out.halted || !m_config.requirePerson ? 0.0 : m_person.value * m_config.maxRateRadPerS;
-    out.rateXRadPerS = stepAxis(m_x, targetX, out.hardStop, dt, heldDt, nowS, "x");
-    out.rateYRadPerS = stepAxis(m_y, targetY, out.hardStop, dt, heldDt, nowS, "y");
+    out.rateXRadPerS = stepAxis(m_x, targetX, out.hardStop, dt, heldDt, nowS, SafetyAxis::X);
+    out.rateYRadPerS = stepAxis(m_y, targetY, out.hardStop, dt, heldDt, nowS, SafetyAxis::Y);
     out.predictedTilt = {m_x.tilt, m_y.tilt};
 
     if (m_wasHalted && !out.halted) {

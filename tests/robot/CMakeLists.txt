@@ -2,6 +2,8 @@
 cotilt_add_test(NAME test_robot_ur_state SOURCES test_ur_state.cpp LIBS cotilt_robot TIMEOUT 60)
 cotilt_add_test(NAME test_robot_natnet SOURCES test_natnet.cpp LIBS cotilt_robot TIMEOUT 60)
 cotilt_add_test(NAME test_robot_safety_supervisor SOURCES test_safety_supervisor.cpp LIBS cotilt_robot TIMEOUT 60)
+cotilt_add_test(NAME test_robot_safety_event_coalescer SOURCES test_safety_event_coalescer.cpp LIBS cotilt_robot TIMEOUT 60)
+cotilt_add_test(NAME test_robot_rig_reset SOURCES test_rig_reset.cpp LIBS cotilt_robot TIMEOUT 60)
 cotilt_add_test(NAME test_robot_ur_clients SOURCES test_ur_clients.cpp LIBS cotilt_robot TIMEOUT 60)
 cotilt_add_test(NAME test_robot_mocap SOURCES test_mocap.cpp LIBS cotilt_robot TIMEOUT 60)
 cotilt_add_test(NAME test_robot_ur_controller_simulator SOURCES test_ur_controller_simulator.cpp LIBS cotilt_robot TIMEOUT 60)

@@ -262,6 +262,58 @@ private slots:
         QCOMPARE(nanEvents, 1); // reported when it starts, not every tick
     }
 
+    // The axis and the command source are fields of the event (the
+    // coalescing keys on them, not on the wording of the detail).
+    void eventsCarryTheirAxisAndCommandSource() {
+        Rig rig;
+        rig.agent = 1.0;                                      // about x, to its limit
+        rig.person = std::numeric_limits<double>::infinity(); // non-finite: zero about y
+        rig.run(3.0);
+        rig.person = -1.0; // about y to its limit, then back off
+        rig.run(3.0);
+        rig.person = 1.0;
+        rig.run(0.5);
+        int limitX = 0, limitY = 0, clearedY = 0, personNonFinite = 0;
+        for (const auto& e : rig.sup.takeEvents()) {
+            QVERIFY(e.rule() == safetyEventName(e.type));
+            if (e.type == SafetyEventType::TiltLimit) {
+                QVERIFY(e.axis != SafetyAxis::None);
+                QVERIFY(e.source == CommandSource::None);
+                (e.axis == SafetyAxis::X ? limitX : limitY) += 1;
+            } else if (e.type == SafetyEventType::TiltLimitCleared) {
+                QVERIFY(e.axis == SafetyAxis::Y);
+                ++clearedY;
+            } else if (e.type == SafetyEventType::NonFiniteCommand) {
+                QVERIFY(e.source == CommandSource::Person);
+                QVERIFY(e.axis == SafetyAxis::None);
+                ++personNonFinite;
+            } else {
+                QVERIFY(e.axis == SafetyAxis::None);
+            }
+        }
+        QCOMPARE(limitX, 1);
+        QCOMPARE(limitY, 1);
+        QCOMPARE(clearedY, 1);
+        QCOMPARE(personNonFinite, 1);
+        QVERIFY(safetyAxisName(SafetyAxis::X) == std::string("x"));
+        QVERIFY(safetyAxisName(SafetyAxis::None) == std::string());
+        QVERIFY(commandSourceName(CommandSource::Agent) == std::string("agent"));
+    }
+
+    void clippedAgentCommandNamesTheAgent() {
+        Rig rig;
+        rig.agent = 5.0;
+        rig.run(0.1);
+        int clipped = 0;
+        for (const auto& e : rig.sup.takeEvents()) {
+            if (e.type == SafetyEventType::CommandClipped) {
+                QVERIFY(e.source == CommandSource::Agent);
+                ++clipped;
+            }
+        }
+        QCOMPARE(clipped, 1);
+    }
+
     void staleAgentActionRampsToZero() {
         Rig rig;
         rig.agent = 1.0;

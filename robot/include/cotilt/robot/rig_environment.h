@@ -51,13 +51,15 @@
 // ends with the rig clock ("[rig t=12.345 s]").
 //
 // Rates: the supervisor is edge-triggered, and clamps and dropouts are also
-// coalesced here: a clamp that ends and begins again within kCoalesceS
-// (0.5 s) counts as one, so its end row comes once it has stayed off for
-// 0.5 s (counting the onsets), and repeats of a one-shot rule (clipping,
-// link-lost, bad input) within 0.5 s are counted into one summary row. A
-// takeEvents() with no step() or reset() since the previous one (the loop's
-// second drain at an episode's end, and at a segment's end) flushes whatever
-// has ended, so an intervention's rows stay with the episode it ended in. The halts a new
+// coalesced (SafetyEventCoalescer, safety_event_coalescer.h, which turns
+// SafetyEvents into these rows): a clamp that ends and begins again within
+// kCoalesceS (0.5 s) counts as one, so its end row comes once it has stayed
+// off for 0.5 s (counting the onsets), and repeats of a one-shot rule
+// (clipping, link-lost, bad input) within 0.5 s are counted into one summary
+// row. Every takeEvents() flushes what has stayed off for the window; one
+// with no step() or reset() since the previous one (the loop's second drain
+// at an episode's end, and at a segment's end) flushes whatever has ended, so
+// an intervention's rows stay with the episode it ended in. The halts a new
 // environment starts in (no agent action, no mocap frame yet...) are not
 // interventions and are not queued: halts are queued only once motion has
 // been allowed for the first time.
@@ -75,14 +77,16 @@
 // grace period), and the caller resets before stepping again (the ball did
 // not wait). A step() or reset() while held releases the hold first.
 //
-// reset() does what the lab code did: it tilts the tray (within ±resetTiltRad,
-// inside the supervisor's limit − margin) to roll the ball back along the
-// layout's path to a seeded random point of the start region, waits for it to
-// settle there, then brings the tray to the requested start tilt. If the ball
-// cannot be placed within resetTimeoutS (or a fault occurs), the fault is
-// reported by the next step().
+// reset() does what the lab code did (RigResetProcedure, rig_reset.h, the
+// steps; reset() polls the rig for it and watches for faults): it tilts the
+// tray (within ±resetTiltRad, inside the supervisor's limit − margin) to roll
+// the ball back along the layout's path to a seeded random point of the start
+// region, waits for it to settle there, then brings the tray to the requested
+// start tilt. If the ball cannot be placed within resetTimeoutS (or a fault
+// occurs), the fault is reported by the next step().
 
 #include "cotilt/robot/rig_controller.h"
+#include "cotilt/robot/safety_event_coalescer.h"
 #include "cotilt/sim/environment.h"
 #include "cotilt/sim/layout.h"
 
@@ -159,7 +163,7 @@ public:
     void setEventListener(EventListener listener);
 
     // Clamps and dropouts that end and begin again within this count as one.
-    static constexpr double kCoalesceS = 0.5;
+    static constexpr double kCoalesceS = SafetyEventCoalescer::kWindowS;
 
     bool faulted() const;
     std::string faultReason() const;
@@ -172,6 +176,10 @@ private:
     class Io;
     double now() const;
     void record(const SafetyEvent& e);
+    // Records each event; returns the first that is a fault (not excused),
+    // described, or "".
+    std::string recordEvents(const std::vector<SafetyEvent>& events,
+                             bool (*excused)(SafetyEventType));
     void collectEvents(std::string* faultOut);
     // Records events collected while held; only a hard stop or a lost link
     // (also seen in the snapshot) is a fault then.
@@ -189,27 +197,8 @@ private:
     RigController* m_rig = nullptr; // lives on m_thread, owned by m_io
 
     // The study's events (one queue) and the coalescing of clamps and dropouts.
-    struct Open {
-        std::string key;     // "tilt_limit x", "mocap_dropout", "command_clipped agent"
-        std::string endType; // the row when it ends ("" for one-shot rules)
-        std::string type;    // the row it began with
-        double sinceS = 0.0;
-        double offAtS = 0.0; // when it last ended (one-shot: its last onset)
-        bool active = false;
-        int onsets = 0;
-        std::string endDetail;
-    };
-    void queue(const std::string& type, const std::string& text, double timeS);
-    void begin(const std::string& key, const std::string& type, const std::string& endType,
-               const SafetyEvent& e, bool oneShot);
-    void end(const std::string& key, const SafetyEvent& e);
-    void flushOpen(double nowS, bool force);
     EventListener m_listener;
-    std::vector<sim::WorldEvent> m_world; // not yet taken
-    std::vector<Open> m_open;
-    bool m_motionSeen = false; // motion allowed once (before: the start-up halts)
-    bool m_halted = false;
-    double m_haltedSinceS = 0.0;
+    SafetyEventCoalescer m_coalescer;
     bool m_activeSinceTake = false; // a step or reset since the last takeEvents()
     bool m_held = false;            // hold(true) until hold(false) (caller's thread)
 

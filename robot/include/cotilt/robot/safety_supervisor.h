@@ -82,12 +82,31 @@ enum class SafetyEventType {
     MocapTrackingRestored, // ball and hand tray tracked again after a dropout
 };
 
+// The rule's stable name ("tilt_limit", "agent_stale", ...).
 std::string safetyEventName(SafetyEventType type);
 
+// The tray axis a rule acted on: TiltLimit and TiltLimitCleared name one.
+enum class SafetyAxis { None, X, Y };
+// "x", "y" ("" for None).
+std::string safetyAxisName(SafetyAxis axis);
+
+// The command a rule acted on: NonFiniteCommand and CommandClipped name one
+// (as does BadInput for a command with a non-finite timestamp).
+enum class CommandSource { None, Agent, Person };
+// "agent", "person" ("" for None).
+std::string commandSourceName(CommandSource source);
+
+// One intervention. The rule (type), the axis and the command source are
+// fields, so nothing needs to read them back out of the detail text, which is
+// for people and may be reworded.
 struct SafetyEvent {
-    SafetyEventType type;
+    SafetyEventType type; // the rule that fired
     double timeS = 0.0;
     std::string detail; // what happened, for the experimenter
+    SafetyAxis axis = SafetyAxis::None;
+    CommandSource source = CommandSource::None;
+
+    std::string rule() const { return safetyEventName(type); }
 };
 
 struct SafetyOutput {
@@ -150,8 +169,9 @@ private:
         bool clipped = false;
     };
 
-    void acceptCommand(Command& cmd, double command, double timeS, const char* source);
-    void record(SafetyEventType type, double timeS, std::string detail);
+    void acceptCommand(Command& cmd, double command, double timeS, CommandSource source);
+    void record(SafetyEventType type, double timeS, std::string detail,
+                SafetyAxis axis = SafetyAxis::None, CommandSource source = CommandSource::None);
     // Edge-triggered: emits when `active` turns on.
     // `detail` is only called (to build the text) when the event fires.
     template <typename DetailFn>
@@ -163,7 +183,7 @@ private:
         m_active = active ? (m_active | bit) : (m_active & ~bit);
     }
     double stepAxis(Axis& axis, double target, bool hardStop, double dt, double heldDt, double nowS,
-                    const char* name);
+                    SafetyAxis which);
 
     SafetyConfig m_config;
     Command m_agent;
