@@ -117,6 +117,155 @@ struct FrameReader {
         }
         return true;
     }
+
+    // The frame's sections, in the order they come. Each returns false when
+    // the frame cannot be read on; an error inside an element is kept (the
+    // first wins) and reading goes on to the section's end.
+
+    // Marker sets: cstring name, i32 n, n × 3 f32.
+    bool markerSets(NatNetFrame& f, bool v4) {
+        std::int32_t n = 0;
+        std::int32_t bytes = 0;
+        if (!count(n, "marker set", 5) || (v4 && !sectionBytes(bytes, "marker set section"))) {
+            return false;
+        }
+        const std::size_t start = in.position();
+        for (std::int32_t i = 0; i < n; ++i) {
+            NatNetMarkerSet set;
+            if (!in.readCString(set.name, kMaxNameBytes)) {
+                return fail("marker set name is not a NUL-terminated string of at most 256 bytes");
+            }
+            std::int32_t markers = 0;
+            if (!count(markers, "marker set marker", 12)) {
+                return false;
+            }
+            set.markers.resize(static_cast<std::size_t>(markers));
+            for (auto& m : set.markers) {
+                vec3(m, "marker set marker");
+            }
+            f.markerSets.push_back(std::move(set));
+        }
+        return !v4 || consumedExactly(start, bytes, "marker set section");
+    }
+
+    // Unlabeled ("other") markers.
+    bool unlabeledMarkers(NatNetFrame& f, bool v4) {
+        std::int32_t n = 0;
+        std::int32_t bytes = 0;
+        if (!count(n, "unlabeled marker", 12) ||
+            (v4 && !sectionBytes(bytes, "unlabeled marker section"))) {
+            return false;
+        }
+        const std::size_t start = in.position();
+        f.unlabeledMarkers.resize(static_cast<std::size_t>(n));
+        for (auto& m : f.unlabeledMarkers) {
+            vec3(m, "unlabeled marker");
+        }
+        return !v4 || consumedExactly(start, bytes, "unlabeled marker section");
+    }
+
+    bool rigidBodies(NatNetFrame& f, bool v4) {
+        std::int32_t n = 0;
+        std::int32_t bytes = 0;
+        if (!count(n, "rigid body", kRigidBodyBytes) ||
+            (v4 && !sectionBytes(bytes, "rigid body section"))) {
+            return false;
+        }
+        const std::size_t start = in.position();
+        f.rigidBodies.resize(static_cast<std::size_t>(n));
+        for (auto& rb : f.rigidBodies) {
+            rigidBody(rb);
+        }
+        return !v4 || consumedExactly(start, bytes, "rigid body section");
+    }
+
+    // Skeletons: 4.x skips by size; 3.x walks them (id, rigid bodies).
+    bool skeletons(NatNetFrame& f, bool v4) {
+        if (!count(f.skeletonCount, "skeleton", 8)) {
+            return false;
+        }
+        if (v4) {
+            return skipSection("skeleton section");
+        }
+        for (std::int32_t i = 0; i < f.skeletonCount; ++i) {
+            std::int32_t id = 0;
+            std::int32_t bodies = 0;
+            if (!field(id, "skeleton id") || !count(bodies, "skeleton rigid body", 38) ||
+                !skipRigidBodies(bodies, "skeleton")) {
+                return false;
+            }
+        }
+        return true;
+    }
+
+    // Assets (4.1+), skipped by size.
+    bool assets(NatNetFrame& f) {
+        return count(f.assetCount, "asset", 0) && skipSection("asset section");
+    }
+
+    bool labeledMarkers(NatNetFrame& f, bool v4) {
+        std::int32_t n = 0;
+        std::int32_t bytes = 0;
+        if (!count(n, "labeled marker", kLabeledMarkerBytes) ||
+            (v4 && !sectionBytes(bytes, "labeled marker section"))) {
+            return false;
+        }
+        const std::size_t start = in.position();
+        f.labeledMarkers.resize(static_cast<std::size_t>(n));
+        for (auto& m : f.labeledMarkers) {
+            (void)(field(m.id, "labeled marker id") &&
+                   vec3(m.position, "labeled marker position") &&
+                   field(m.sizeM, "labeled marker size") &&
+                   field(m.params, "labeled marker params") &&
+                   field(m.residualM, "labeled marker residual"));
+        }
+        return !v4 || consumedExactly(start, bytes, "labeled marker section");
+    }
+
+    // Force plates, then devices: skipped.
+    bool forcePlatesAndDevices(NatNetFrame& f, bool v4) {
+        for (auto [counter, name] :
+             {std::pair{&f.forcePlateCount, "force plate"}, std::pair{&f.deviceCount, "device"}}) {
+            if (!count(*counter, name, 8)) {
+                return false;
+            }
+            if (v4 ? !skipSection(name) : !skipChannelDevices(*counter, name)) {
+                return false;
+            }
+        }
+        return true;
+    }
+
+    // Timecode, timestamps, (4.1+) the precision timestamp, params and the
+    // end-of-data tag.
+    bool suffix(NatNetFrame& f, bool hasAssets) {
+        if (!field(f.timecode, "timecode") || !field(f.timecodeSub, "timecode") ||
+            !field(f.timestampS, "timestamp") ||
+            !field(f.stampCameraMidExposure, "high-resolution timestamps") ||
+            !field(f.stampDataReceived, "high-resolution timestamps") ||
+            !field(f.stampTransmit, "high-resolution timestamps")) {
+            return false;
+        }
+        if (hasAssets) {
+            std::uint32_t secs = 0;
+            std::uint32_t frac = 0;
+            if (!field(secs, "precision timestamp") || !field(frac, "precision timestamp")) {
+                return false;
+            }
+        }
+        std::int32_t endOfData = 0;
+        return field(f.params, "frame params") && field(endOfData, "end-of-data tag");
+    }
+
+    // 4.x: a section's byte size, then that many bytes skipped.
+    bool skipSection(const char* section) {
+        std::int32_t bytes = 0;
+        if (!sectionBytes(bytes, section)) {
+            return false;
+        }
+        in.skip(static_cast<std::size_t>(bytes));
+        return true;
+    }
 };
 
 template <typename T>
@@ -228,158 +377,13 @@ NatNetParse<NatNetFrame> parseNatNetFrame(std::span<const std::uint8_t> payload,
     const bool hasAssets = version.atLeast(4, 1);
     FrameReader r{ByteReader(payload, kOrder), {}};
     NatNetFrame f;
-    std::int32_t n = 0;
-    std::int32_t bytes = 0;
-    std::size_t start = 0;
-
-    auto finish = [&]() {
+    const bool read = r.field(f.frameNumber, "frame number") && r.markerSets(f, v4) &&
+                      r.unlabeledMarkers(f, v4) && r.rigidBodies(f, v4) && r.skeletons(f, v4) &&
+                      (!hasAssets || r.assets(f)) && r.labeledMarkers(f, v4) &&
+                      r.forcePlatesAndDevices(f, v4) && r.suffix(f, hasAssets);
+    if (!read || !r.error.empty()) {
         result.error = r.error;
         return result;
-    };
-
-    if (!r.field(f.frameNumber, "frame number")) {
-        return finish();
-    }
-
-    // Marker sets: cstring name, i32 n, n × 3 f32.
-    if (!r.count(n, "marker set", 5) || (v4 && !r.sectionBytes(bytes, "marker set section"))) {
-        return finish();
-    }
-    start = r.in.position();
-    for (std::int32_t i = 0; i < n; ++i) {
-        NatNetMarkerSet set;
-        if (!r.in.readCString(set.name, kMaxNameBytes)) {
-            r.fail("marker set name is not a NUL-terminated string of at most 256 bytes");
-            return finish();
-        }
-        std::int32_t markers = 0;
-        if (!r.count(markers, "marker set marker", 12)) {
-            return finish();
-        }
-        set.markers.resize(static_cast<std::size_t>(markers));
-        for (auto& m : set.markers) {
-            r.vec3(m, "marker set marker");
-        }
-        f.markerSets.push_back(std::move(set));
-    }
-    if (v4 && !r.consumedExactly(start, bytes, "marker set section")) {
-        return finish();
-    }
-
-    // Unlabeled ("other") markers.
-    if (!r.count(n, "unlabeled marker", 12) ||
-        (v4 && !r.sectionBytes(bytes, "unlabeled marker section"))) {
-        return finish();
-    }
-    start = r.in.position();
-    f.unlabeledMarkers.resize(static_cast<std::size_t>(n));
-    for (auto& m : f.unlabeledMarkers) {
-        r.vec3(m, "unlabeled marker");
-    }
-    if (v4 && !r.consumedExactly(start, bytes, "unlabeled marker section")) {
-        return finish();
-    }
-
-    // Rigid bodies.
-    if (!r.count(n, "rigid body", kRigidBodyBytes) ||
-        (v4 && !r.sectionBytes(bytes, "rigid body section"))) {
-        return finish();
-    }
-    start = r.in.position();
-    f.rigidBodies.resize(static_cast<std::size_t>(n));
-    for (auto& rb : f.rigidBodies) {
-        r.rigidBody(rb);
-    }
-    if (v4 && !r.consumedExactly(start, bytes, "rigid body section")) {
-        return finish();
-    }
-
-    // Skeletons: 4.x skips by size; 3.x walks them (id, rigid bodies).
-    if (!r.count(f.skeletonCount, "skeleton", 8)) {
-        return finish();
-    }
-    if (v4) {
-        if (!r.sectionBytes(bytes, "skeleton section")) {
-            return finish();
-        }
-        r.in.skip(static_cast<std::size_t>(bytes));
-    } else {
-        for (std::int32_t i = 0; i < f.skeletonCount; ++i) {
-            std::int32_t id = 0;
-            std::int32_t bodies = 0;
-            if (!r.field(id, "skeleton id") || !r.count(bodies, "skeleton rigid body", 38) ||
-                !r.skipRigidBodies(bodies, "skeleton")) {
-                return finish();
-            }
-        }
-    }
-
-    // Assets (4.1+), skipped by size.
-    if (hasAssets) {
-        if (!r.count(f.assetCount, "asset", 0) || !r.sectionBytes(bytes, "asset section")) {
-            return finish();
-        }
-        r.in.skip(static_cast<std::size_t>(bytes));
-    }
-
-    // Labeled markers.
-    if (!r.count(n, "labeled marker", kLabeledMarkerBytes) ||
-        (v4 && !r.sectionBytes(bytes, "labeled marker section"))) {
-        return finish();
-    }
-    start = r.in.position();
-    f.labeledMarkers.resize(static_cast<std::size_t>(n));
-    for (auto& m : f.labeledMarkers) {
-        (void)(r.field(m.id, "labeled marker id") &&
-               r.vec3(m.position, "labeled marker position") &&
-               r.field(m.sizeM, "labeled marker size") &&
-               r.field(m.params, "labeled marker params") &&
-               r.field(m.residualM, "labeled marker residual"));
-    }
-    if (v4 && !r.consumedExactly(start, bytes, "labeled marker section")) {
-        return finish();
-    }
-
-    // Force plates, then devices: skipped.
-    for (auto [counter, name] :
-         {std::pair{&f.forcePlateCount, "force plate"}, std::pair{&f.deviceCount, "device"}}) {
-        if (!r.count(*counter, name, 8)) {
-            return finish();
-        }
-        if (v4) {
-            if (!r.sectionBytes(bytes, name)) {
-                return finish();
-            }
-            r.in.skip(static_cast<std::size_t>(bytes));
-        } else if (!r.skipChannelDevices(*counter, name)) {
-            return finish();
-        }
-    }
-
-    // Suffix.
-    if (!r.field(f.timecode, "timecode") || !r.field(f.timecodeSub, "timecode") ||
-        !r.field(f.timestampS, "timestamp") ||
-        !r.field(f.stampCameraMidExposure, "high-resolution timestamps") ||
-        !r.field(f.stampDataReceived, "high-resolution timestamps") ||
-        !r.field(f.stampTransmit, "high-resolution timestamps")) {
-        return finish();
-    }
-    if (hasAssets) {
-        std::uint32_t secs = 0;
-        std::uint32_t frac = 0;
-        if (!r.field(secs, "precision timestamp") || !r.field(frac, "precision timestamp")) {
-            return finish();
-        }
-    }
-    if (!r.field(f.params, "frame params")) {
-        return finish();
-    }
-    std::int32_t endOfData = 0;
-    if (!r.field(endOfData, "end-of-data tag")) {
-        return finish();
-    }
-    if (!r.error.empty()) {
-        return finish();
     }
     result.value = std::move(f);
     return result;

@@ -363,10 +363,9 @@ double SafetySupervisor::stepAxis(Axis& axis, double target, bool hardStop, doub
     return rate;
 }
 
-SafetyOutput SafetySupervisor::update(double nowS) {
-    SafetyOutput out;
+bool SafetySupervisor::advanceClock(double& nowS, double& dt) {
     bool badClock = !std::isfinite(nowS);
-    double dt = 0.0;
+    dt = 0.0;
     if (!badClock) {
         if (!m_started) {
             m_started = true;
@@ -384,13 +383,12 @@ SafetyOutput SafetySupervisor::update(double nowS) {
         dt = 0.0;
         nowS = m_lastTickS;
     }
-    const double since = std::max(m_lastTickS, m_anchorTimeS);
-    const double heldDt = std::clamp(nowS - since, 0.0, m_config.commandHoldS);
+    return !badClock;
+}
 
-    // Hard-stop rules.
-    const bool robotStale = !m_haveRobotState || nowS - m_robotTimeS > m_config.robotStateTimeoutS;
-    const bool notRunning =
-        m_haveRobotState && m_robotMode != static_cast<int>(UrRobotMode::Running);
+void SafetySupervisor::checkHardStopRules(double nowS, ActiveRules& a) {
+    a.robotStale = !m_haveRobotState || nowS - m_robotTimeS > m_config.robotStateTimeoutS;
+    a.notRunning = m_haveRobotState && m_robotMode != static_cast<int>(UrRobotMode::Running);
     if (m_haveRobotState && m_safetyMode != static_cast<int>(UrSafetyMode::Normal) &&
         !m_robotFaultLatched) {
         m_robotFaultLatched = true;
@@ -398,13 +396,13 @@ SafetyOutput SafetySupervisor::update(double nowS) {
     }
     condition(kEstop, m_estopLatched, SafetyEventType::EmergencyStop, nowS,
               [&] { return std::string(m_estopReason); });
-    condition(kRobotStale, robotStale, SafetyEventType::RobotStateStale, nowS, [&] {
+    condition(kRobotStale, a.robotStale, SafetyEventType::RobotStateStale, nowS, [&] {
         return std::string(m_haveRobotState
                                ? "no robot state for " + seconds(nowS - m_robotTimeS) +
                                      " (timeout " + seconds(m_config.robotStateTimeoutS) + ")"
                                : "no robot state received yet");
     });
-    condition(kRobotNotRunning, notRunning, SafetyEventType::RobotNotRunning, nowS, [&] {
+    condition(kRobotNotRunning, a.notRunning, SafetyEventType::RobotNotRunning, nowS, [&] {
         return std::string("robot mode is " + robotModeName(m_robotMode) + ", not RUNNING");
     });
     condition(kRobotFault, m_robotFaultLatched, SafetyEventType::RobotSafetyStop, nowS, [&] {
@@ -418,31 +416,30 @@ SafetyOutput SafetySupervisor::update(double nowS) {
                radians(m_config.implausibleTiltRad) +
                ": the tray calibration or the tool pose is wrong; not moving";
     });
+}
 
-    // Ramp-to-zero rules.
+void SafetySupervisor::checkInputRules(double nowS, ActiveRules& a) {
     // While held no command is expected: the hold itself keeps the arm still.
-    const bool agentStale =
-        !m_held && (!m_agent.received || nowS - m_agent.timeS > m_config.agentTimeoutS);
-    const bool personStale =
-        !m_held && m_config.requirePerson &&
-        (!m_person.received || nowS - m_person.timeS > m_config.personTimeoutS);
-    const bool mocapStale =
+    a.agentStale = !m_held && (!m_agent.received || nowS - m_agent.timeS > m_config.agentTimeoutS);
+    a.personStale = !m_held && m_config.requirePerson &&
+                    (!m_person.received || nowS - m_person.timeS > m_config.personTimeoutS);
+    a.mocapStale =
         m_config.requireMocap && (!m_haveMocap || nowS - m_mocapTimeS > m_config.mocapTimeoutS);
     const bool dropout = m_config.requireMocap && m_inDropout;
-    const bool dropoutStop = dropout && nowS - m_dropoutSinceS > m_config.mocapDropoutGraceS;
-    condition(kAgentStale, agentStale, SafetyEventType::AgentStale, nowS, [&] {
+    a.dropoutStop = dropout && nowS - m_dropoutSinceS > m_config.mocapDropoutGraceS;
+    condition(kAgentStale, a.agentStale, SafetyEventType::AgentStale, nowS, [&] {
         return std::string(m_agent.received
                                ? "last agent action " + seconds(nowS - m_agent.timeS) +
                                      " old (timeout " + seconds(m_config.agentTimeoutS) + ")"
                                : "no agent action yet");
     });
-    condition(kPersonStale, personStale, SafetyEventType::PersonStale, nowS, [&] {
+    condition(kPersonStale, a.personStale, SafetyEventType::PersonStale, nowS, [&] {
         return std::string(m_person.received
                                ? "last person command " + seconds(nowS - m_person.timeS) +
                                      " old (timeout " + seconds(m_config.personTimeoutS) + ")"
                                : "no person command yet");
     });
-    condition(kMocapStale, mocapStale, SafetyEventType::MocapStale, nowS, [&] {
+    condition(kMocapStale, a.mocapStale, SafetyEventType::MocapStale, nowS, [&] {
         return std::string(m_haveMocap ? "no mocap frame for " + seconds(nowS - m_mocapTimeS) +
                                              " (timeout " + seconds(m_config.mocapTimeoutS) + ")"
                                        : "no mocap frame yet");
@@ -458,38 +455,55 @@ SafetyOutput SafetySupervisor::update(double nowS) {
             "ball or hand tray not tracked; holding the last good values for up to " +
             seconds(m_config.mocapDropoutGraceS));
     });
-    condition(kMocapDropoutStop, dropoutStop, SafetyEventType::MocapDropoutStop, nowS, [&] {
+    condition(kMocapDropoutStop, a.dropoutStop, SafetyEventType::MocapDropoutStop, nowS, [&] {
         return std::string("tracking lost for longer than the grace period " +
                            seconds(m_config.mocapDropoutGraceS) + "; halted, episode flagged");
     });
+}
 
-    out.hardStop = m_estopLatched || robotStale || notRunning || m_robotFaultLatched || badClock ||
-                   m_tiltImplausible;
-    const bool softHalt = agentStale || personStale || mocapStale || dropoutStop;
-    out.halted = out.hardStop || softHalt || m_held;
+std::string SafetySupervisor::haltReason(const ActiveRules& a) const {
     if (m_estopLatched) {
-        out.haltReason = "emergency stop: " + m_estopReason;
-    } else if (badClock) {
-        out.haltReason = "motion clock not usable";
+        return "emergency stop: " + m_estopReason;
+    } else if (a.badClock) {
+        return "motion clock not usable";
     } else if (m_robotFaultLatched) {
-        out.haltReason = "robot " + m_robotFaultDetail;
-    } else if (robotStale) {
-        out.haltReason = "robot state stale";
+        return "robot " + m_robotFaultDetail;
+    } else if (a.robotStale) {
+        return "robot state stale";
     } else if (m_tiltImplausible) {
-        out.haltReason = "measured tilt implausible (check the calibration)";
-    } else if (notRunning) {
-        out.haltReason = "robot mode " + robotModeName(m_robotMode);
-    } else if (agentStale) {
-        out.haltReason = "agent action stale";
-    } else if (personStale) {
-        out.haltReason = "person command stale";
-    } else if (mocapStale) {
-        out.haltReason = "mocap stale";
-    } else if (dropoutStop) {
-        out.haltReason = "mocap dropout";
+        return "measured tilt implausible (check the calibration)";
+    } else if (a.notRunning) {
+        return "robot mode " + robotModeName(m_robotMode);
+    } else if (a.agentStale) {
+        return "agent action stale";
+    } else if (a.personStale) {
+        return "person command stale";
+    } else if (a.mocapStale) {
+        return "mocap stale";
+    } else if (a.dropoutStop) {
+        return "mocap dropout";
     } else if (m_held) {
-        out.haltReason = "held (the session is paused)";
+        return "held (the session is paused)";
     }
+    return {};
+}
+
+SafetyOutput SafetySupervisor::update(double nowS) {
+    ActiveRules a;
+    double dt = 0.0;
+    a.badClock = !advanceClock(nowS, dt);
+    const double since = std::max(m_lastTickS, m_anchorTimeS);
+    const double heldDt = std::clamp(nowS - since, 0.0, m_config.commandHoldS);
+
+    checkHardStopRules(nowS, a); // stopl
+    checkInputRules(nowS, a);    // ramp to zero
+
+    SafetyOutput out;
+    out.hardStop = m_estopLatched || a.robotStale || a.notRunning || m_robotFaultLatched ||
+                   a.badClock || m_tiltImplausible;
+    const bool softHalt = a.agentStale || a.personStale || a.mocapStale || a.dropoutStop;
+    out.halted = out.hardStop || softHalt || m_held;
+    out.haltReason = haltReason(a);
 
     const double targetX = out.halted ? 0.0 : m_agent.value * m_config.maxRateRadPerS;
     const double targetY =

@@ -182,6 +182,23 @@ private:
         }
         m_active = active ? (m_active | bit) : (m_active & ~bit);
     }
+    // Which rules hold this tick (besides the latched ones in the members).
+    struct ActiveRules {
+        bool badClock = false;
+        bool robotStale = false;
+        bool notRunning = false;
+        bool agentStale = false;
+        bool personStale = false;
+        bool mocapStale = false;
+        bool dropoutStop = false;
+    };
+    // The parts of update(), in its order.
+    // False (and a BadInput event) if nowS is not finite or went backwards;
+    // then nowS becomes the last tick's time and dt is 0.
+    bool advanceClock(double& nowS, double& dt);
+    void checkHardStopRules(double nowS, ActiveRules& a); // robot, e-stop, tilt
+    void checkInputRules(double nowS, ActiveRules& a);    // commands and mocap
+    std::string haltReason(const ActiveRules& a) const;   // the first active rule
     double stepAxis(Axis& axis, double target, bool hardStop, double dt, double heldDt, double nowS,
                     SafetyAxis which);
 
