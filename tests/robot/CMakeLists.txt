@@ -1,4 +1,5 @@
-# robot/: protocol parsers, clients over loopback, tele-operation, safety.
+# robot/: protocol parsers, clients over loopback, tele-operation, safety,
+# the safety events to the study's rows, and the reset procedure.
 cotilt_add_test(NAME test_robot_ur_state SOURCES test_ur_state.cpp LIBS cotilt_robot TIMEOUT 60)
 cotilt_add_test(NAME test_robot_natnet SOURCES test_natnet.cpp LIBS cotilt_robot TIMEOUT 60)
 cotilt_add_test(NAME test_robot_safety_supervisor SOURCES test_safety_supervisor.cpp LIBS cotilt_robot TIMEOUT 60)
