@@ -116,6 +116,30 @@ std::string safetyEventName(SafetyEventType type) {
     return "unknown";
 }
 
+std::string safetyAxisName(SafetyAxis axis) {
+    switch (axis) {
+    case SafetyAxis::X:
+        return "x";
+    case SafetyAxis::Y:
+        return "y";
+    case SafetyAxis::None:
+        break;
+    }
+    return {};
+}
+
+std::string commandSourceName(CommandSource source) {
+    switch (source) {
+    case CommandSource::Agent:
+        return "agent";
+    case CommandSource::Person:
+        return "person";
+    case CommandSource::None:
+        break;
+    }
+    return {};
+}
+
 SafetySupervisor::SafetySupervisor(const SafetyConfig& config)
     : m_config(config) {
     if (std::string why = m_config.validate(); !why.empty()) {
@@ -127,13 +151,14 @@ SafetySupervisor::SafetySupervisor(const SafetyConfig& config)
     }
 }
 
-void SafetySupervisor::record(SafetyEventType type, double timeS, std::string detail) {
+void SafetySupervisor::record(SafetyEventType type, double timeS, std::string detail,
+                              SafetyAxis axis, CommandSource source) {
     // Bounded: a caller that never drains keeps the newest events.
     constexpr std::size_t kMaxEvents = 10000;
     if (m_events.size() >= kMaxEvents) {
         m_events.erase(m_events.begin());
     }
-    m_events.push_back({type, timeS, std::move(detail)});
+    m_events.push_back({type, timeS, std::move(detail), axis, source});
 }
 
 std::vector<SafetyEvent> SafetySupervisor::takeEvents() {
@@ -143,24 +168,27 @@ std::vector<SafetyEvent> SafetySupervisor::takeEvents() {
 }
 
 void SafetySupervisor::acceptCommand(Command& cmd, double command, double timeS,
-                                     const char* source) {
+                                     CommandSource source) {
+    const std::string name = commandSourceName(source);
     if (!std::isfinite(timeS)) {
         record(SafetyEventType::BadInput, m_lastTickS,
-               std::string(source) + " command with a non-finite timestamp ignored");
+               name + " command with a non-finite timestamp ignored", SafetyAxis::None, source);
         return;
     }
     const bool nonFinite = !std::isfinite(command);
     if (nonFinite && !cmd.nonFinite) {
         record(SafetyEventType::NonFiniteCommand, timeS,
-               std::string(source) + " command is " + (std::isnan(command) ? "NaN" : "infinite") +
-                   "; treated as zero");
+               name + " command is " + (std::isnan(command) ? "NaN" : "infinite") +
+                   "; treated as zero",
+               SafetyAxis::None, source);
     }
     const double finite = nonFinite ? 0.0 : command;
     const bool clipped = std::abs(finite) > 1.0;
     if (clipped && !cmd.clipped) {
         record(SafetyEventType::CommandClipped, timeS,
-               std::string(source) + " command " + std::to_string(finite) +
-                   " is outside [-1, 1]; clipped to the maximum rate");
+               name + " command " + std::to_string(finite) +
+                   " is outside [-1, 1]; clipped to the maximum rate",
+               SafetyAxis::None, source);
     }
     cmd.value = std::clamp(finite, -1.0, 1.0);
     cmd.timeS = timeS;
@@ -170,11 +198,11 @@ void SafetySupervisor::acceptCommand(Command& cmd, double command, double timeS,
 }
 
 void SafetySupervisor::setAgentCommand(double command, double timeS) {
-    acceptCommand(m_agent, command, timeS, "agent");
+    acceptCommand(m_agent, command, timeS, CommandSource::Agent);
 }
 
 void SafetySupervisor::setPersonCommand(double command, double timeS) {
-    acceptCommand(m_person, command, timeS, "person");
+    acceptCommand(m_person, command, timeS, CommandSource::Person);
 }
 
 void SafetySupervisor::setRobotState(double timeS, int robotMode, int safetyMode,
@@ -274,7 +302,7 @@ void SafetySupervisor::setHold(bool held, double timeS) {
 }
 
 double SafetySupervisor::stepAxis(Axis& axis, double target, bool hardStop, double dt,
-                                  double heldDt, double nowS, const char* name) {
+                                  double heldDt, double nowS, SafetyAxis which) {
     const double accel = m_config.maxAccelRadPerS2;
     const double hold = m_config.commandHoldS;
     const double limit = m_config.tiltLimitRad - m_config.tiltMarginRad;
@@ -320,23 +348,24 @@ double SafetySupervisor::stepAxis(Axis& axis, double target, bool hardStop, doub
     if (limiting && !axis.limiting) {
         axis.limitingSinceS = nowS;
         record(SafetyEventType::TiltLimit, nowS,
-               std::string("tilt about ") + name + " at " + radians(axis.tilt) +
+               "tilt about " + safetyAxisName(which) + " at " + radians(axis.tilt) +
                    ": rate toward the limit ±" + radians(m_config.tiltLimitRad) + " (margin " +
-                   radians(m_config.tiltMarginRad) + ") reduced");
+                   radians(m_config.tiltMarginRad) + ") reduced",
+               which);
     } else if (!limiting && axis.limiting) {
         record(SafetyEventType::TiltLimitCleared, nowS,
-               std::string("tilt about ") + name + " at " + radians(axis.tilt) +
-                   ": rate no longer reduced after " + seconds(nowS - axis.limitingSinceS));
+               "tilt about " + safetyAxisName(which) + " at " + radians(axis.tilt) +
+                   ": rate no longer reduced after " + seconds(nowS - axis.limitingSinceS),
+               which);
     }
     axis.limiting = limiting;
     axis.rate = rate;
     return rate;
 }
 
-SafetyOutput SafetySupervisor::update(double nowS) {
-    SafetyOutput out;
+bool SafetySupervisor::advanceClock(double& nowS, double& dt) {
     bool badClock = !std::isfinite(nowS);
-    double dt = 0.0;
+    dt = 0.0;
     if (!badClock) {
         if (!m_started) {
             m_started = true;
@@ -354,13 +383,12 @@ SafetyOutput SafetySupervisor::update(double nowS) {
         dt = 0.0;
         nowS = m_lastTickS;
     }
-    const double since = std::max(m_lastTickS, m_anchorTimeS);
-    const double heldDt = std::clamp(nowS - since, 0.0, m_config.commandHoldS);
+    return !badClock;
+}
 
-    // Hard-stop rules.
-    const bool robotStale = !m_haveRobotState || nowS - m_robotTimeS > m_config.robotStateTimeoutS;
-    const bool notRunning =
-        m_haveRobotState && m_robotMode != static_cast<int>(UrRobotMode::Running);
+void SafetySupervisor::checkHardStopRules(double nowS, ActiveRules& a) {
+    a.robotStale = !m_haveRobotState || nowS - m_robotTimeS > m_config.robotStateTimeoutS;
+    a.notRunning = m_haveRobotState && m_robotMode != static_cast<int>(UrRobotMode::Running);
     if (m_haveRobotState && m_safetyMode != static_cast<int>(UrSafetyMode::Normal) &&
         !m_robotFaultLatched) {
         m_robotFaultLatched = true;
@@ -368,13 +396,13 @@ SafetyOutput SafetySupervisor::update(double nowS) {
     }
     condition(kEstop, m_estopLatched, SafetyEventType::EmergencyStop, nowS,
               [&] { return std::string(m_estopReason); });
-    condition(kRobotStale, robotStale, SafetyEventType::RobotStateStale, nowS, [&] {
+    condition(kRobotStale, a.robotStale, SafetyEventType::RobotStateStale, nowS, [&] {
         return std::string(m_haveRobotState
                                ? "no robot state for " + seconds(nowS - m_robotTimeS) +
                                      " (timeout " + seconds(m_config.robotStateTimeoutS) + ")"
                                : "no robot state received yet");
     });
-    condition(kRobotNotRunning, notRunning, SafetyEventType::RobotNotRunning, nowS, [&] {
+    condition(kRobotNotRunning, a.notRunning, SafetyEventType::RobotNotRunning, nowS, [&] {
         return std::string("robot mode is " + robotModeName(m_robotMode) + ", not RUNNING");
     });
     condition(kRobotFault, m_robotFaultLatched, SafetyEventType::RobotSafetyStop, nowS, [&] {
@@ -388,31 +416,30 @@ SafetyOutput SafetySupervisor::update(double nowS) {
                radians(m_config.implausibleTiltRad) +
                ": the tray calibration or the tool pose is wrong; not moving";
     });
+}
 
-    // Ramp-to-zero rules.
+void SafetySupervisor::checkInputRules(double nowS, ActiveRules& a) {
     // While held no command is expected: the hold itself keeps the arm still.
-    const bool agentStale =
-        !m_held && (!m_agent.received || nowS - m_agent.timeS > m_config.agentTimeoutS);
-    const bool personStale =
-        !m_held && m_config.requirePerson &&
-        (!m_person.received || nowS - m_person.timeS > m_config.personTimeoutS);
-    const bool mocapStale =
+    a.agentStale = !m_held && (!m_agent.received || nowS - m_agent.timeS > m_config.agentTimeoutS);
+    a.personStale = !m_held && m_config.requirePerson &&
+                    (!m_person.received || nowS - m_person.timeS > m_config.personTimeoutS);
+    a.mocapStale =
         m_config.requireMocap && (!m_haveMocap || nowS - m_mocapTimeS > m_config.mocapTimeoutS);
     const bool dropout = m_config.requireMocap && m_inDropout;
-    const bool dropoutStop = dropout && nowS - m_dropoutSinceS > m_config.mocapDropoutGraceS;
-    condition(kAgentStale, agentStale, SafetyEventType::AgentStale, nowS, [&] {
+    a.dropoutStop = dropout && nowS - m_dropoutSinceS > m_config.mocapDropoutGraceS;
+    condition(kAgentStale, a.agentStale, SafetyEventType::AgentStale, nowS, [&] {
         return std::string(m_agent.received
                                ? "last agent action " + seconds(nowS - m_agent.timeS) +
                                      " old (timeout " + seconds(m_config.agentTimeoutS) + ")"
                                : "no agent action yet");
     });
-    condition(kPersonStale, personStale, SafetyEventType::PersonStale, nowS, [&] {
+    condition(kPersonStale, a.personStale, SafetyEventType::PersonStale, nowS, [&] {
         return std::string(m_person.received
                                ? "last person command " + seconds(nowS - m_person.timeS) +
                                      " old (timeout " + seconds(m_config.personTimeoutS) + ")"
                                : "no person command yet");
     });
-    condition(kMocapStale, mocapStale, SafetyEventType::MocapStale, nowS, [&] {
+    condition(kMocapStale, a.mocapStale, SafetyEventType::MocapStale, nowS, [&] {
         return std::string(m_haveMocap ? "no mocap frame for " + seconds(nowS - m_mocapTimeS) +
                                              " (timeout " + seconds(m_config.mocapTimeoutS) + ")"
                                        : "no mocap frame yet");
@@ -428,44 +455,61 @@ SafetyOutput SafetySupervisor::update(double nowS) {
             "ball or hand tray not tracked; holding the last good values for up to " +
             seconds(m_config.mocapDropoutGraceS));
     });
-    condition(kMocapDropoutStop, dropoutStop, SafetyEventType::MocapDropoutStop, nowS, [&] {
+    condition(kMocapDropoutStop, a.dropoutStop, SafetyEventType::MocapDropoutStop, nowS, [&] {
         return std::string("tracking lost for longer than the grace period " +
                            seconds(m_config.mocapDropoutGraceS) + "; halted, episode flagged");
     });
+}
 
-    out.hardStop = m_estopLatched || robotStale || notRunning || m_robotFaultLatched || badClock ||
-                   m_tiltImplausible;
-    const bool softHalt = agentStale || personStale || mocapStale || dropoutStop;
-    out.halted = out.hardStop || softHalt || m_held;
+std::string SafetySupervisor::haltReason(const ActiveRules& a) const {
     if (m_estopLatched) {
-        out.haltReason = "emergency stop: " + m_estopReason;
-    } else if (badClock) {
-        out.haltReason = "motion clock not usable";
+        return "emergency stop: " + m_estopReason;
+    } else if (a.badClock) {
+        return "motion clock not usable";
     } else if (m_robotFaultLatched) {
-        out.haltReason = "robot " + m_robotFaultDetail;
-    } else if (robotStale) {
-        out.haltReason = "robot state stale";
+        return "robot " + m_robotFaultDetail;
+    } else if (a.robotStale) {
+        return "robot state stale";
     } else if (m_tiltImplausible) {
-        out.haltReason = "measured tilt implausible (check the calibration)";
-    } else if (notRunning) {
-        out.haltReason = "robot mode " + robotModeName(m_robotMode);
-    } else if (agentStale) {
-        out.haltReason = "agent action stale";
-    } else if (personStale) {
-        out.haltReason = "person command stale";
-    } else if (mocapStale) {
-        out.haltReason = "mocap stale";
-    } else if (dropoutStop) {
-        out.haltReason = "mocap dropout";
+        return "measured tilt implausible (check the calibration)";
+    } else if (a.notRunning) {
+        return "robot mode " + robotModeName(m_robotMode);
+    } else if (a.agentStale) {
+        return "agent action stale";
+    } else if (a.personStale) {
+        return "person command stale";
+    } else if (a.mocapStale) {
+        return "mocap stale";
+    } else if (a.dropoutStop) {
+        return "mocap dropout";
     } else if (m_held) {
-        out.haltReason = "held (the session is paused)";
+        return "held (the session is paused)";
     }
+    return {};
+}
+
+SafetyOutput SafetySupervisor::update(double nowS) {
+    ActiveRules a;
+    double dt = 0.0;
+    a.badClock = !advanceClock(nowS, dt);
+    const double since = std::max(m_lastTickS, m_anchorTimeS);
+    const double heldDt = std::clamp(nowS - since, 0.0, m_config.commandHoldS);
+
+    checkHardStopRules(nowS, a); // stopl
+    checkInputRules(nowS, a);    // ramp to zero
+
+    SafetyOutput out;
+    out.hardStop = m_estopLatched || a.robotStale || a.notRunning || m_robotFaultLatched ||
+                   a.badClock || m_tiltImplausible;
+    const bool softHalt = a.agentStale || a.personStale || a.mocapStale || a.dropoutStop;
+    out.halted = out.hardStop || softHalt || m_held;
+    out.haltReason = haltReason(a);
 
     const double targetX = out.halted ? 0.0 : m_agent.value * m_config.maxRateRadPerS;
     const double targetY =
         out.halted || !m_config.requirePerson ? 0.0 : m_person.value * m_config.maxRateRadPerS;
-    out.rateXRadPerS = stepAxis(m_x, targetX, out.hardStop, dt, heldDt, nowS, "x");
-    out.rateYRadPerS = stepAxis(m_y, targetY, out.hardStop, dt, heldDt, nowS, "y");
+    out.rateXRadPerS = stepAxis(m_x, targetX, out.hardStop, dt, heldDt, nowS, SafetyAxis::X);
+    out.rateYRadPerS = stepAxis(m_y, targetY, out.hardStop, dt, heldDt, nowS, SafetyAxis::Y);
     out.predictedTilt = {m_x.tilt, m_y.tilt};
 
     if (m_wasHalted && !out.halted) {
