@@ -21,15 +21,20 @@
 #include <QElapsedTimer>
 #include <QEventLoop>
 #include <QFileInfo>
+#include <QJsonDocument>
 #include <QJsonObject>
+#include <QJsonParseError>
 #include <QStandardPaths>
+#include <QTemporaryFile>
 #include <QTimer>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <optional>
+#include <stdexcept>
 #include <unistd.h>
 
 using namespace cotilt;
@@ -76,6 +81,8 @@ const char* kUsage =
     "  --resume              continue the study in --db: resume its interrupted sessions from\n"
     "                        their last completed block, then run the subjects still missing\n"
     "                        (a rig session needs --backend rig --robot --mocap [--calibration])\n"
+    "  --salvage-csv DIR     read only: export what a study (--db) still holds as CSV, table\n"
+    "                        by table, even a damaged one; nothing is run or written to it\n"
     "  --accept-calibration-change  rig resume: continue although the calibration file differs\n"
     "                        from the one the session ran with (recorded as an event)\n"
     "  --help                this text\n\n"
@@ -98,7 +105,9 @@ struct Options {
     int subjects = 1;
     quint64 seed = 1;
     QString db;
+    bool dbGiven = false;
     QString csvDir;
+    QString salvageDir; // --salvage-csv: export what a damaged study still holds, read only
     bool resume = false;
     QString backend = "sim";
     QString robotHost = "127.0.0.1";
@@ -117,7 +126,6 @@ QString resourcesDir() {
     const QByteArray env = qgetenv("COTILT_RESOURCES");
     return env.isEmpty() ? QStringLiteral(COTILT_RESOURCES_DIR) : QString::fromLocal8Bit(env);
 }
-
 
 QString fmt(double v, int decimals = 1) {
     return std::isfinite(v) ? QString::number(v, 'f', decimals) : QStringLiteral("—");
@@ -163,6 +171,59 @@ std::optional<robot::RigEnvironmentSettings> rigSettings(const Options& o,
     return s;
 }
 
+// What one subject of a study runs: written to the study's meta table when the
+// subject is added, so that `--resume` alone can run or finish it exactly so.
+struct SubjectPlan {
+    Protocol protocol;
+    sim::Layout layout;
+    QString partner;
+    QString preset;
+    quint64 seed = 1;
+    QString backend = "sim";
+};
+
+QString planKey(const QString& code) {
+    return QStringLiteral("subject_plan:%1").arg(code);
+}
+
+QString planToJson(const SubjectPlan& p) {
+    QJsonObject o;
+    o["protocol"] = QJsonDocument::fromJson(p.protocol.toJson()).object();
+    o["layout"] =
+        QJsonDocument::fromJson(QByteArray::fromStdString(sim::layoutToJson(p.layout))).object();
+    o["partner"] = p.partner;
+    o["preset"] = p.preset;
+    o["seed"] = QString::number(p.seed);
+    o["backend"] = p.backend;
+    return QString::fromUtf8(QJsonDocument(o).toJson(QJsonDocument::Compact));
+}
+
+// Throws std::runtime_error naming the subject and what is wrong.
+SubjectPlan planFromJson(const QString& code, const QString& text) {
+    const QString where = QStringLiteral("the study's plan for %1").arg(code);
+    QJsonParseError pe;
+    const QJsonDocument doc = QJsonDocument::fromJson(text.toUtf8(), &pe);
+    if (pe.error != QJsonParseError::NoError || !doc.isObject())
+        throw std::runtime_error(
+            QStringLiteral("%1 is not JSON: %2").arg(where, pe.errorString()).toStdString());
+    const QJsonObject o = doc.object();
+    SubjectPlan p;
+    p.protocol = parseProtocol(QJsonDocument(o.value("protocol").toObject()).toJson(),
+                               where + QStringLiteral(" (protocol)"));
+    p.layout = sim::parseLayout(QJsonDocument(o.value("layout").toObject()).toJson().toStdString(),
+                                (where + QStringLiteral(" (layout)")).toStdString());
+    p.partner = o.value("partner").toString();
+    p.preset = o.value("preset").toString();
+    bool ok = false;
+    p.seed = o.value("seed").toString().toULongLong(&ok);
+    p.backend = o.value("backend").toString();
+    if (!ok || p.partner.isEmpty() || p.preset.isEmpty() ||
+        (p.backend != "sim" && p.backend != "rig"))
+        throw std::runtime_error(
+            QStringLiteral("%1 lacks a partner, preset, seed or backend").arg(where).toStdString());
+    return p;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -189,7 +250,8 @@ int main(int argc, char** argv) {
         } else if (a == "--protocol" || a == "--layout" || a == "--partner" || a == "--preset" ||
                    a == "--sac" || a == "--db" || a == "--csv-dir" || a == "--subjects" ||
                    a == "--seed" || a == "--commit-interval-ms" || a == "--backend" ||
-                   a == "--robot" || a == "--mocap" || a == "--calibration") {
+                   a == "--robot" || a == "--mocap" || a == "--calibration" ||
+                   a == "--salvage-csv") {
             if (!value(&v))
                 return fail(kExitBadArguments,
                             QStringLiteral("%1 needs a value (see --help)").arg(a));
@@ -204,9 +266,10 @@ int main(int argc, char** argv) {
                 o.preset = v;
             else if (a == "--sac")
                 o.sac = v;
-            else if (a == "--db")
+            else if (a == "--db") {
                 o.db = v;
-            else if (a == "--backend")
+                o.dbGiven = true;
+            } else if (a == "--backend")
                 o.backend = v;
             else if (a == "--robot")
                 o.robotHost = v;
@@ -216,6 +279,8 @@ int main(int argc, char** argv) {
                 o.calibration = v;
             else if (a == "--csv-dir")
                 o.csvDir = v;
+            else if (a == "--salvage-csv")
+                o.salvageDir = v;
             else if (a == "--subjects") {
                 bool ok = false;
                 o.subjects = v.toInt(&ok);
@@ -280,12 +345,74 @@ int main(int argc, char** argv) {
     } catch (const std::exception& e) {
         return fail(kExitBadFiles, QStringLiteral("layout: %1").arg(e.what()));
     }
+    if (o.dbGiven && o.db.trimmed().isEmpty())
+        return fail(kExitBadArguments, QStringLiteral("--db '': give the study database's file"));
     if (o.db.isEmpty()) {
         const QString dir =
             QStandardPaths::writableLocation(QStandardPaths::GenericDataLocation) + "/cotilt";
         o.db = dir + "/study.sqlite";
     }
     o.db = QFileInfo(o.db).absoluteFilePath();
+    if (o.resume && !QFileInfo::exists(o.db))
+        return fail(
+            kExitBadArguments,
+            QStringLiteral("--resume: there is no study %1 to resume (check --db)").arg(o.db));
+    if (!o.csvDir.isEmpty()) {
+        // Found now, not after the whole run: the folder must be one we can write.
+        const QString dir = QFileInfo(o.csvDir).absoluteFilePath();
+        if (!QDir().mkpath(dir))
+            return fail(kExitCsv,
+                        QStringLiteral("--csv-dir %1: cannot create the folder").arg(dir));
+        QTemporaryFile probe(QDir(dir).filePath(QStringLiteral(".cotilt-write-check-XXXXXX")));
+        if (!probe.open())
+            return fail(kExitCsv, QStringLiteral("--csv-dir %1: cannot write there: %2")
+                                      .arg(dir, probe.errorString()));
+    }
+
+    if (!o.salvageDir.isEmpty()) {
+        // Read only, table by table: a table that cannot be read whole is named
+        // and left out (never written short); the rest is exported.
+        if (!QFileInfo::exists(o.db))
+            return fail(kExitBadArguments, QStringLiteral("--salvage-csv: no study %1").arg(o.db));
+        try {
+            const StudyDatabase ro = StudyDatabase::openReadOnly(o.db);
+            const CsvExport csv(ro);
+            const QDir dir(o.salvageDir);
+            if (!QDir().mkpath(o.salvageDir))
+                return fail(kExitCsv,
+                            QStringLiteral("--salvage-csv %1: cannot create it").arg(o.salvageDir));
+            int written = 0;
+            QStringList lost;
+            for (const QString& name : CsvExport::fileNames()) {
+                try {
+                    csv.exportTable(name, dir.filePath(name));
+                    ++written;
+                } catch (const std::exception& e) {
+                    lost << name;
+                    std::fprintf(stderr, "cotilt-run: salvage: %s: %s\n", qPrintable(name),
+                                 e.what());
+                }
+            }
+            std::fprintf(stderr, "cotilt-run: salvage: wrote %d of %lld CSV files to %s%s\n",
+                         written, static_cast<long long>(CsvExport::fileNames().size()),
+                         qPrintable(dir.absolutePath()),
+                         lost.isEmpty() ? ""
+                                        : qPrintable(QStringLiteral("; not readable whole: ") +
+                                                     lost.join(", ")));
+            return lost.isEmpty() ? kExitCompleted : kExitDatabase;
+        } catch (const std::exception& e) {
+            return fail(kExitDatabase, QStringLiteral("--salvage-csv: %1").arg(e.what()));
+        }
+    }
+
+    // A damaged study is not written to: a new session would mix with pages
+    // SQLite can no longer vouch for. What it still holds can be salvaged.
+    if (const QStringList problems = StudyDatabase::integrityProblems(o.db); !problems.isEmpty())
+        return fail(kExitDatabase,
+                    QStringLiteral("%1 is damaged (PRAGMA quick_check: %2); nothing was run or "
+                                   "written. Export what can still be read with cotilt-run --db "
+                                   "%1 --salvage-csv DIR")
+                        .arg(o.db, problems.mid(0, 3).join("; ")));
 
     std::unique_ptr<StudyDatabase> db;
     try {
@@ -298,57 +425,108 @@ int main(int argc, char** argv) {
     std::signal(SIGTERM, onSignal);
     const bool tty = isatty(fileno(stderr));
 
-    // Which sessions to run: (subject, resume session id or 0 for a new one).
+    // The plan of subject k of this command line.
+    auto commandLinePlan = [&](int k) {
+        SubjectPlan p;
+        p.protocol = protocol;
+        p.layout = layout;
+        p.partner = subjectPartner(o, k);
+        p.preset = presetSpec(o.preset, o.sac);
+        p.seed = o.seed + static_cast<quint64>(k);
+        p.backend = o.backend;
+        return p;
+    };
+
+    // Which sessions to run: (subject, resume session id or 0 for a new one, its plan).
     struct Job {
         qint64 subjectId = 0;
         QString code;
         qint64 resumeSessionId = 0;
-        int k = 0;
+        SubjectPlan plan;
     };
     std::vector<Job> jobs;
     std::vector<qint64> reportSessions;
     try {
-        int k = 0;
-        int number = 1;
-        while (k < o.subjects) {
-            const QString code = QStringLiteral("S%1").arg(number++, 2, 10, QChar('0'));
-            auto subject = db->subjectByCode(code);
-            if (subject) {
-                const auto sessions = db->sessionsForSubject(subject->id);
-                if (!o.resume) {
-                    if (!sessions.isEmpty())
-                        continue; // a fresh run takes the next free codes
-                } else {
-                    bool done = false;
-                    qint64 resumable = 0;
-                    for (const SessionRecord& s : sessions) {
-                        if (s.status == SessionStatus::Completed) {
-                            done = true;
-                            reportSessions.push_back(s.id);
-                        } else if (s.status != SessionStatus::Aborted) {
-                            resumable = s.id;
-                        }
+        if (o.resume) {
+            // The study's own record decides: every subject of it with a plan
+            // (or, in a study of an older build, S01..S<--subjects>), resumed
+            // if interrupted, run with its plan if it has no session yet.
+            QStringList legacy;
+            for (int k = 0; k < o.subjects; ++k)
+                legacy << QStringLiteral("S%1").arg(k + 1, 2, 10, QChar('0'));
+            for (const SubjectRecord& subject : db->subjects()) {
+                const auto planText = db->metaValue(planKey(subject.code));
+                const int legacyK = static_cast<int>(legacy.indexOf(subject.code));
+                const auto sessions = db->sessionsForSubject(subject.id);
+                bool done = false;
+                qint64 resumable = 0;
+                for (const SessionRecord& s : sessions) {
+                    if (s.status == SessionStatus::Completed) {
+                        done = true;
+                        reportSessions.push_back(s.id);
+                    } else if (s.status != SessionStatus::Aborted) {
+                        resumable = s.id;
                     }
-                    if (done) {
-                        ++k;
-                        continue;
-                    }
-                    jobs.push_back({subject->id, code, resumable, k});
-                    ++k;
+                }
+                if (done)
+                    continue;
+                if (resumable != 0) {
+                    jobs.push_back({subject.id, subject.code, resumable, {}});
                     continue;
                 }
-            } else {
-                SubjectRecord r;
-                r.code = code;
-                r.notes = QStringLiteral("simulated: %1").arg(subjectPartner(o, k));
-                subject = db->addSubject(r);
+                if (planText) {
+                    try {
+                        jobs.push_back(
+                            {subject.id, subject.code, 0, planFromJson(subject.code, *planText)});
+                    } catch (const std::exception& e) {
+                        return fail(kExitBadFiles, QString::fromUtf8(e.what()));
+                    }
+                } else if (legacyK >= 0) {
+                    jobs.push_back({subject.id, subject.code, 0, commandLinePlan(legacyK)});
+                }
             }
-            jobs.push_back({subject->id, code, 0, k});
-            ++k;
+            // An older build's study run with --subjects N may lack subjects still.
+            for (int k = 0; k < legacy.size(); ++k) {
+                if (db->subjectByCode(legacy[k]))
+                    continue;
+                SubjectRecord r;
+                r.code = legacy[k];
+                r.notes = QStringLiteral("simulated: %1").arg(subjectPartner(o, k));
+                const SubjectPlan plan = commandLinePlan(k);
+                db->transaction([&] {
+                    r = db->addSubject(r);
+                    db->setMetaValue(planKey(r.code), planToJson(plan));
+                });
+                jobs.push_back({r.id, r.code, 0, plan});
+            }
+        } else {
+            int k = 0;
+            int number = 1;
+            while (k < o.subjects) {
+                const QString code = QStringLiteral("S%1").arg(number++, 2, 10, QChar('0'));
+                auto subject = db->subjectByCode(code);
+                if (subject && !db->sessionsForSubject(subject->id).isEmpty())
+                    continue; // a fresh run takes the next free codes
+                const SubjectPlan plan = commandLinePlan(k);
+                db->transaction([&] {
+                    if (!subject) {
+                        SubjectRecord r;
+                        r.code = code;
+                        r.notes = QStringLiteral("simulated: %1").arg(plan.partner);
+                        subject = db->addSubject(r);
+                    }
+                    // Written with the subject, before any session: a run killed
+                    // at any point leaves what --resume needs to finish it.
+                    db->setMetaValue(planKey(code), planToJson(plan));
+                });
+                jobs.push_back({subject->id, code, 0, plan});
+                ++k;
+            }
         }
     } catch (const std::exception& e) {
         return fail(kExitDatabase, QString::fromUtf8(e.what()));
     }
+    std::sort(jobs.begin(), jobs.end(), [](const Job& a, const Job& b) { return a.code < b.code; });
 
     int exitCode = kExitCompleted;
     // A resumed session runs its own protocol, whatever --protocol says.
@@ -356,7 +534,7 @@ int main(int argc, char** argv) {
     QElapsedTimer total;
     total.start();
     for (const Job& job : jobs) {
-        protocolName = protocol.name;
+        protocolName = job.plan.protocol.name;
         ExperimentController controller(o.db);
         controller.setRecorderCommitIntervalMs(o.commitIntervalMs);
         try {
@@ -426,21 +604,35 @@ int main(int argc, char** argv) {
                              qPrintable(job.code), static_cast<long long>(job.resumeSessionId),
                              controller.attempt());
             } else {
+                const SubjectPlan& plan = job.plan;
                 SessionSetup setup;
-                setup.protocol = protocol;
-                setup.layout = layout;
-                setup.partnerSpec = subjectPartner(o, job.k);
-                setup.preset = presetSpec(o.preset, o.sac);
-                setup.seed = o.seed + static_cast<quint64>(job.k);
-                if (o.backend == "rig") {
+                setup.protocol = plan.protocol;
+                setup.layout = plan.layout;
+                setup.partnerSpec = plan.partner;
+                setup.preset = plan.preset;
+                setup.seed = plan.seed;
+                if (plan.backend == "rig" && o.backend != "rig")
+                    return fail(kExitBadArguments,
+                                QStringLiteral("%1: the study runs it on the rig: give --backend "
+                                               "rig --robot HOST --mocap HOST [--calibration "
+                                               "FILE]")
+                                    .arg(job.code));
+                if (plan.backend != "rig" && o.backend == "rig")
+                    return fail(kExitBadArguments,
+                                QStringLiteral("%1: the study runs it on the simulated tray: "
+                                               "resume without --backend rig")
+                                    .arg(job.code));
+                if (plan.backend == "rig") {
+                    Options ro = o;
+                    ro.partner = plan.partner;
                     QString why;
-                    const auto rig = rigSettings(o, layout, &why);
+                    const auto rig = rigSettings(ro, plan.layout, &why);
                     if (!rig)
                         return fail(kExitBadArguments, why);
                     setup.backend = "rig";
                     setup.environmentFactory = robot::rigEnvironmentFactory(*rig);
                     setup.backendConfig = robot::rigDescription(*rig, o.calibration);
-                    if (o.partner == "mocap")
+                    if (plan.partner == "mocap")
                         setup.person = std::make_shared<MocapHandPartner>();
                 }
                 controller.prepareSession(job.subjectId, setup);
@@ -603,6 +795,8 @@ int main(int argc, char** argv) {
         }
     } catch (const std::exception& e) {
         std::fprintf(stderr, "cotilt-run: summary: %s\n", e.what());
+        if (exitCode == kExitCompleted)
+            exitCode = kExitDatabase;
     }
 
     if (!o.csvDir.isEmpty()) {

@@ -10,9 +10,11 @@
 #include "cotilt/app/study_database.h"
 #include "cotilt/sim/tray_world.h"
 
+#include <QCryptographicHash>
 #include <QDir>
 #include <QFile>
 #include <QFileInfo>
+#include <QJsonArray>
 #include <QJsonDocument>
 #include <QJsonObject>
 #include <QSaveFile>
@@ -401,32 +403,23 @@ qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Par
 
     const int last = rec->lastCompletedBlock;
     QString checkpointFile;
+    QJsonObject engineState;
     if (last >= 0) {
-        const auto ck = m_db->checkpointForBlock(sessionId, last);
-        if (!ck)
-            throw SessionError(
-                QStringLiteral("session %1: no checkpoint recorded for its last completed block %2")
-                    .arg(sessionId)
-                    .arg(last)
-                    .toStdString());
-        if (!QFileInfo::exists(ck->path))
-            throw SessionError(QStringLiteral("session %1: the checkpoint %2 is missing")
-                                   .arg(sessionId)
-                                   .arg(ck->path)
-                                   .toStdString());
-        checkpointFile = ck->path;
-        m_checkpointDir = QFileInfo(ck->path).absolutePath();
+        // Every file the resume reads is checked against the database before
+        // anything is written, so a refused resume leaves the session as it was.
+        engineState = checkedEngineState(*m_db, sessionId, last, &checkpointFile);
+        m_checkpointDir = QFileInfo(checkpointFile).absolutePath();
     } else {
         m_checkpointDir = QStringLiteral("%1.checkpoints/session-%2").arg(m_dbPath).arg(sessionId);
     }
     QDir().mkpath(m_checkpointDir);
 
-    const SessionRecord resumed = m_db->beginResume(sessionId);
-    buildObjects(setup, resumed);
-    for (EventRecord& e : startEvents) {
-        e.attempt = resumed.attempt;
-        m_startEvents.push_back(e);
-    }
+    // The objects of the next attempt, with the checkpoint loaded, before the
+    // database is told: a checkpoint that does not load leaves the session,
+    // and its attempt, as they were.
+    SessionRecord next = *rec;
+    next.attempt = rec->attempt + 1;
+    buildObjects(setup, next);
     if (!checkpointFile.isEmpty()) {
         QString failure;
         auto c = connect(m_learner, &LearnerWorker::failed, this,
@@ -436,7 +429,20 @@ qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Par
         if (!failure.isEmpty())
             throw SessionError(
                 QStringLiteral("session %1: %2").arg(sessionId).arg(failure).toStdString());
-        readEngineState(last);
+        applyEngineState(engineState, checkpointFile + QStringLiteral(".engine.json"));
+    }
+    const SessionRecord resumed = m_db->beginResume(sessionId);
+    if (resumed.attempt != next.attempt)
+        throw SessionError(QStringLiteral("session %1 was resumed by another program meanwhile "
+                                          "(attempt %2, expected %3)")
+                               .arg(sessionId)
+                               .arg(resumed.attempt)
+                               .arg(next.attempt)
+                               .toStdString());
+    m_session = resumed;
+    for (EventRecord& e : startEvents) {
+        e.attempt = resumed.attempt;
+        m_startEvents.push_back(e);
     }
     m_curve =
         cotilt::app::learningCurve(m_db->scoresByBlock(sessionId, Phase::Test), setup.protocol);
@@ -445,30 +451,117 @@ qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Par
     return sessionId;
 }
 
-void ExperimentController::writeEngineState(int block) {
+namespace {
+
+// The sha256 (lower-case hex) and size of a file; empty when it cannot be read.
+QString fileSha256(const QString& path, qint64* size = nullptr) {
+    QFile file(path);
+    QCryptographicHash hash(QCryptographicHash::Sha256);
+    if (!file.open(QIODevice::ReadOnly) || !hash.addData(&file))
+        return {};
+    if (size)
+        *size = file.size();
+    return QString::fromLatin1(hash.result().toHex());
+}
+
+} // namespace
+
+void ExperimentController::writeEngineState(int block, const QString& checkpointSha256) {
     QJsonObject o;
     o["block"] = block;
     o["personTrials"] = m_person->trialsCompleted();
     o["updates"] = static_cast<qint64>(m_updatesDone);
+    // The partners' random streams as they are at the block's end: a resume
+    // continues them, so the next block draws what it would have drawn.
+    o["personRng"] = m_person->randomState();
+    o["expertRng"] = m_expert->randomState();
+    o["checkpointSha256"] = checkpointSha256;
     QSaveFile f(checkpointPath(block) + ".engine.json");
     if (!f.open(QIODevice::WriteOnly) || f.write(QJsonDocument(o).toJson()) < 0 || !f.commit())
         m_failure = QStringLiteral("cannot write %1: %2").arg(f.fileName(), f.errorString());
 }
 
-void ExperimentController::readEngineState(int block) {
-    // The checkpoint of `block` was written by some earlier attempt: find its engine file.
-    const auto ck = m_db->checkpointForBlock(m_sessionId, block);
+QJsonObject ExperimentController::checkedEngineState(const StudyDatabase& db, qint64 sessionId,
+                                                     int block, QString* checkpointFile) {
+    auto refuse = [&](const QString& what) {
+        return SessionError(QStringLiteral("session %1 cannot be resumed from block %2: %3")
+                                .arg(sessionId)
+                                .arg(block)
+                                .arg(what)
+                                .toStdString());
+    };
+    const auto ck = db.checkpointForBlock(sessionId, block);
     if (!ck)
-        return;
-    QFile f(ck->path + ".engine.json");
+        throw refuse(QStringLiteral("no checkpoint recorded for its last completed block"));
+    if (!QFileInfo::exists(ck->path))
+        throw refuse(QStringLiteral("the checkpoint %1 is missing").arg(ck->path));
+    qint64 size = -1;
+    const QString sha = fileSha256(ck->path, &size);
+    if (sha.isEmpty())
+        throw refuse(QStringLiteral("the checkpoint %1 cannot be read").arg(ck->path));
+    if (ck->sha256.isEmpty())
+        throw refuse(QStringLiteral("the database holds no sha256 of the checkpoint %1, so it "
+                                    "cannot be checked")
+                         .arg(ck->path));
+    if (sha != ck->sha256)
+        throw refuse(QStringLiteral("the checkpoint %1 is not the one the database recorded "
+                                    "(sha256 %2, %3 bytes recorded; the file has sha256 %4, %5 "
+                                    "bytes): it was replaced or damaged")
+                         .arg(ck->path, ck->sha256)
+                         .arg(ck->sizeBytes)
+                         .arg(sha)
+                         .arg(size));
+    const QString enginePath = ck->path + QStringLiteral(".engine.json");
+    QFile f(enginePath);
     if (!f.open(QIODevice::ReadOnly))
-        throw SessionError(
-            QStringLiteral("session %1: %2 is missing (the engine state beside the checkpoint)")
-                .arg(m_sessionId)
-                .arg(f.fileName())
-                .toStdString());
-    const QJsonObject o = QJsonDocument::fromJson(f.readAll()).object();
+        throw refuse(QStringLiteral("%1 is missing (the engine state beside the checkpoint)")
+                         .arg(enginePath));
+    QJsonParseError pe;
+    const QJsonDocument doc = QJsonDocument::fromJson(f.readAll(), &pe);
+    if (pe.error != QJsonParseError::NoError || !doc.isObject())
+        throw refuse(QStringLiteral("%1 is not a JSON object (%2 at byte %3): cut short or "
+                                    "damaged")
+                         .arg(enginePath, pe.errorString())
+                         .arg(pe.offset));
+    const QJsonObject o = doc.object();
+    if (!o.value("block").isDouble() || o.value("block").toInt(-1) != block)
+        throw refuse(
+            QStringLiteral("%1: 'block' is %2, not %3")
+                .arg(enginePath, QString::fromUtf8(QJsonDocument(QJsonArray{o.value("block")})
+                                                       .toJson(QJsonDocument::Compact)))
+                .arg(block));
+    const QJsonValue trials = o.value("personTrials");
+    if (!trials.isDouble() || trials.toDouble() < 0 || trials.toDouble() > 1e9 ||
+        trials.toDouble() != std::floor(trials.toDouble()))
+        throw refuse(QStringLiteral("%1: 'personTrials' is missing or not a whole number >= 0")
+                         .arg(enginePath));
+    if (o.contains("checkpointSha256") && o.value("checkpointSha256").toString() != sha)
+        throw refuse(QStringLiteral("%1 belongs to another checkpoint (sha256 %2, the checkpoint "
+                                    "has %3)")
+                         .arg(enginePath, o.value("checkpointSha256").toString(), sha));
+    for (const char* key : {"personRng", "expertRng"})
+        if (o.contains(QLatin1String(key)) && !o.value(QLatin1String(key)).isString())
+            throw refuse(QStringLiteral("%1: '%2' is not a text").arg(enginePath, key));
+    if (checkpointFile)
+        *checkpointFile = ck->path;
+    return o;
+}
+
+void ExperimentController::applyEngineState(const QJsonObject& o, const QString& enginePath) {
     m_person->setTrialsCompleted(o.value("personTrials").toInt());
+    // A file of an older build has no streams: the partners then start theirs anew.
+    auto restore = [&](Partner& p, const char* key) {
+        if (!o.contains(QLatin1String(key)))
+            return;
+        if (!p.setRandomState(o.value(QLatin1String(key)).toString()))
+            throw SessionError(QStringLiteral("session %1: %2: '%3' is not a random state of "
+                                              "the %4 partner")
+                                   .arg(m_sessionId)
+                                   .arg(enginePath, key, p.name())
+                                   .toStdString());
+    };
+    restore(*m_person, "personRng");
+    restore(*m_expert, "expertRng");
 }
 
 void ExperimentController::buildStages(int fromBlock) {
@@ -549,8 +642,10 @@ SegmentPlan ExperimentController::planFor(const Stage& stage) {
         mixSeed(seed, kTagTray, static_cast<quint64>(stage.block * 8 + phaseNumber(stage.phase)));
     if (stage.phase == Phase::Probe) {
         // A fixed partner: the same profile, unpractised, the same noise each time.
+        // parseProtocol refused a probe partner that is not one.
+        QString why;
         PersonProfile probe =
-            PersonProfile::named(m_setup.protocol.probePartner).value_or(PersonProfile{});
+            PersonProfile::parse(m_setup.protocol.probePartner, &why).value_or(PersonProfile{});
         plan.person = std::make_shared<SimulatedPerson>(probe, m_setup.layout, TrayAxis::Y,
                                                         mixSeed(seed, kTagProbe));
     } else {
@@ -610,6 +705,16 @@ void ExperimentController::wire(bool threaded) {
             &ExperimentController::checkpointWritten, q);
     connect(
         m_recorder, &Recorder::error, this, [this](const QString& m) { emit error(m); }, q);
+    // A write that failed for good ends the session now, not after the protocol:
+    // what is committed stays, and the session resumes once the cause is gone.
+    connect(
+        m_recorder, &Recorder::writeFailed, this,
+        [this](const QString& m) {
+            if (m_failure.isEmpty())
+                m_failure = QStringLiteral("the study database cannot be written: %1").arg(m);
+            abort();
+        },
+        q);
     if (threaded) {
         connect(m_loop, &ControlLoop::segmentFinished, this, &ExperimentController::segmentDone, q);
         connect(
@@ -627,6 +732,11 @@ void ExperimentController::wire(bool threaded) {
 void ExperimentController::onLearnerFailed(const QString& message) {
     m_failure = message;
     emit error(message);
+    // A failed checkpoint (a full disk) sends no checkpointSaved: end the
+    // stage here, or the session would wait for it forever, deaf to signals.
+    if (m_threaded && m_running && m_stage < m_stages.size() &&
+        m_stages[m_stage].kind == Stage::Checkpoint)
+        stageDone(false, message);
 }
 
 double ExperimentController::etaSeconds(int stepsLeftInSegment) const {
@@ -703,7 +813,9 @@ void ExperimentController::segmentDone(const SegmentResult& result) {
 }
 
 void ExperimentController::checkpointWritten(int block, const QString& path) {
-    writeEngineState(block);
+    qint64 size = 0;
+    const QString sha = fileSha256(path, &size);
+    writeEngineState(block, sha);
     if (!m_failure.isEmpty()) {
         if (m_threaded)
             stageDone(false, m_failure);
@@ -714,6 +826,8 @@ void ExperimentController::checkpointWritten(int block, const QString& path) {
     ck.attempt = m_attempt;
     ck.block = block;
     ck.path = QFileInfo(path).absoluteFilePath();
+    ck.sha256 = sha; // empty: the recorder tries again and reports it
+    ck.sizeBytes = sha.isEmpty() ? 0 : size;
     ck.created = QDateTime::currentDateTimeUtc();
     m_session.lastCompletedBlock = block;
     m_session.status = SessionStatus::Running;

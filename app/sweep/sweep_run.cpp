@@ -397,7 +397,11 @@ RunSummary runJobs(const QString& sweepDir, const Manifest& m, const std::vector
             r->result.host = host;
             r->result.slurmJob = slurm;
             r->result.started = QDateTime::currentDateTimeUtc().toString(Qt::ISODateWithMs);
-            const QStringList args = absoluteArgs(sweepDir, *job) << "--db" << p.db << "--resume";
+            // A job's first run starts its study; a later one continues it
+            // (cotilt-run refuses --resume of a study that does not exist).
+            QStringList args = absoluteArgs(sweepDir, *job) << "--db" << p.db;
+            if (QFileInfo::exists(p.db))
+                args << "--resume";
             {
                 QFile log(p.log);
                 if (log.open(QIODevice::Append)) {

@@ -203,8 +203,12 @@ private:
     void emitProgress(const QString& activity, int block, Phase phase, int step, int planned);
     SegmentPlan planFor(const Stage& stage);
     QString checkpointPath(int block) const;
-    void writeEngineState(int block);
-    void readEngineState(int block);
+    void writeEngineState(int block, const QString& checkpointSha256);
+    // The engine file of `block`'s checkpoint, after checking the checkpoint
+    // against the database (its sha256) and the file itself; throws SessionError.
+    static QJsonObject checkedEngineState(const StudyDatabase& db, qint64 sessionId, int block,
+                                          QString* checkpointFile);
+    void applyEngineState(const QJsonObject& state, const QString& enginePath);
     void onLearnerFailed(const QString& message);
     double etaSeconds(int stepsLeftInSegment) const;
 

@@ -7,6 +7,7 @@
 // A partner is used by one thread at a time (the control loop's); the only
 // exception is KeyboardPartner's setter, which is atomic.
 
+#include "cotilt/agent/rng.h"
 #include "cotilt/sim/environment.h"
 
 #include <QString>
@@ -40,6 +41,18 @@ public:
     // simulated person's skill continues where the interrupted session left it.
     virtual int trialsCompleted() const { return 0; }
     virtual void setTrialsCompleted(int trials) { (void)trials; }
+
+    // The partner's random stream as text (empty: it draws none). Saved with
+    // each block's checkpoint and set on resume, so that a resumed session
+    // draws what the uninterrupted one would have. setRandomState returns
+    // false for text that is not a state of this partner's stream.
+    virtual QString randomState() const { return {}; }
+    virtual bool setRandomState(const QString& state) { return state.isEmpty(); }
 };
+
+// An agent::Rng state as text ("xoshiro256:" and four 16-digit hex words) and back;
+// false (and `rng` unchanged) for text that is not one.
+QString rngStateText(const agent::Rng& rng);
+bool setRngStateFromText(agent::Rng& rng, const QString& text);
 
 } // namespace cotilt::app

@@ -17,6 +17,8 @@ public:
     QString name() const override { return QStringLiteral("random"); }
     TrayAxis axis() const override { return m_axis; }
     double command(const sim::Observation& observation, int step) override;
+    QString randomState() const override { return rngStateText(m_rng); }
+    bool setRandomState(const QString& state) override { return setRngStateFromText(m_rng, state); }
 
 private:
     TrayAxis m_axis;

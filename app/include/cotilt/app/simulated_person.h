@@ -81,6 +81,8 @@ public:
     void endEpisode(bool reached) override;
     int trialsCompleted() const override { return m_trials; }
     void setTrialsCompleted(int trials) override { m_trials = trials; }
+    QString randomState() const override { return rngStateText(m_rng); }
+    bool setRandomState(const QString& state) override { return setRngStateFromText(m_rng, state); }
 
     const PersonProfile& profile() const { return m_profile; }
     double skill() const { return m_profile.skillAfter(m_trials); }
