@@ -108,6 +108,9 @@ int benchSim(const Args& args) {
         std::fprintf(stderr, "cotilt-bench sim: %s\n", e.what());
         printSimHelp();
         return 2;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "cotilt-bench sim: %s\n", e.what());
+        return 1;
     }
 }
 

@@ -96,6 +96,18 @@ QSqlQuery run(const StudyDatabase& db, const QString& sql) {
     return q;
 }
 
+// The next row; false at the end. A row that cannot be read (a damaged page)
+// fails the export: a short file must never look like a complete one.
+bool next(QSqlQuery& q, const StudyDatabase& db) {
+    if (q.next())
+        return true;
+    if (q.lastError().isValid())
+        fail(db.path(), QStringLiteral("cannot read every row (the export was stopped, nothing "
+                                       "short was written): %1")
+                            .arg(q.lastError().text()));
+    return false;
+}
+
 QVector<SessionRecord> selectedSessions(const StudyDatabase& db, const CsvExportOptions& options) {
     QVector<SessionRecord> out;
     for (const SessionRecord& s : db.sessions()) {
@@ -161,6 +173,31 @@ QStringList CsvExport::exportAll(const QString& directory, const CsvExportOption
     return written;
 }
 
+void CsvExport::exportTable(const QString& name, const QString& path) const {
+    if (name == QLatin1String("subjects.csv"))
+        exportSubjects(path);
+    else if (name == QLatin1String("sessions.csv"))
+        exportSessions(path);
+    else if (name == QLatin1String("episodes.csv"))
+        exportEpisodes(path);
+    else if (name == QLatin1String("transitions.csv"))
+        exportTransitions(path);
+    else if (name == QLatin1String("updates.csv"))
+        exportUpdates(path);
+    else if (name == QLatin1String("events.csv"))
+        exportEvents(path);
+    else if (name == QLatin1String("learning_curve.csv"))
+        exportLearningCurve(path);
+    else if (name == QLatin1String("comparison.csv"))
+        exportComparison(path);
+    else if (name == QLatin1String("group_curve.csv"))
+        exportGroupCurve(path);
+    else if (name == QLatin1String("group_tests.csv"))
+        exportGroupTests(path);
+    else
+        fail(path, QStringLiteral("no CSV table named %1").arg(name));
+}
+
 void CsvExport::exportSubjects(const QString& path) const {
     CsvFile out(path);
     out.row({"subject_id", "code", "age", "sex", "handedness", "notes", "created", "archived"});
@@ -205,7 +242,7 @@ void CsvExport::exportEpisodes(const QString& path, const CsvExportOptions& opti
                                  "ss.subject_id WHERE 1 = 1%1 ORDER BY e.session_id, "
                                  "e.attempt, e.seq")
                       .arg(sessionFilter(options, "e.session_id")));
-    while (q.next()) {
+    while (next(q, m_db)) {
         out.row({text(q.value(0)), text(q.value(1)), text(q.value(2)), text(q.value(3)),
                  text(q.value(4)), text(q.value(5)), text(q.value(6)), text(q.value(7)),
                  text(q.value(8)), text(q.value(9)), number(q.value(10).toDouble()),
@@ -232,7 +269,7 @@ void CsvExport::exportTransitions(const QString& path, const CsvExportOptions& o
                            "t.session_id AND e.attempt = t.attempt AND e.seq = t.episode_seq "
                            "WHERE 1 = 1%1 ORDER BY t.session_id, t.attempt, t.episode_seq, t.t")
                 .arg(sessionFilter(options, "t.session_id")));
-    while (q.next()) {
+    while (next(q, m_db)) {
         QStringList row;
         row.reserve(23);
         for (int i = 0; i < 6; ++i)
@@ -254,7 +291,7 @@ void CsvExport::exportUpdates(const QString& path, const CsvExportOptions& optio
                                            "FROM updates WHERE 1 = 1%1 ORDER BY session_id, "
                                            "attempt, update_index")
                                 .arg(sessionFilter(options, "session_id")));
-    while (q.next()) {
+    while (next(q, m_db)) {
         out.row({text(q.value(0)), text(q.value(1)), text(q.value(2)), text(q.value(3)),
                  floatNumber(q.value(4)), floatNumber(q.value(5)), floatNumber(q.value(6)),
                  floatNumber(q.value(7)), text(q.value(8))});
@@ -269,7 +306,7 @@ void CsvExport::exportEvents(const QString& path, const CsvExportOptions& option
                                            "episode_seq FROM events WHERE 1 = 1%1 ORDER BY "
                                            "session_id, time, id")
                                 .arg(sessionFilter(options, "session_id")));
-    while (q.next()) {
+    while (next(q, m_db)) {
         const qint64 seq = q.value(5).toLongLong();
         out.row({text(q.value(0)), text(q.value(1)), text(q.value(2)), text(q.value(3)),
                  text(q.value(4)), seq < 0 ? QString() : QString::number(seq)});

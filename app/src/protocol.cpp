@@ -1,6 +1,7 @@
 #include "cotilt/app/protocol.h"
 
 #include "cotilt/app/json_reader.h"
+#include "cotilt/app/simulated_person.h"
 
 #include <QDir>
 #include <QFile>
@@ -178,9 +179,17 @@ Protocol parseProtocol(const QByteArray& json, const QString& sourceName) {
     }
 
     if (root.contains(QStringLiteral("episodeStepCap"))) {
-        p.episodeStepCap =
-            static_cast<int>(r.integer(root.value(QStringLiteral("episodeStepCap")),
-                                       QStringLiteral("episodeStepCap"), 1, INT_MAX));
+        // The score is 201 − k for a goal at step k (the paper's, for its
+        // 200-step episodes): a longer episode would score below zero.
+        const QJsonValue cap = root.value(QStringLiteral("episodeStepCap"));
+        if (cap.isDouble() && cap.toDouble() > kMaxEpisodeStepCap)
+            r.fail(QStringLiteral("episodeStepCap"),
+                   QStringLiteral("must be ≤ %1 (got %2): the score 201 − k of a goal at step k "
+                                  "is defined for episodes of at most %1 steps")
+                       .arg(kMaxEpisodeStepCap)
+                       .arg(describeJson(cap)));
+        p.episodeStepCap = static_cast<int>(
+            r.integer(cap, QStringLiteral("episodeStepCap"), 1, kMaxEpisodeStepCap));
     }
     if (root.contains(QStringLiteral("humanHumanTrials"))) {
         p.humanHumanTrials =
@@ -192,6 +201,14 @@ Protocol parseProtocol(const QByteArray& json, const QString& sourceName) {
             r.string(root.value(QStringLiteral("probePartner")), QStringLiteral("probePartner"));
         if (p.probePartner.trimmed().isEmpty())
             r.fail(QStringLiteral("probePartner"), QStringLiteral("must not be empty"));
+        // The probe trials' fixed partner: a name or spec the simulated person knows,
+        // never silently another one.
+        QString why;
+        if (!PersonProfile::parse(p.probePartner, &why))
+            r.fail(QStringLiteral("probePartner"),
+                   QStringLiteral("\"%1\" is not a simulated partner: %2 (e.g. novice, "
+                                  "intermediate, expert)")
+                       .arg(p.probePartner, why));
     }
 
     const QJsonValue blocksValue = r.required(root, QString(), QStringLiteral("blocks"));

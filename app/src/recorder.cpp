@@ -133,6 +133,7 @@ bool Recorder::flush() {
         m_pending.clear();
         m_totalCommitted += rows;
         m_lastError.clear();
+        m_lockedFailures = 0;
         emit committed(rows);
         return true;
     } catch (const std::exception& e) {
@@ -146,6 +147,12 @@ bool Recorder::flush() {
             m_lastError = withoutCount;
             emit error(message);
         }
+        // Another writer holding the file for a while is waited out; anything
+        // else (SQLITE_FULL, SQLITE_IOERR, SQLITE_CORRUPT, ...) ends the session.
+        const bool locked = withoutCount.contains(QLatin1String("locked"), Qt::CaseInsensitive) ||
+                            withoutCount.contains(QLatin1String("busy"), Qt::CaseInsensitive);
+        if (!locked || ++m_lockedFailures >= kLockedFailuresFatal)
+            emit writeFailed(message);
         if (m_timer && !m_stopped)
             m_timer->start();
         return false;

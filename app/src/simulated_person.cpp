@@ -93,7 +93,7 @@ std::optional<PersonProfile> PersonProfile::parse(const QString& spec, QString* 
     if (trimmed.startsWith("level-")) {
         bool ok = false;
         const double level = trimmed.mid(6).toDouble(&ok);
-        if (!ok || level < 0.0 || level > 1.0)
+        if (!ok || !std::isfinite(level) || level < 0.0 || level > 1.0)
             return fail(
                 QStringLiteral("partner '%1': the level must be a number in 0..1").arg(trimmed));
         return interpolated(level);

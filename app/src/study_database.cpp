@@ -154,6 +154,38 @@ int probeSchemaVersion(const QString& path) {
     return version;
 }
 
+// PRAGMA quick_check over a read-only connection: the problems it lists
+// (empty: none). A file that cannot even be opened is one problem.
+QStringList quickCheck(const QString& path) {
+    const QString name = uniqueConnectionName();
+    QStringList problems;
+    {
+        QSqlDatabase db = QSqlDatabase::addDatabase(QStringLiteral("QSQLITE"), name);
+        db.setDatabaseName(path);
+        db.setConnectOptions(QStringLiteral("QSQLITE_OPEN_READONLY;QSQLITE_BUSY_TIMEOUT=5000"));
+        if (!db.open()) {
+            problems << db.lastError().text();
+        } else {
+            QSqlQuery q(db);
+            if (!q.exec(QStringLiteral("PRAGMA quick_check"))) {
+                problems << q.lastError().text();
+            } else {
+                while (q.next()) {
+                    const QString line = q.value(0).toString();
+                    if (line != QLatin1String("ok"))
+                        problems << line;
+                }
+                if (q.lastError().isValid())
+                    problems << q.lastError().text();
+            }
+            q.finish();
+            db.close();
+        }
+    }
+    QSqlDatabase::removeDatabase(name);
+    return problems;
+}
+
 SubjectRecord subjectFrom(const QSqlQuery& q) {
     SubjectRecord s;
     s.id = q.value(0).toLongLong();
@@ -278,6 +310,17 @@ struct StudyDatabase::Impl {
         return q;
     }
 
+    // The next row; false at the end. A row that cannot be read (a damaged
+    // page) is an error, never a silent end of the result.
+    bool next(QSqlQuery& q) const {
+        if (q.next())
+            return true;
+        if (q.lastError().isValid())
+            fail(QStringLiteral("cannot read: %1 (SQL: %2)")
+                     .arg(q.lastError().text(), q.lastQuery().left(120)));
+        return false;
+    }
+
     // Nested transactions are savepoints inside the outermost one.
     mutable int depth = 0;
     void begin() const {
@@ -350,7 +393,7 @@ struct StudyDatabase::Impl {
         QSqlQuery q = exec(QStringLiteral("SELECT %1 FROM sessions WHERE id = ?")
                                .arg(QLatin1String(kSessionColumns)),
                            {id});
-        if (!q.next())
+        if (!next(q))
             return std::nullopt;
         return sessionFrom(q);
     }
@@ -451,6 +494,14 @@ StudyDatabase::StudyDatabase(const QString& path)
     }
 }
 
+QStringList StudyDatabase::integrityProblems(const QString& path) {
+    if (!QFileInfo::exists(path))
+        return {};
+    if (!looksLikeSqlite(path))
+        return {QStringLiteral("not an SQLite database")};
+    return quickCheck(path);
+}
+
 StudyDatabase StudyDatabase::open(const QString& path) {
     return StudyDatabase(path);
 }
@@ -517,7 +568,7 @@ std::optional<SubjectRecord> StudyDatabase::subject(qint64 subjectId) const {
     QSqlQuery q = d->exec(
         QStringLiteral("SELECT %1 FROM subjects WHERE id = ?").arg(QLatin1String(kSubjectColumns)),
         {subjectId});
-    if (!q.next())
+    if (!d->next(q))
         return std::nullopt;
     return subjectFrom(q);
 }
@@ -526,7 +577,7 @@ std::optional<SubjectRecord> StudyDatabase::subjectByCode(const QString& code) c
     QSqlQuery q = d->exec(QStringLiteral("SELECT %1 FROM subjects WHERE code = ?")
                               .arg(QLatin1String(kSubjectColumns)),
                           {code.trimmed()});
-    if (!q.next())
+    if (!d->next(q))
         return std::nullopt;
     return subjectFrom(q);
 }
@@ -537,7 +588,7 @@ QVector<SubjectRecord> StudyDatabase::subjects(bool includeArchived) const {
                     .arg(QLatin1String(kSubjectColumns),
                          includeArchived ? QString() : QStringLiteral("WHERE archived = 0")));
     QVector<SubjectRecord> out;
-    while (q.next())
+    while (d->next(q))
         out.push_back(subjectFrom(q));
     return out;
 }
@@ -587,7 +638,7 @@ QVector<SessionRecord> StudyDatabase::sessions() const {
     QSqlQuery q = d->exec(
         QStringLiteral("SELECT %1 FROM sessions ORDER BY id").arg(QLatin1String(kSessionColumns)));
     QVector<SessionRecord> out;
-    while (q.next())
+    while (d->next(q))
         out.push_back(sessionFrom(q));
     return out;
 }
@@ -597,7 +648,7 @@ QVector<SessionRecord> StudyDatabase::sessionsForSubject(qint64 subjectId) const
                               .arg(QLatin1String(kSessionColumns)),
                           {subjectId});
     QVector<SessionRecord> out;
-    while (q.next())
+    while (d->next(q))
         out.push_back(sessionFrom(q));
     return out;
 }
@@ -607,7 +658,7 @@ QVector<SessionRecord> StudyDatabase::findInterruptedSessions() const {
                                          "'paused', 'interrupted') ORDER BY id")
                               .arg(QLatin1String(kSessionColumns)));
     QVector<SessionRecord> out;
-    while (q.next())
+    while (d->next(q))
         out.push_back(sessionFrom(q));
     return out;
 }
@@ -761,7 +812,7 @@ void StudyDatabase::writeBatch(const RecordBatch& batch) {
 
 std::optional<QString> StudyDatabase::metaValue(const QString& key) const {
     QSqlQuery q = d->exec(QStringLiteral("SELECT value FROM meta WHERE key = ?"), {key});
-    if (!q.next())
+    if (!d->next(q))
         return std::nullopt;
     return q.value(0).toString();
 }
@@ -803,7 +854,7 @@ std::optional<SessionProvenance> StudyDatabase::provenance(qint64 sessionId) con
     QSqlQuery q = d->exec(QStringLiteral("SELECT %1 FROM session_provenance WHERE session_id = ?")
                               .arg(QLatin1String(kProvenanceColumns)),
                           {sessionId});
-    if (!q.next())
+    if (!d->next(q))
         return std::nullopt;
     return provenanceFrom(q);
 }
@@ -812,7 +863,7 @@ QVector<SessionProvenance> StudyDatabase::provenances() const {
     QSqlQuery q = d->exec(QStringLiteral("SELECT %1 FROM session_provenance ORDER BY session_id")
                               .arg(QLatin1String(kProvenanceColumns)));
     QVector<SessionProvenance> out;
-    while (q.next())
+    while (d->next(q))
         out.push_back(provenanceFrom(q));
     return out;
 }
@@ -846,7 +897,7 @@ QVector<EpisodeRecord> StudyDatabase::episodes(qint64 sessionId, const EpisodeQu
     sql += QStringLiteral(" ORDER BY attempt, seq");
     QSqlQuery q = d->exec(sql, values);
     QVector<EpisodeRecord> out;
-    while (q.next())
+    while (d->next(q))
         out.push_back(episodeFrom(q));
     return out;
 }
@@ -880,7 +931,7 @@ QVector<TransitionRecord> StudyDatabase::transitions(qint64 sessionId, int attem
                     "= ? AND attempt = ? AND episode_seq = ? ORDER BY t"),
                 {sessionId, attempt, episodeSeq});
     QVector<TransitionRecord> out;
-    while (q.next()) {
+    while (d->next(q)) {
         TransitionRecord t;
         t.sessionId = q.value(0).toLongLong();
         t.attempt = q.value(1).toInt();
@@ -902,7 +953,7 @@ QVector<TransitionRecord> StudyDatabase::transitions(qint64 sessionId, int attem
 qint64 StudyDatabase::transitionCount(qint64 sessionId) const {
     QSqlQuery q = d->exec(QStringLiteral("SELECT count(*) FROM transitions WHERE session_id = ?"),
                           {sessionId});
-    return q.next() ? q.value(0).toLongLong() : 0;
+    return d->next(q) ? q.value(0).toLongLong() : 0;
 }
 
 QVector<UpdateRecord> StudyDatabase::updates(qint64 sessionId, bool includeInterrupted) const {
@@ -914,7 +965,7 @@ QVector<UpdateRecord> StudyDatabase::updates(qint64 sessionId, bool includeInter
                     .arg(includeInterrupted ? QString() : QStringLiteral("AND interrupted = 0")),
                 {sessionId});
     QVector<UpdateRecord> out;
-    while (q.next()) {
+    while (d->next(q)) {
         UpdateRecord u;
         u.sessionId = q.value(0).toLongLong();
         u.attempt = q.value(1).toInt();
@@ -936,7 +987,7 @@ QVector<EventRecord> StudyDatabase::events(qint64 sessionId) const {
                                          "time, id"),
                           {sessionId});
     QVector<EventRecord> out;
-    while (q.next()) {
+    while (d->next(q)) {
         EventRecord e;
         e.sessionId = q.value(0).toLongLong();
         e.attempt = q.value(1).toInt();
@@ -955,7 +1006,7 @@ QVector<CheckpointRecord> StudyDatabase::checkpoints(qint64 sessionId) const {
                               .arg(QLatin1String(kCheckpointColumns)),
                           {sessionId});
     QVector<CheckpointRecord> out;
-    while (q.next())
+    while (d->next(q))
         out.push_back(checkpointFrom(q));
     return out;
 }
@@ -967,7 +1018,7 @@ std::optional<CheckpointRecord> StudyDatabase::checkpointForBlock(qint64 session
                                          "LIMIT 1")
                               .arg(QLatin1String(kCheckpointColumns)),
                           {sessionId, block});
-    if (!q.next())
+    if (!d->next(q))
         return std::nullopt;
     return checkpointFrom(q);
 }

@@ -250,6 +250,7 @@ void TwinServer::stop() {
     m_timer.stop();
     dropConnections();
     m_mocapClients.clear();
+    m_mocapLastHeardS.clear();
     delete m_urServer;
     delete m_scriptServer;
     delete m_natnet;
@@ -445,8 +446,21 @@ void TwinServer::sendState(double t) {
                 static_cast<std::uint8_t>((static_cast<quint32>(length) >> (24 - 8 * i)) & 0xff);
         }
     }
+    // A client that does not read would make its socket's buffer grow without
+    // bound (a real controller drops such a client too): past a limit it is
+    // disconnected. Dropped after the loop, as aborting edits the list.
+    std::vector<QTcpSocket*> stalled;
     for (QTcpSocket* s : m_stateClients) {
-        s->write(reinterpret_cast<const char*>(bytes.data()), length);
+        if (s->bytesToWrite() > kMaxStateBacklogBytes)
+            stalled.push_back(s);
+        else
+            s->write(reinterpret_cast<const char*>(bytes.data()), length);
+    }
+    for (QTcpSocket* s : stalled) {
+        std::erase(m_stateClients, s);
+        s->disconnect(this);
+        s->abort();
+        s->deleteLater();
     }
 }
 
@@ -557,6 +571,14 @@ void TwinServer::sendFrame(double t) {
     hand.params = 1;
     f.rigidBodies.push_back(hand);
 
+    // A unicast client sends KEEPALIVE every second; one silent for longer
+    // than kMocapClientTimeoutS has gone without a DISCONNECT: forget it.
+    for (std::size_t i = m_mocapClients.size(); i-- > 0;) {
+        if (t - m_mocapLastHeardS[i] > kMocapClientTimeoutS) {
+            m_mocapClients.erase(m_mocapClients.begin() + static_cast<std::ptrdiff_t>(i));
+            m_mocapLastHeardS.erase(m_mocapLastHeardS.begin() + static_cast<std::ptrdiff_t>(i));
+        }
+    }
     const NatNetVersion v{m_s.natnetMajor, 1, 0, 0};
     const auto packet = encodeNatNetPacket(natnet_message::frameOfData, encodeNatNetFrame(f, v));
     for (const auto& [address, port] : m_mocapClients) {
@@ -648,9 +670,12 @@ void TwinServer::onNatNetReadable() {
                                                     static_cast<quint16>(d.senderPort())};
         const std::uint16_t id = packet.value->messageId;
         if (id == natnet_message::connect || id == natnet_message::keepAlive) {
-            if (std::find(m_mocapClients.begin(), m_mocapClients.end(), peer) ==
-                m_mocapClients.end()) {
+            const auto it = std::find(m_mocapClients.begin(), m_mocapClients.end(), peer);
+            if (it == m_mocapClients.end()) {
                 m_mocapClients.push_back(peer);
+                m_mocapLastHeardS.push_back(nowS());
+            } else {
+                m_mocapLastHeardS[static_cast<std::size_t>(it - m_mocapClients.begin())] = nowS();
             }
         }
         if (id == natnet_message::connect) {
@@ -663,7 +688,11 @@ void TwinServer::onNatNetReadable() {
             m_natnet->writeDatagram(reinterpret_cast<const char*>(reply.data()),
                                     static_cast<qint64>(reply.size()), peer.first, peer.second);
         } else if (id == natnet_message::disconnect) {
-            std::erase(m_mocapClients, peer);
+            const auto it = std::find(m_mocapClients.begin(), m_mocapClients.end(), peer);
+            if (it != m_mocapClients.end()) {
+                m_mocapLastHeardS.erase(m_mocapLastHeardS.begin() + (it - m_mocapClients.begin()));
+                m_mocapClients.erase(it);
+            }
         }
     }
 }

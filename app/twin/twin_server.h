@@ -163,6 +163,11 @@ private:
     void onNatNetReadable();
     void dropConnections();
 
+    // A state client more than this behind (bytes queued, ~2 s of the stream)
+    // is disconnected; a NatNet client silent this long (s) is forgotten.
+    static constexpr qint64 kMaxStateBacklogBytes = 1 << 20;
+    static constexpr double kMocapClientTimeoutS = 10.0;
+
     TwinSettings m_s;
     QElapsedTimer m_clock;
     QTimer m_timer;
@@ -173,6 +178,7 @@ private:
     std::vector<QTcpSocket*> m_stateClients;
     std::vector<QTcpSocket*> m_scriptClients;
     std::vector<std::pair<QHostAddress, quint16>> m_mocapClients;
+    std::vector<double> m_mocapLastHeardS; // beside m_mocapClients: when each last wrote (s)
 
     robot::UrControllerSimulator m_arm;
     std::unique_ptr<sim::TrayWorld> m_world;

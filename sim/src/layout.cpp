@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <set>
 #include <sstream>
 
 namespace cotilt::sim {
@@ -200,16 +201,35 @@ Polygon regionPolygon(const Region& r) {
     return corners(Obstacle{r.centre, r.halfExtents, 0.0});
 }
 
-void requirePositive(const std::string& file, const std::string& field, double v) {
-    if (!(v > 0.0))
-        throw LayoutError(file, field, "must be > 0 (got " + num(v) + ")");
-}
+// The physical ranges of a layout's quantities (docs/formats.md): far beyond
+// any tray a lab builds, but finite, so that Box2D and the partners never see
+// a value that turns states into NaN.
+constexpr double kMaxTraySizeM = 10.0;
+constexpr double kMaxWallThicknessM = 1.0;
+constexpr double kMaxBallRadiusM = 1.0;
+constexpr double kMaxBallMassKg = 100.0;
+constexpr double kMaxTiltRateRadPerS = 100.0;
+constexpr double kMaxPeriodS = 10.0;
+constexpr double kMaxGravityMPerS2 = 100.0;
 
 void requireRange(const std::string& file, const std::string& field, double v, double lo,
                   double hi) {
     if (!(v >= lo && v <= hi))
         throw LayoutError(file, field,
                           "must be in [" + num(lo) + ", " + num(hi) + "] (got " + num(v) + ")");
+}
+
+// > 0 and at most `hi`: a physical quantity a tray can have (docs/formats.md lists each range).
+void requirePositiveAtMost(const std::string& file, const std::string& field, double v, double hi,
+                           const char* unit) {
+    if (!(v > 0.0 && v <= hi))
+        throw LayoutError(file, field,
+                          "must be > 0 and ≤ " + num(hi) + " " + unit + " (got " + num(v) + ")");
+}
+
+void requireFinitePoint(const std::string& file, const std::string& field, Vec2 p) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y))
+        throw LayoutError(file, field, "must be finite (got " + point(p) + ")");
 }
 
 std::string stemOf(const std::string& path) {
@@ -260,12 +280,12 @@ double signedDistance(const Obstacle& o, Vec2 p) {
 }
 
 void validateLayout(const Layout& L, const std::string& file) {
-    requirePositive(file, "tray.size_m[0]", L.traySize.x);
-    requirePositive(file, "tray.size_m[1]", L.traySize.y);
-    requirePositive(file, "tray.wall_thickness_m", L.wallThicknessM);
+    requirePositiveAtMost(file, "tray.size_m[0]", L.traySize.x, kMaxTraySizeM, "m");
+    requirePositiveAtMost(file, "tray.size_m[1]", L.traySize.y, kMaxTraySizeM, "m");
+    requirePositiveAtMost(file, "tray.wall_thickness_m", L.wallThicknessM, kMaxWallThicknessM, "m");
     requireRange(file, "tray.restitution", L.wallRestitution, 0.0, 1.0);
-    requirePositive(file, "ball.radius_m", L.ballRadiusM);
-    requirePositive(file, "ball.mass_kg", L.ballMassKg);
+    requirePositiveAtMost(file, "ball.radius_m", L.ballRadiusM, kMaxBallRadiusM, "m");
+    requirePositiveAtMost(file, "ball.mass_kg", L.ballMassKg, kMaxBallMassKg, "kg");
     requireRange(file, "ball.rolling_resistance", L.rollingResistance, 0.0, 0.5);
     const double r = L.ballRadiusM;
     if (2.0 * r >= std::min(L.traySize.x, L.traySize.y))
@@ -283,8 +303,9 @@ void validateLayout(const Layout& L, const std::string& file) {
     for (std::size_t i = 0; i < L.obstacles.size(); ++i) {
         const Obstacle& o = L.obstacles[i];
         const std::string f = "obstacles[" + std::to_string(i) + "]";
-        requirePositive(file, f + ".half_extents_m[0]", o.halfExtents.x);
-        requirePositive(file, f + ".half_extents_m[1]", o.halfExtents.y);
+        requirePositiveAtMost(file, f + ".half_extents_m[0]", o.halfExtents.x, kMaxTraySizeM, "m");
+        requirePositiveAtMost(file, f + ".half_extents_m[1]", o.halfExtents.y, kMaxTraySizeM, "m");
+        requireFinitePoint(file, f + ".centre_m", o.centre);
         if (std::abs(o.centre.x) > L.traySize.x / 2 || std::abs(o.centre.y) > L.traySize.y / 2)
             throw LayoutError(file, f + ".centre_m",
                               "outside the tray (got " + point(o.centre) + ")");
@@ -296,7 +317,9 @@ void validateLayout(const Layout& L, const std::string& file) {
     if (L.start.halfExtents.x < 0 || L.start.halfExtents.y < 0)
         throw LayoutError(file, "start.half_extents_m",
                           "must be >= 0 (got " + point(L.start.halfExtents) + ")");
-    requirePositive(file, "goal.radius_m", L.goal.radius);
+    requirePositiveAtMost(file, "goal.radius_m", L.goal.radius, kMaxTraySizeM, "m");
+    requireFinitePoint(file, "start.centre_m", L.start.centre);
+    requireFinitePoint(file, "goal.centre_m", L.goal.centre);
     for (const Vec2& p : regionPolygon(L.start))
         if (!reachable(p))
             throw LayoutError(file, "start",
@@ -326,7 +349,7 @@ void validateLayout(const Layout& L, const std::string& file) {
     // Path: reachable waypoints ending in the goal, legs clear of obstacles.
     if (L.path.empty())
         throw LayoutError(file, "path.waypoints_m", "must hold at least one waypoint (the goal)");
-    requirePositive(file, "path.capture_radius_m", L.pathCaptureRadiusM);
+    requirePositiveAtMost(file, "path.capture_radius_m", L.pathCaptureRadiusM, kMaxTraySizeM, "m");
     for (std::size_t k = 0; k < L.path.size(); ++k) {
         const std::string f = "path.waypoints_m[" + std::to_string(k) + "]";
         if (!reachable(L.path[k]))
@@ -355,7 +378,8 @@ void validateLayout(const Layout& L, const std::string& file) {
     }
 
     requireRange(file, "actuation.tilt_limit_rad", L.tiltLimitRad, 1e-6, 0.5);
-    requirePositive(file, "actuation.max_tilt_rate_rad_per_s", L.maxTiltRateRadPerS);
+    requirePositiveAtMost(file, "actuation.max_tilt_rate_rad_per_s", L.maxTiltRateRadPerS,
+                          kMaxTiltRateRadPerS, "rad/s");
     requireRange(file, "actuation.lag_s", L.actuationLagS, 0.0, 10.0);
     for (std::size_t k = 0; k < L.startTiltsRad.size(); ++k) {
         const Vec2 t = L.startTiltsRad[k];
@@ -365,7 +389,7 @@ void validateLayout(const Layout& L, const std::string& file) {
                                   point(t) + ")");
     }
     requireRange(file, "sensor.position_noise_std_m", L.positionNoiseStdM, 0.0, 0.1);
-    requirePositive(file, "timing.period_s", L.periodS);
+    requirePositiveAtMost(file, "timing.period_s", L.periodS, kMaxPeriodS, "s");
     if (!(L.substepHz >= 240.0 && L.substepHz <= 100000.0))
         throw LayoutError(file, "timing.substep_hz",
                           "must be in [240, 100000] (got " + num(L.substepHz) + ")");
@@ -374,22 +398,57 @@ void validateLayout(const Layout& L, const std::string& file) {
         throw LayoutError(file, "timing.substep_hz",
                           "period_s × substep_hz must be a whole number of sub-steps (got " +
                               num(n) + ")");
-    requirePositive(file, "timing.gravity_m_per_s2", L.gravityMPerS2);
+    requirePositiveAtMost(file, "timing.gravity_m_per_s2", L.gravityMPerS2, kMaxGravityMPerS2,
+                          "m/s²");
 }
 
 Layout parseLayout(const std::string& text, const std::string& file) {
     json doc;
+    // nlohmann::json keeps the last of duplicate keys silently: refuse them.
+    std::vector<std::set<std::string>> keys;
+    std::vector<std::string> keyPath;
+    std::string duplicate;
+    const json::parser_callback_t refuseDuplicates = [&](int depth, json::parse_event_t event,
+                                                         json& parsed) {
+        if (event == json::parse_event_t::object_start) {
+            keys.emplace_back();
+        } else if (event == json::parse_event_t::object_end) {
+            if (!keys.empty())
+                keys.pop_back();
+        } else if (event == json::parse_event_t::key && !keys.empty()) {
+            const std::string key = parsed.get<std::string>();
+            keyPath.resize(static_cast<std::size_t>(std::max(depth, 1)));
+            keyPath.back() = key;
+            if (!keys.back().insert(key).second && duplicate.empty()) {
+                for (const std::string& k : keyPath)
+                    duplicate += (duplicate.empty() ? "" : ".") + k;
+            }
+        }
+        return true;
+    };
     try {
-        doc = json::parse(text);
+        doc = json::parse(text, refuseDuplicates);
     } catch (const json::parse_error& e) {
         // e.what() is "[json.exception.parse_error.101] parse error at line 3, column 5: ...".
         std::string what = e.what();
         const auto at = what.find("parse error");
         throw LayoutError(file, "",
                           "not valid JSON: " + (at == std::string::npos ? what : what.substr(at)));
+    } catch (const json::exception& e) {
+        // A number beyond a double ("1e999": out_of_range.406) and the like.
+        std::string what = e.what();
+        const auto at = what.find("] ");
+        throw LayoutError(file, "",
+                          "not a layout JSON can hold: " +
+                              (at == std::string::npos ? what : what.substr(at + 2)) +
+                              " (every number must be a finite double)");
     }
     if (!doc.is_object())
         throw LayoutError(file, "", "must be a JSON object (got " + typeName(doc) + ")");
+    if (!duplicate.empty())
+        throw LayoutError(file, duplicate,
+                          "the key appears twice in its object: remove one, so that no value is "
+                          "silently dropped");
 
     Layout L;
     const Reader top(file, doc, "");

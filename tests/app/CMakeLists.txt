@@ -43,3 +43,12 @@ add_dependencies(test_sweep_slurm cotilt-sweep cotilt-run)
 cotilt_add_test(NAME test_bench_robustness SOURCES test_bench_robustness.cpp LIBS Qt6::Core TIMEOUT 180)
 target_compile_definitions(test_bench_robustness PRIVATE COTILT_BENCH_BINARY="$<TARGET_FILE:cotilt-bench>")
 add_dependencies(test_bench_robustness cotilt-bench)
+# Issue 15: a resumed session equals the uninterrupted one; whole studies finish with --resume alone.
+cotilt_add_test(NAME test_study_resume SOURCES test_study_resume.cpp LIBS cotilt_app TIMEOUT 180)
+target_compile_definitions(test_study_resume PRIVATE COTILT_RUN_BINARY="$<TARGET_FILE:cotilt-run>")
+add_dependencies(test_study_resume cotilt-run)
+# Issue 15: each numbered case (checkpoints checked, damaged files, full disks, bad settings).
+cotilt_add_test(NAME test_data_integrity SOURCES test_data_integrity.cpp LIBS cotilt_app TIMEOUT 240)
+target_compile_definitions(test_data_integrity PRIVATE COTILT_RUN_BINARY="$<TARGET_FILE:cotilt-run>"
+  COTILT_BENCH_BINARY="$<TARGET_FILE:cotilt-bench>")
+add_dependencies(test_data_integrity cotilt-run cotilt-bench)

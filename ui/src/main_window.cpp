@@ -429,6 +429,17 @@ bool MainWindow::openStudy(const QString& path, bool create, QString* error) {
         return fail(tr("%1 does not exist. Create a study with File ▸ New study, or pick another "
                        "file.")
                         .arg(QDir::toNativeSeparators(path)));
+    if (!create) {
+        // A damaged study is not written to (a new session would mix with pages
+        // SQLite cannot vouch for): say so, and how to get out what can be read.
+        const QStringList problems = app::StudyDatabase::integrityProblems(info.absoluteFilePath());
+        if (!problems.isEmpty())
+            return fail(tr("%1 is damaged (SQLite's integrity check: %2). It was not opened, so "
+                           "that nothing is written to it. Export what can still be read with "
+                           "cotilt-run --db \"%1\" --salvage-csv FOLDER, and work on a copy.")
+                            .arg(QDir::toNativeSeparators(info.absoluteFilePath()),
+                                 problems.mid(0, 3).join(QStringLiteral("; "))));
+    }
     std::unique_ptr<app::StudyDatabase> db;
     try {
         db = std::make_unique<app::StudyDatabase>(info.absoluteFilePath());

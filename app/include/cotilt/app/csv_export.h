@@ -37,6 +37,9 @@ public:
     // paths written. Throws CsvError naming the folder or file on failure.
     QStringList exportAll(const QString& directory, const CsvExportOptions& options = {}) const;
 
+    // One of fileNames() into `path` (all options default); throws CsvError.
+    void exportTable(const QString& name, const QString& path) const;
+
     // One table each; `path` is the file to write.
     void exportSubjects(const QString& path) const;
     void exportSessions(const QString& path, const CsvExportOptions& options = {}) const;

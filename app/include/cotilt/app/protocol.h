@@ -28,15 +28,19 @@ struct ProtocolBlock {
     bool randomAgent = false; // the agent acts uniformly at random in this block
 };
 
+// The longest episode a protocol may have: a goal at step k scores 201 − k
+// (the paper's score for its 200-step episodes), so up to 200 steps it is ≥ 1.
+inline constexpr int kMaxEpisodeStepCap = 200;
+
 struct Protocol {
     QString name;
     QString description;
     Schedule schedule = Schedule::Offline;
-    double updatesPerStep = 0.0;    // Concurrent schedule only
-    int episodeStepCap = 200;       // training and test episodes
+    double updatesPerStep = 0.0; // Concurrent schedule only
+    int episodeStepCap = 200;    // training and test episodes
     // blocks[0] is block 0: test trials before any learning, agent random.
     std::vector<ProtocolBlock> blocks;
-    int humanHumanTrials = 0;       // after the last block, expert on the agent's axis
+    int humanHumanTrials = 0;              // after the last block, expert on the agent's axis
     QString probePartner = "intermediate"; // simulated profile used for probe trials
 
     int totalInteractionSteps() const;

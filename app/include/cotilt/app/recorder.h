@@ -69,6 +69,10 @@ public slots:
 signals:
     void committed(qint64 rows); // rows written by one transaction (> 0)
     void error(const QString& message);
+    // A commit failed for a reason that waiting will not cure (a full disk, an
+    // I/O error, a damaged file; or the file stayed locked for many tries): the
+    // session must stop. Its rows stay buffered; the committed ones are intact.
+    void writeFailed(const QString& message);
     void stopped();
 
 private:
@@ -83,6 +87,8 @@ private:
     qint64 m_totalCommitted = 0;
     bool m_stopped = false;
     QString m_lastError; // the last error reported, so a failing disk is not reported every tick
+    int m_lockedFailures = 0; // consecutive commits refused because another writer held the file
+    static constexpr int kLockedFailuresFatal = 5; // each waited up to the 5 s busy timeout
 };
 
 } // namespace cotilt::app

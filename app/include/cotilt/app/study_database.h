@@ -11,6 +11,7 @@
 #include "cotilt/app/records.h"
 
 #include <QString>
+#include <QStringList>
 #include <QVector>
 
 #include <functional>
@@ -71,6 +72,10 @@ public:
     // this build's (message: the file and both versions).
     explicit StudyDatabase(const QString& path);
     static StudyDatabase open(const QString& path);
+    // SQLite's PRAGMA quick_check of an existing study file, read only: what it
+    // finds wrong (empty: nothing, or no file). A damaged study is refused for
+    // writing by cotilt-run; what can still be read is salvaged read-only.
+    static QStringList integrityProblems(const QString& path);
     // Opens an existing study for reading only, beside any other connection (a
     // running session's recorder keeps writing; this connection sees each commit):
     // nothing is created, migrated or written. Refused with StorageError like the
