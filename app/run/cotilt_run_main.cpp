@@ -103,6 +103,7 @@ struct Options {
     QString preset = "paper";
     QString sac; // SacConfig overrides, "field=value,..."
     int subjects = 1;
+    bool subjectsGiven = false;
     quint64 seed = 1;
     QString db;
     bool dbGiven = false;
@@ -284,6 +285,7 @@ int main(int argc, char** argv) {
             else if (a == "--subjects") {
                 bool ok = false;
                 o.subjects = v.toInt(&ok);
+                o.subjectsGiven = true;
                 if (!ok || o.subjects < 1 || o.subjects > 1000)
                     return fail(
                         kExitBadArguments,
@@ -451,8 +453,10 @@ int main(int argc, char** argv) {
             // The study's own record decides: every subject of it with a plan
             // (or, in a study of an older build, S01..S<--subjects>), resumed
             // if interrupted, run with its plan if it has no session yet.
+            // The legacy codes only when asked for with --subjects: a study of the
+            // GUI's own subjects is never given an S01 it did not have.
             QStringList legacy;
-            for (int k = 0; k < o.subjects; ++k)
+            for (int k = 0; o.subjectsGiven && k < o.subjects; ++k)
                 legacy << QStringLiteral("S%1").arg(k + 1, 2, 10, QChar('0'));
             for (const SubjectRecord& subject : db->subjects()) {
                 const auto planText = db->metaValue(planKey(subject.code));

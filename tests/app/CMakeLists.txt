@@ -52,3 +52,5 @@ cotilt_add_test(NAME test_data_integrity SOURCES test_data_integrity.cpp LIBS co
 target_compile_definitions(test_data_integrity PRIVATE COTILT_RUN_BINARY="$<TARGET_FILE:cotilt-run>"
   COTILT_BENCH_BINARY="$<TARGET_FILE:cotilt-bench>")
 add_dependencies(test_data_integrity cotilt-run cotilt-bench)
+# Issue 15, case 8: the twin's memory stays bounded (stalled state clients, vanished NatNet clients).
+cotilt_add_test(NAME test_twin_memory SOURCES test_twin_memory.cpp test_twin_support.h LIBS cotilt_twin TIMEOUT 90)

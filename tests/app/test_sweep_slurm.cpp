@@ -327,14 +327,8 @@ private slots:
             const QStringList a = jobScores(jobPaths(remote, j.id).db);
             const QStringList b = jobScores(jobPaths(local, j.id).db);
             QVERIFY2(!a.isEmpty(), qPrintable(j.id));
-            // Known defect (issue 15, case 2): a resumed session does not yet
-            // restore its partners' random streams, so the blocks the
-            // cancelled job ran again may differ from an uninterrupted run.
-            // Until that lands, its episodes are compared in number only.
-            if (j.id == cancelled) {
-                QCOMPARE(a.size(), b.size());
-                continue;
-            }
+            // The cancelled job too: a resumed session restores its partners'
+            // random streams, so the blocks it ran again equal an uninterrupted run.
             QVERIFY2(a == b, qPrintable(QStringLiteral("%1%2: SLURM %3 vs local %4")
                                             .arg(j.id, j.id == cancelled ? " (cancelled)" : "")
                                             .arg(a.join("; "), b.join("; "))));
