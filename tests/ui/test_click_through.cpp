@@ -15,6 +15,8 @@
 #include "cotilt/app/csv_export.h"
 
 #include <QLabel>
+#include <QSqlDatabase>
+#include <QSqlQuery>
 #include <QTableWidget>
 
 using namespace cotilt;
@@ -60,6 +62,41 @@ void TestClickThrough::studySubjectsSessionExport() {
     // Creating it again is refused with the reason.
     QVERIFY(!window.openStudy(studyPath, true, &why));
     QVERIFY2(why.contains("already exists"), qPrintable(why));
+    // A damaged study (4 KiB overwritten mid-file) is not opened for writing:
+    // the experimenter is told, with the way to salvage it (issue 15, case 4).
+    {
+        const QString damaged = m_dir.filePath("damaged.db");
+        {
+            app::StudyDatabase d(damaged);
+            for (int i = 0; i < 200; ++i) {
+                app::SubjectRecord r;
+                r.code = QStringLiteral("D%1").arg(i);
+                r.notes = QString(200, QChar('x'));
+                d.addSubject(r);
+            }
+        }
+        {
+            QSqlDatabase c = QSqlDatabase::addDatabase("QSQLITE", "vacuum");
+            c.setDatabaseName(damaged);
+            QVERIFY(c.open());
+            QVERIFY(QSqlQuery(c).exec("VACUUM"));
+            c.close();
+        }
+        QSqlDatabase::removeDatabase("vacuum");
+        QFile f(damaged);
+        QVERIFY(f.open(QIODevice::ReadWrite));
+        const qint64 middle = (f.size() / 2) & ~qint64(4095);
+        QVERIFY(middle > 0 && f.seek(middle));
+        QByteArray junk(4096, '\0');
+        for (int i = 0; i < junk.size(); ++i)
+            junk[i] = static_cast<char>((i * 131 + 7) & 0xff);
+        QCOMPARE(f.write(junk), junk.size());
+        f.close();
+        const QString stillOpen = window.recentStudies().value(0);
+        QVERIFY(!window.openStudy(damaged, false, &why));
+        QVERIFY2(why.contains("damaged") && why.contains("--salvage-csv"), qPrintable(why));
+        QCOMPARE(window.recentStudies().value(0), stillOpen);
+    }
 
     // 2. A subject, then a duplicate code.
     SubjectManager* subjects = window.subjectManager();
