@@ -161,8 +161,18 @@ QStringList quickCheck(const QString& path) {
     QStringList problems;
     {
         QSqlDatabase db = QSqlDatabase::addDatabase(QStringLiteral("QSQLITE"), name);
-        db.setDatabaseName(path);
-        db.setConnectOptions(QStringLiteral("QSQLITE_OPEN_READONLY;QSQLITE_BUSY_TIMEOUT=5000"));
+        // As probeSchemaVersion: without a write-ahead log the file is opened
+        // immutable, so that checking it creates no -wal or -shm beside it.
+        const QString walPath = path + QStringLiteral("-wal");
+        if (QFileInfo::exists(walPath) && QFileInfo(walPath).size() > 0) {
+            db.setDatabaseName(path);
+            db.setConnectOptions(QStringLiteral("QSQLITE_OPEN_READONLY;QSQLITE_BUSY_TIMEOUT=5000"));
+        } else {
+            db.setDatabaseName(QUrl::fromLocalFile(QFileInfo(path).absoluteFilePath())
+                                   .toString(QUrl::FullyEncoded) +
+                               QStringLiteral("?immutable=1"));
+            db.setConnectOptions(QStringLiteral("QSQLITE_OPEN_READONLY;QSQLITE_OPEN_URI"));
+        }
         if (!db.open()) {
             problems << db.lastError().text();
         } else {
