@@ -298,8 +298,8 @@ private slots:
         m.dir = m_dir.filePath("tmpfs");
         QVERIFY(QDir().mkpath(m.dir));
         QString why;
-        // About a third of what the protocol writes (its database, WAL and
-        // checkpoints: ~3 MB), so that the disk fills mid-run.
+        // Less than the protocol needs (it leaves 1.8 MB of database and
+        // checkpoints, more while the WAL is in use), so the disk fills mid-run.
         QVERIFY2(runAsRoot({"mount", "-t", "tmpfs", "-o", "size=1200k", "tmpfs", m.dir}, &why),
                  qPrintable(why));
         m.mounted = true;

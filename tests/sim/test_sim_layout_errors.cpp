@@ -164,7 +164,8 @@ private slots:
                     "bad.json", "tray.size_m[0]");
         const LayoutError e = errorFor([](json& j) { j["goal"]["radius_m"] = -0.01; });
         CHECK_NAMES(e, "bad.json", "goal.radius_m");
-        QCOMPARE(QString(e.what()), QString("bad.json: goal.radius_m: must be > 0 and ≤ 10 m (got -0.01)"));
+        QCOMPARE(QString(e.what()),
+                 QString("bad.json: goal.radius_m: must be > 0 and ≤ 10 m (got -0.01)"));
         CHECK_NAMES(errorFor([](json& j) { j["ball"]["radius_m"] = 0; }), "bad.json",
                     "ball.radius_m");
         CHECK_NAMES(errorFor([](json& j) {
