@@ -61,6 +61,11 @@ void SacConfig::validate() const {
             fail("hidden", "widths must be in 1..65536, got " + std::to_string(w));
     finitePositive("lr", lr);
     finitePositive("alphaLr", alphaLr);
+    // A learning rate above 1 only diverges (1e308 did, at the first update).
+    if (lr > 1)
+        fail("lr", "must be at most 1, got " + std::to_string(lr));
+    if (alphaLr > 1)
+        fail("alphaLr", "must be at most 1, got " + std::to_string(alphaLr));
     finitePositive("adamEps", adamEps);
     finitePositive("initialAlpha", initialAlpha);
     if (!(adamBeta1 >= 0 && adamBeta1 < 1))

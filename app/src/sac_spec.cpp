@@ -1,5 +1,6 @@
 #include "cotilt/app/sac_spec.h"
 
+#include <cmath>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -75,7 +76,17 @@ agent::SacConfig applySacOverrides(agent::SacConfig c, const std::string& spec) 
         auto number = [&]() {
             if (!isNumber)
                 throw std::invalid_argument(key + " needs a number, got '" + value + "'");
+            if (!std::isfinite(v))
+                throw std::invalid_argument(key + " needs a finite number, got '" + value + "'");
             return v;
+        };
+        // A whole number that an int holds (a count), before it is cast to one.
+        auto whole = [&]() {
+            const double x = number();
+            if (x != std::floor(x) || x < -1e9 || x > 1e9)
+                throw std::invalid_argument(key + " needs a whole number up to 1e9, got '" + value +
+                                            "'");
+            return x;
         };
         auto choice = [&](const char* a, const char* b) {
             if (value != a && value != b)
@@ -96,7 +107,7 @@ agent::SacConfig applySacOverrides(agent::SacConfig c, const std::string& spec) 
         else if (key == "targetEntropy")
             c.targetEntropy = float(number());
         else if (key == "batchSize")
-            c.batchSize = int(number());
+            c.batchSize = int(whole());
         else if (key == "gamma")
             c.gamma = float(number());
         else if (key == "tau")
@@ -112,7 +123,7 @@ agent::SacConfig applySacOverrides(agent::SacConfig c, const std::string& spec) 
         else if (key == "criticDropout")
             c.criticDropout = float(number());
         else if (key == "nStep")
-            c.nStep = int(number());
+            c.nStep = int(whole());
         else if (key == "resetInterval") {
             if (number() < 0)
                 throw std::invalid_argument(key + " must be >= 0, got '" + value + "'");

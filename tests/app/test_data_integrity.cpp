@@ -6,7 +6,8 @@
 //   4. a damaged study is refused for writing; its export is never silently short
 //   5. a full disk ends the run within seconds, and the study resumes afterwards
 //   6. no score below zero (episodeStepCap ≤ 200)
-//   7. bad settings refused: probePartner, --partner level-nan, duplicate JSON keys,
+//   7. bad settings refused: probePartner, --partner level-nan, --sac lr=1e308, duplicate JSON
+//   keys,
 //      layout values no tray can have, 1e999
 //   8. a failed resume leaves `attempt` alone; --db ''; an unwritable --csv-dir
 
@@ -319,7 +320,10 @@ private slots:
         QVERIFY2(!full.timedOut, "the run hung on the full disk");
         QVERIFY2(!full.crashed, qPrintable(full.err));
         QVERIFY2(full.exitCode != 0, qPrintable(full.err));
-        QVERIFY2(full.err.contains("full", Qt::CaseInsensitive), qPrintable(full.err));
+        // The database's commit or a checkpoint's write, whichever fails first.
+        QVERIFY2(full.err.contains("database or disk is full") ||
+                     full.err.contains("No space left on device"),
+                 qPrintable(full.err));
         qInfo("the run on the full disk ended after %lld ms with exit %d", full.ms, full.exitCode);
         QCOMPARE(sqlText(db, "PRAGMA integrity_check"), QString("ok"));
         QVERIFY(sqlText(db, "SELECT status FROM sessions") != "completed");
@@ -349,7 +353,7 @@ private slots:
 
     // 7. Settings that are not what they look like are refused before the study is touched.
     void case7_badSettingsAreRefused_data() {
-        QTest::addColumn<QString>("kind"); // protocol | layout | partner
+        QTest::addColumn<QString>("kind"); // protocol | layout | partner | sac
         QTest::addColumn<QByteArray>("text");
         QTest::addColumn<QString>("named");
         QTest::addColumn<int>("exitCode");
@@ -386,6 +390,9 @@ private slots:
         inf.replace("\"mass_kg\": 0.05", "\"mass_kg\": 1e999");
         QTest::newRow("layout 1e999") << "layout" << inf << "finite" << 3;
         QTest::newRow("partner level-nan") << "partner" << QByteArray("level-nan") << "level" << 2;
+        QTest::newRow("sac lr=1e308") << "sac" << QByteArray("lr=1e308") << "lr" << 2;
+        QTest::newRow("sac batchSize=1e999")
+            << "sac" << QByteArray("batchSize=1e999") << "batchSize" << 2;
         QTest::newRow("partner level-inf") << "partner" << QByteArray("level-inf") << "level" << 2;
     }
 
@@ -399,10 +406,9 @@ private slots:
         const QString db = m_dir.filePath(
             QStringLiteral("bad-%1.sqlite").arg(QTest::currentDataTag()).replace(' ', '-'));
         QStringList args = {"--db", db};
-        if (kind == "partner") {
+        if (kind == "partner" || kind == "sac") {
             args << "--protocol"
-                 << "smoke"
-                 << "--partner" << QString::fromUtf8(text);
+                 << "smoke" << (kind == "sac" ? "--sac" : "--partner") << QString::fromUtf8(text);
         } else {
             writeFile(file, text);
             args << (kind == "protocol" ? "--protocol" : "--layout") << file;
