@@ -704,7 +704,7 @@ int main(int argc, char** argv) {
                 controller.abort();
             }
         });
-        signalPoll.start(o.backend == "rig" ? 10 : 100); // on the arm a signal is an e-stop
+        signalPoll.start(o.backend == "rig" ? 10 : 20); // on the arm a signal is an e-stop
         QTimer::singleShot(0, &controller, &ExperimentController::start);
         loop.exec();
         signalPoll.stop();

@@ -31,8 +31,9 @@
 
 namespace {
 
-// Block 2 is long enough in each phase for a kill to land in it; the random
-// streams of blocks 0 and 1 (the person's, the agent's) lead into it.
+// Block 2 is long enough in each phase for a kill to land in it (its update
+// rows leave in batches of 500, so the burst shows from its first third on);
+// the random streams of blocks 0 and 1 (the person's, the agent's) lead into it.
 const QByteArray kProtocol = R"({"name": "resume-exact",
   "description": "test_study_resume: three short blocks and human-human trials",
   "schedule": "offline", "episodeStepCap": 150,
@@ -114,24 +115,30 @@ private:
     QString m_path;
 };
 
+enum class Kill { Landed, Missed, Failed };
+
 // Starts cotilt-run, waits until `ready` holds over its database, sends
-// `signal`; returns whether the signal landed before the run ended.
-bool runAndKill(const QStringList& args, const QString& dbPath, int signal,
+// `signal`. Missed: the run got past the kill point between two looks, or
+// finished before it saw the signal (a SIGTERM at the very end), so the caller
+// tries again on a fresh database. The child runs at a lower priority (nice
+// execs it: the pid is cotilt-run's), so that on a loaded machine the looks
+// keep up with it.
+Kill runAndKill(const QStringList& args, const QString& dbPath, int signal,
                 const std::function<bool(Peek&)>& ready, QString* why) {
     QProcess p;
     p.setStandardOutputFile(QProcess::nullDevice());
     p.setStandardErrorFile(QProcess::nullDevice());
-    p.start(COTILT_RUN_BINARY, args);
+    p.start("nice", QStringList{"-n", "10", COTILT_RUN_BINARY} + args);
     if (!p.waitForStarted(10000)) {
         *why = p.errorString();
-        return false;
+        return Kill::Failed;
     }
     Peek peek(dbPath);
     QElapsedTimer clock;
     clock.start();
     bool hit = false;
     while (clock.elapsed() < 120000) {
-        if (p.waitForFinished(2))
+        if (p.waitForFinished(1))
             break;
         if (ready(peek)) {
             ::kill(static_cast<pid_t>(p.processId()), signal);
@@ -140,13 +147,36 @@ bool runAndKill(const QStringList& args, const QString& dbPath, int signal,
         }
     }
     p.waitForFinished(60000);
-    if (!hit)
+    const bool completed = p.exitStatus() == QProcess::NormalExit && p.exitCode() == 0;
+    if (!hit || (signal == SIGTERM && completed)) {
         *why = QStringLiteral("the run ended (exit %1) before the kill point").arg(p.exitCode());
-    else if (signal == SIGKILL && p.exitStatus() != QProcess::CrashExit)
+        return completed ? Kill::Missed : Kill::Failed;
+    }
+    if (signal == SIGKILL && p.exitStatus() != QProcess::CrashExit)
         *why = QStringLiteral("SIGKILL did not kill the run");
     else if (signal == SIGTERM && p.exitCode() != 6)
         *why = QStringLiteral("SIGTERM: exit %1, not 6").arg(p.exitCode());
-    return hit && why->isEmpty();
+    return why->isEmpty() ? Kill::Landed : Kill::Failed;
+}
+
+// runAndKill on `stem`-1.sqlite, -2, ... until a kill lands (at most 5
+// tries); returns the database it landed in, or empty with *why set.
+QString killSomewhere(const QTemporaryDir& dir, const QString& stem,
+                      const std::function<QStringList(const QString&)>& args, int signal,
+                      const QString& sql, QString* why) {
+    for (int attempt = 1; attempt <= 5; ++attempt) {
+        const QString db = dir.filePath(QStringLiteral("%1-%2.sqlite").arg(stem).arg(attempt));
+        const Kill k = runAndKill(
+            args(db), db, signal, [&](Peek& p) { return p.scalar(sql) == 1; }, why);
+        if (k == Kill::Landed)
+            return db;
+        if (k == Kill::Failed)
+            return {};
+        qInfo("%s: try %d: %s; again", qPrintable(stem), attempt, qPrintable(*why));
+        why->clear();
+    }
+    *why = QStringLiteral("5 tries, and no kill landed in the phase");
+    return {};
 }
 
 QStringList rows(const QString& dbPath, const QString& sql) {
@@ -268,8 +298,6 @@ private slots:
     void resumedSessionEqualsTheUninterruptedOne() {
         QFETCH(int, signal);
         QFETCH(QString, phase);
-        const QString db =
-            m_dir.filePath(QStringLiteral("killed-%1-%2.sqlite").arg(signal).arg(phase));
         // Block 2 is under way and not completed, in the phase named.
         const QString notDone = " AND (SELECT last_completed_block FROM sessions WHERE id = 1) = 1";
         QString sql;
@@ -285,9 +313,10 @@ private slots:
             sql = "SELECT COUNT(*) > 0 FROM episodes WHERE block = 2 AND phase = 'test'";
         sql += notDone;
         QString why;
-        QVERIFY2(runAndKill(
-                     base(db), db, signal, [&](Peek& p) { return p.scalar(sql) == 1; }, &why),
-                 qPrintable(why));
+        const QString db = killSomewhere(
+            m_dir, QStringLiteral("killed-%1-%2").arg(signal).arg(phase),
+            [&](const QString& path) { return base(path); }, signal, sql, &why);
+        QVERIFY2(!db.isEmpty(), qPrintable(why));
         const RunResult r = runToEnd(base(db) + QStringList{"--resume"});
         QVERIFY2(r.exitCode == 0 && !r.crashed, qPrintable(r.stderrText));
         QCOMPARE(rows(db, "SELECT attempt FROM sessions"), QStringList{"1"});
@@ -305,7 +334,6 @@ private slots:
     void studyKilledInEachSubjectFinishesWithResumeAlone() {
         QFETCH(int, subject);
         QFETCH(int, signal);
-        const QString db = m_dir.filePath(QStringLiteral("study-killed-%1.sqlite").arg(subject));
         // Subject N's session has begun its training block.
         const QString sql =
             QStringLiteral("SELECT COUNT(*) > 0 FROM episodes e JOIN sessions s ON s.id = "
@@ -313,9 +341,10 @@ private slots:
                            "su.code = 'S%1' AND e.block = 1 AND s.status != 'completed'")
                 .arg(subject, 2, 10, QChar('0'));
         QString why;
-        QVERIFY2(runAndKill(
-                     study(db), db, signal, [&](Peek& p) { return p.scalar(sql) == 1; }, &why),
-                 qPrintable(why));
+        const QString db = killSomewhere(
+            m_dir, QStringLiteral("study-killed-%1").arg(subject),
+            [&](const QString& path) { return study(path); }, signal, sql, &why);
+        QVERIFY2(!db.isEmpty(), qPrintable(why));
         // Nothing but the database: the study's own record says what to run.
         const RunResult r = runToEnd({"--db", db, "--resume", "--commit-interval-ms", "10"});
         QVERIFY2(r.exitCode == 0 && !r.crashed, qPrintable(r.stderrText));
