@@ -14,7 +14,7 @@
 namespace cotilt::app {
 
 enum class Phase { Train, Test, Probe, HumanHuman };
-QString phaseName(Phase phase);            // "train", "test", "probe", "human-human"
+QString phaseName(Phase phase); // "train", "test", "probe", "human-human"
 bool phaseFromName(const QString& name, Phase* out);
 
 enum class EpisodeStatus { Running, Completed, Aborted };
@@ -27,30 +27,30 @@ QString sessionStatusName(SessionStatus status);
 bool sessionStatusFromName(const QString& name, SessionStatus* out);
 
 struct SubjectRecord {
-    qint64 id = 0;           // 0 until stored
-    QString code;            // unique within a study, e.g. "S01"
-    int age = 0;             // years; 0 = not given
-    QString sex;             // free text as the study's form has it ("", "f", "m", ...)
-    QString handedness;      // "", "left", "right", "ambidextrous"
+    qint64 id = 0;      // 0 until stored
+    QString code;       // unique within a study, e.g. "S01"
+    int age = 0;        // years; 0 = not given
+    QString sex;        // free text as the study's form has it ("", "f", "m", ...)
+    QString handedness; // "", "left", "right", "ambidextrous"
     QString notes;
     QDateTime created;
-    bool archived = false;   // subjects are archived, never deleted
+    bool archived = false; // subjects are archived, never deleted
 };
 
 struct SessionRecord {
     qint64 id = 0;
     qint64 subjectId = 0;
-    QString protocolJson;    // the protocol as run, verbatim
-    QString layoutJson;      // the layout as run, verbatim
-    QString partner;         // e.g. "intermediate", "keyboard", "mocap"
-    QString backend;         // "sim" or "rig"
-    QString preset;          // agent hyper-parameter preset name
+    QString protocolJson; // the protocol as run, verbatim
+    QString layoutJson;   // the layout as run, verbatim
+    QString partner;      // e.g. "intermediate", "keyboard", "mocap"
+    QString backend;      // "sim" or "rig"
+    QString preset;       // agent hyper-parameter preset name
     quint64 seed = 0;
     QDateTime started;
     QDateTime ended;
     SessionStatus status = SessionStatus::Created;
     int lastCompletedBlock = -1; // -1: none; resume starts at lastCompletedBlock + 1
-    int attempt = 0;         // 0 for the first run, +1 for each resume
+    int attempt = 0;             // 0 for the first run, +1 for each resume
 };
 
 // One row per episode. Identified within a session by (attempt, seq): the
@@ -58,17 +58,17 @@ struct SessionRecord {
 struct EpisodeRecord {
     qint64 sessionId = 0;
     int attempt = 0;
-    qint64 seq = 0;          // increasing within (session, attempt)
+    qint64 seq = 0; // increasing within (session, attempt)
     int block = 0;
     Phase phase = Phase::Train;
-    int index = 0;           // index of the episode within its block and phase
+    int index = 0; // index of the episode within its block and phase
     int steps = 0;
     bool reached = false;
-    int score = 0;           // 201 - k if reached at step k (1-based), else 0
+    int score = 0; // 201 - k if reached at step k (1-based), else 0
     double episodeReturn = 0.0;
     EpisodeStatus status = EpisodeStatus::Running;
-    QString partner;         // who held the person's axis
-    QString agentMode;       // "random", "stochastic", "mean", "expert" (human-human)
+    QString partner;   // who held the person's axis
+    QString agentMode; // "random", "stochastic", "mean", "expert" (human-human)
     // Set by the database only (markAttemptInterrupted): the row belongs to a
     // block that was cut short and run again in a later attempt. Kept, never
     // deleted; statistics skip it. The recorder ignores this field on write.
@@ -79,9 +79,9 @@ struct TransitionRecord {
     qint64 sessionId = 0;
     int attempt = 0;
     qint64 episodeSeq = 0;
-    int t = 0;               // 0-based step within the episode
+    int t = 0; // 0-based step within the episode
     std::array<float, 6> state{};
-    float agentAction = 0.f; // [-1, 1], rate command about x
+    float agentAction = 0.f;  // [-1, 1], rate command about x
     float humanCommand = 0.f; // [-1, 1], rate command about y
     float reward = 0.f;
     std::array<float, 6> nextState{};
@@ -92,7 +92,7 @@ struct UpdateRecord {
     qint64 sessionId = 0;
     int attempt = 0;
     int block = 0;
-    qint64 updateIndex = 0;  // agent's total update count after this update
+    qint64 updateIndex = 0; // agent's total update count after this update
     float criticLoss = 0.f;
     float actorLoss = 0.f;
     float alpha = 0.f;
@@ -104,9 +104,9 @@ struct EventRecord {
     qint64 sessionId = 0;
     int attempt = 0;
     QDateTime time;
-    QString type;            // "e-stop", "fault", "limit", "pause", "resume", "overrun", ...
+    QString type; // "e-stop", "fault", "limit", "pause", "resume", "overrun", ...
     QString detail;
-    qint64 episodeSeq = -1;  // -1 when not tied to an episode
+    qint64 episodeSeq = -1; // -1 when not tied to an episode
 };
 
 // An agent checkpoint written after a block (the file itself is the engine's;
