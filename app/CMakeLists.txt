@@ -67,7 +67,8 @@ target_compile_definitions(cotilt_app PRIVATE COTILT_VERSION="${PROJECT_VERSION}
 target_link_libraries(cotilt_app PUBLIC cotilt_sim cotilt_agent)
 
 # cotilt-run: the headless study runner.
-add_executable(cotilt-run run/cotilt_run_main.cpp)
+add_executable(cotilt-run run/cotilt_run_main.cpp run/run_options.cpp run/run_plan.cpp
+  run/run_session.cpp run/run_report.cpp run/run_common.h)
 target_link_libraries(cotilt-run PRIVATE cotilt_app)
 target_link_libraries(cotilt-run PRIVATE cotilt_robot) # --backend rig
 target_compile_definitions(cotilt-run PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")

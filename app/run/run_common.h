@@ -1,0 +1,136 @@
+#pragma once
+// cotilt-run's parts (docs/running.md): the options and exit codes, the plan of
+// a run (which subjects, resumed or new), one session, the summary. Each part
+// reports a refusal by throwing Failure; main() prints it and exits with its code.
+
+#include "cotilt/app/experiment_controller.h"
+#include "cotilt/app/protocol.h"
+#include "cotilt/app/study_database.h"
+#include "cotilt/robot/rig_environment.h"
+#include "cotilt/sim/layout.h"
+
+#include <QCoreApplication>
+#include <QElapsedTimer>
+#include <QString>
+#include <QStringList>
+
+#include <atomic>
+#include <optional>
+#include <vector>
+
+namespace cotilt::run {
+
+enum ExitCode {
+    kExitCompleted = 0,    // every session of the run completed
+    kExitNotCompleted = 1, // a session stopped on an error (resumable with --resume)
+    kExitBadArguments = 2,
+    kExitBadFiles = 3, // a protocol or layout that cannot be read or is invalid
+    kExitDatabase = 4, // the database cannot be created, opened or written
+    kExitCsv = 5,      // the CSV folder cannot be written
+    kExitSignal = 6,   // stopped by SIGINT/SIGTERM (resumable with --resume)
+};
+
+// A refusal or an error that ends the run: printed as "cotilt-run: <message>",
+// exit code `code`.
+struct Failure {
+    Failure(int c, QString m)
+        : code(c)
+        , message(std::move(m)) {}
+    int code;
+    QString message;
+};
+
+extern const char* const kUsage;
+extern std::atomic<int> g_signal; // the last SIGINT/SIGTERM, 0 before any
+
+struct Options {
+    QString protocol = "exp1";
+    QString layout = "paper";
+    QString partner = "intermediate";
+    bool partnerGiven = false;
+    QString preset = "paper";
+    QString sac; // SacConfig overrides, "field=value,..."
+    int subjects = 1;
+    bool subjectsGiven = false;
+    quint64 seed = 1;
+    QString db;
+    bool dbGiven = false;
+    QString csvDir;
+    QString salvageDir; // --salvage-csv: export what a damaged study still holds, read only
+    bool resume = false;
+    QString backend = "sim";
+    QString robotHost = "127.0.0.1";
+    QString mocapHost = "127.0.0.1";
+    QString calibration;
+    bool acceptCalibrationChange = false;
+    int commitIntervalMs = 1000;
+    bool help = false; // --help: print kUsage and exit
+};
+
+// The command line, as given; throws Failure (kExitBadArguments) naming the option.
+Options parseArguments(const QStringList& args);
+
+// What the options name, read and checked before the database is touched, so
+// that a bad run writes nothing. Also settles o.db (the default path,
+// absolute) and checks that --csv-dir can be written. Throws Failure.
+struct Inputs {
+    app::Protocol protocol;
+    sim::Layout layout;
+};
+Inputs checkInputs(Options& o);
+
+QString fmt(double v, int decimals = 1);
+QString subjectPartner(const Options& o, int k);
+// The rig's settings from the command line, checked by the same function as
+// the GUI's rig form (robot/rig_setup.h); a refusal names the option.
+std::optional<robot::RigEnvironmentSettings> rigSettings(const Options& o,
+                                                         const sim::Layout& layout, QString* why);
+
+// --salvage-csv: the run's exit code.
+int salvage(const Options& o);
+// Refuses a damaged study (PRAGMA quick_check), then opens it. Throws Failure.
+std::unique_ptr<app::StudyDatabase> openStudy(const Options& o);
+
+// What one subject of a study runs: written to the study's meta table when the
+// subject is added, so that `--resume` alone can run or finish it exactly so.
+struct SubjectPlan {
+    app::Protocol protocol;
+    sim::Layout layout;
+    QString partner;
+    QString preset;
+    quint64 seed = 1;
+    QString backend = "sim";
+};
+
+// One session to run: the subject, the session to resume (0: a new one) and,
+// for a new one, its plan.
+struct Job {
+    qint64 subjectId = 0;
+    QString code;
+    qint64 resumeSessionId = 0;
+    SubjectPlan plan;
+};
+struct RunPlan {
+    std::vector<Job> jobs;              // by subject code
+    std::vector<qint64> reportSessions; // completed before this run (resume)
+};
+// The sessions of this run: from the study's own record with --resume, else
+// the command line's subjects (added, with their plans, before any session).
+RunPlan planRun(const Options& o, app::StudyDatabase& db, const Inputs& in);
+
+// Prepares `controller` for the job (a resume, or a new session). Updates
+// protocolName to the session's own protocol. Throws Failure.
+void prepareJob(app::ExperimentController& controller, const Job& job, const Options& o,
+                const app::StudyDatabase& db, QString& protocolName);
+// Runs the prepared session to its end, printing progress; a signal aborts it
+// (on the rig: an emergency stop).
+app::SessionOutcome runJob(QCoreApplication& app, app::ExperimentController& controller,
+                           const Job& job, const Options& o, const QString& protocolName);
+
+// The summary on stdout (a single subject's learning curve, a study's
+// comparison table) and the CSV export; each returns the run's exit code.
+int printSummary(const Options& o, const std::vector<qint64>& reportSessions, QString protocolName,
+                 const QElapsedTimer& total, int exitCode, std::unique_ptr<app::StudyDatabase>& db);
+int exportCsv(const Options& o, const app::StudyDatabase& db, int exitCode);
+
+} // namespace cotilt::run

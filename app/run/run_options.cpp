@@ -1,0 +1,254 @@
+// cotilt-run's options: parsing, and the checks made before anything is written.
+
+#include "run_common.h"
+
+#include "cotilt/agent/sac_config.h"
+#include "cotilt/app/sac_spec.h"
+#include "cotilt/app/simulated_person.h"
+#include "cotilt/robot/rig_setup.h"
+
+#include <QDir>
+#include <QFileInfo>
+#include <QStandardPaths>
+#include <QTemporaryFile>
+
+#include <cmath>
+
+namespace cotilt::run {
+
+using namespace cotilt::app;
+
+const char* const kUsage =
+    "usage: cotilt-run [options]\n"
+    "Runs a protocol headless with simulated partners and records it.\n\n"
+    "  --protocol NAME|FILE  a shipped protocol (exp1, exp2, concurrent, smoke) or a JSON file "
+    "[exp1]\n"
+    "  --layout NAME|FILE    a shipped layout (paper, open, maze) or a JSON file [paper]\n"
+    "  --partner SPEC        novice | intermediate | expert | random, optionally with parameters,\n"
+    "                        e.g. intermediate:delay=2,noise=0.03 (keys: delay noise corr kp vmax\n"
+    "                        kv teleop skill learn) [intermediate; with --subjects N > 1: a\n"
+    "                        spread from novice to expert]\n"
+    "  --preset NAME         agent hyper-parameters: paper | sb3 [paper]\n"
+    "  --sac F=V,...         SacConfig fields on top of the preset, e.g. lr=0.0003,batchSize=64\n"
+    "                        (lr alphaLr alphaMin initialAlpha learnAlpha targetEntropy batchSize\n"
+    "                        gamma tau normalizeObservations obsClip obsScale=5:5:4:4:10:10\n"
+    "                        randomUntilFirstReward variant=twinq|value activation=tanh|relu\n"
+    "                        hidden=64x64); recorded as the session's preset \"paper+F=V,...\"\n"
+    "  --subjects N          a simulated study of N subjects [1]\n"
+    "  --seed S              seed of everything random; subject k (0-based) uses S + k [1]\n"
+    "  --db FILE             the study database [<data dir>/cotilt/study.sqlite]\n"
+    "  --csv-dir DIR         export every table as CSV there at the end\n"
+    "  --commit-interval-ms N  the recorder commits at least every N ms (10..1000) [1000]\n"
+    "  --backend sim|rig     the Box2D tray, or the UR arm and Motive (docs/rig.md) [sim]\n"
+    "  --robot HOST          rig: the UR controller (state 30003, URScript 30002) [127.0.0.1]\n"
+    "  --mocap HOST          rig: the Motive machine (NatNet command port 1510) [127.0.0.1]\n"
+    "  --calibration FILE    rig: the study's rig calibration JSON [defaults]\n"
+    "  --partner mocap       rig: the person's hand tray, seen by mocap, drives the y axis\n"
+    "  --resume              continue the study in --db: resume its interrupted sessions from\n"
+    "                        their last completed block, then run the subjects still missing\n"
+    "                        (a rig session needs --backend rig --robot --mocap [--calibration])\n"
+    "  --salvage-csv DIR     read only: export what a study (--db) still holds as CSV, table\n"
+    "                        by table, even a damaged one; nothing is run or written to it\n"
+    "  --accept-calibration-change  rig resume: continue although the calibration file differs\n"
+    "                        from the one the session ran with (recorded as an event)\n"
+    "  --help                this text\n\n"
+    "exit codes: 0 completed, 1 a session did not complete, 2 bad arguments, 3 bad protocol or\n"
+    "layout file, 4 database cannot be created/opened/written (or has a newer schema), 5 CSV\n"
+    "folder cannot be written, 6 stopped by a signal (resume with --resume)\n";
+
+namespace {
+
+QString resourcesDir() {
+    const QByteArray env = qgetenv("COTILT_RESOURCES");
+    return env.isEmpty() ? QStringLiteral(COTILT_RESOURCES_DIR) : QString::fromLocal8Bit(env);
+}
+
+} // namespace
+
+QString fmt(double v, int decimals) {
+    return std::isfinite(v) ? QString::number(v, 'f', decimals) : QStringLiteral("—");
+}
+
+// Subject k's partner when the run simulates a study.
+QString subjectPartner(const Options& o, int k) {
+    if (o.partnerGiven || o.subjects <= 1)
+        return o.partner;
+    return PersonProfile::studySubjectSpec(k, o.subjects);
+}
+
+std::optional<robot::RigEnvironmentSettings> rigSettings(const Options& o,
+                                                         const sim::Layout& layout, QString* why) {
+    robot::RigConnection c;
+    c.robotHost = o.robotHost;
+    c.mocapServer = o.mocapHost;
+    c.calibrationPath = o.calibration;
+    c.defaultCalibration = o.calibration.isEmpty();
+    c.personFromMocap = o.partner == "mocap";
+    robot::RigSetupError error;
+    auto s = robot::rigEnvironmentSettings(c, layout, &error);
+    if (!s) {
+        QString option;
+        switch (error.field) {
+        case robot::RigField::RobotHost:
+            option = QStringLiteral("--robot");
+            break;
+        case robot::RigField::MocapServer:
+            option = QStringLiteral("--mocap");
+            break;
+        case robot::RigField::Calibration:
+            option = QStringLiteral("--calibration");
+            break;
+        default: // ports and the mocap network: cotilt-run uses their defaults
+            option = QStringLiteral("rig");
+            break;
+        }
+        *why = QStringLiteral("%1: %2").arg(option, error.message);
+    }
+    return s;
+}
+
+Options parseArguments(const QStringList& args) {
+    Options o;
+    for (int i = 0; i < args.size(); ++i) {
+        const QString& a = args[i];
+        auto value = [&](QString* out) -> bool {
+            if (i + 1 >= args.size() || args[i + 1].startsWith("--"))
+                return false;
+            *out = args[++i];
+            return true;
+        };
+        QString v;
+        if (a == "--help" || a == "-h") {
+            o.help = true;
+            return o;
+        } else if (a == "--resume") {
+            o.resume = true;
+        } else if (a == "--accept-calibration-change") {
+            o.acceptCalibrationChange = true;
+        } else if (a == "--protocol" || a == "--layout" || a == "--partner" || a == "--preset" ||
+                   a == "--sac" || a == "--db" || a == "--csv-dir" || a == "--subjects" ||
+                   a == "--seed" || a == "--commit-interval-ms" || a == "--backend" ||
+                   a == "--robot" || a == "--mocap" || a == "--calibration" ||
+                   a == "--salvage-csv") {
+            if (!value(&v))
+                throw Failure(kExitBadArguments,
+                              QStringLiteral("%1 needs a value (see --help)").arg(a));
+            if (a == "--protocol")
+                o.protocol = v;
+            else if (a == "--layout")
+                o.layout = v;
+            else if (a == "--partner") {
+                o.partner = v;
+                o.partnerGiven = true;
+            } else if (a == "--preset")
+                o.preset = v;
+            else if (a == "--sac")
+                o.sac = v;
+            else if (a == "--db") {
+                o.db = v;
+                o.dbGiven = true;
+            } else if (a == "--backend")
+                o.backend = v;
+            else if (a == "--robot")
+                o.robotHost = v;
+            else if (a == "--mocap")
+                o.mocapHost = v;
+            else if (a == "--calibration")
+                o.calibration = v;
+            else if (a == "--csv-dir")
+                o.csvDir = v;
+            else if (a == "--salvage-csv")
+                o.salvageDir = v;
+            else if (a == "--subjects") {
+                bool ok = false;
+                o.subjects = v.toInt(&ok);
+                o.subjectsGiven = true;
+                if (!ok || o.subjects < 1 || o.subjects > 1000)
+                    throw Failure(
+                        kExitBadArguments,
+                        QStringLiteral("--subjects '%1': give a whole number from 1 to 1000")
+                            .arg(v));
+            } else if (a == "--commit-interval-ms") {
+                bool ok = false;
+                o.commitIntervalMs = v.toInt(&ok);
+                if (!ok || o.commitIntervalMs < 10 || o.commitIntervalMs > 1000)
+                    throw Failure(kExitBadArguments,
+                                  QStringLiteral("--commit-interval-ms '%1': give a whole number "
+                                                 "of milliseconds from 10 to 1000")
+                                      .arg(v));
+            } else {
+                bool ok = false;
+                o.seed = v.toULongLong(&ok);
+                if (!ok)
+                    throw Failure(
+                        kExitBadArguments,
+                        QStringLiteral("--seed '%1': give a non-negative whole number").arg(v));
+            }
+        } else {
+            throw Failure(kExitBadArguments,
+                          QStringLiteral("unknown argument '%1' (see --help)").arg(a));
+        }
+    }
+    return o;
+}
+
+Inputs checkInputs(Options& o) {
+    QString why;
+    if (o.partner != "random" && o.partner != "mocap" && !PersonProfile::parse(o.partner, &why))
+        throw Failure(kExitBadArguments, QStringLiteral("--partner: %1").arg(why));
+    try {
+        (void)agent::SacConfig::preset(o.preset.section('+', 0, 0).toStdString());
+    } catch (const std::exception& e) {
+        throw Failure(kExitBadArguments,
+                      QStringLiteral("--preset: %1 (known: paper, sb3)").arg(e.what()));
+    }
+    try {
+        (void)sacConfigFromPresetSpec(presetSpec(o.preset, o.sac));
+    } catch (const std::exception& e) {
+        throw Failure(kExitBadArguments, QStringLiteral("--sac: %1").arg(e.what()));
+    }
+    const QString resources = resourcesDir();
+    Inputs in;
+    try {
+        in.protocol = loadProtocol(o.protocol, resources);
+    } catch (const std::exception& e) {
+        throw Failure(kExitBadFiles, QStringLiteral("protocol: %1").arg(e.what()));
+    }
+    if (o.backend != "sim" && o.backend != "rig")
+        throw Failure(kExitBadArguments,
+                      QStringLiteral("--backend '%1': give sim or rig").arg(o.backend));
+    if (o.partner == "mocap" && o.backend != "rig")
+        throw Failure(kExitBadArguments, QStringLiteral("--partner mocap needs --backend rig"));
+    try {
+        in.layout = sim::resolveLayout(o.layout.toStdString(), resources.toStdString());
+    } catch (const std::exception& e) {
+        throw Failure(kExitBadFiles, QStringLiteral("layout: %1").arg(e.what()));
+    }
+    if (o.dbGiven && o.db.trimmed().isEmpty())
+        throw Failure(kExitBadArguments, QStringLiteral("--db '': give the study database's file"));
+    if (o.db.isEmpty()) {
+        const QString dir =
+            QStandardPaths::writableLocation(QStandardPaths::GenericDataLocation) + "/cotilt";
+        o.db = dir + "/study.sqlite";
+    }
+    o.db = QFileInfo(o.db).absoluteFilePath();
+    if (o.resume && !QFileInfo::exists(o.db))
+        throw Failure(
+            kExitBadArguments,
+            QStringLiteral("--resume: there is no study %1 to resume (check --db)").arg(o.db));
+    if (!o.csvDir.isEmpty()) {
+        // Found now, not after the whole run: the folder must be one we can write.
+        const QString dir = QFileInfo(o.csvDir).absoluteFilePath();
+        if (!QDir().mkpath(dir))
+            throw Failure(kExitCsv,
+                          QStringLiteral("--csv-dir %1: cannot create the folder").arg(dir));
+        QTemporaryFile probe(QDir(dir).filePath(QStringLiteral(".cotilt-write-check-XXXXXX")));
+        if (!probe.open())
+            throw Failure(kExitCsv, QStringLiteral("--csv-dir %1: cannot write there: %2")
+                                        .arg(dir, probe.errorString()));
+    }
+
+    return in;
+}
+
+} // namespace cotilt::run

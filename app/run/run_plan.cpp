@@ -1,0 +1,228 @@
+// cotilt-run's plan: which subjects run, resumed or new, and the read-only
+// salvage of a damaged study.
+
+#include "run_common.h"
+
+#include "cotilt/app/csv_export.h"
+#include "cotilt/app/sac_spec.h"
+
+#include <QDir>
+#include <QFileInfo>
+#include <QJsonDocument>
+#include <QJsonObject>
+#include <QJsonParseError>
+
+#include <algorithm>
+#include <cstdio>
+#include <stdexcept>
+
+namespace cotilt::run {
+
+using namespace cotilt::app;
+
+namespace {
+
+QString planKey(const QString& code) {
+    return QStringLiteral("subject_plan:%1").arg(code);
+}
+
+QString planToJson(const SubjectPlan& p) {
+    QJsonObject o;
+    o["protocol"] = QJsonDocument::fromJson(p.protocol.toJson()).object();
+    o["layout"] =
+        QJsonDocument::fromJson(QByteArray::fromStdString(sim::layoutToJson(p.layout))).object();
+    o["partner"] = p.partner;
+    o["preset"] = p.preset;
+    o["seed"] = QString::number(p.seed);
+    o["backend"] = p.backend;
+    return QString::fromUtf8(QJsonDocument(o).toJson(QJsonDocument::Compact));
+}
+
+// Throws std::runtime_error naming the subject and what is wrong.
+SubjectPlan planFromJson(const QString& code, const QString& text) {
+    const QString where = QStringLiteral("the study's plan for %1").arg(code);
+    QJsonParseError pe;
+    const QJsonDocument doc = QJsonDocument::fromJson(text.toUtf8(), &pe);
+    if (pe.error != QJsonParseError::NoError || !doc.isObject())
+        throw std::runtime_error(
+            QStringLiteral("%1 is not JSON: %2").arg(where, pe.errorString()).toStdString());
+    const QJsonObject o = doc.object();
+    SubjectPlan p;
+    p.protocol = parseProtocol(QJsonDocument(o.value("protocol").toObject()).toJson(),
+                               where + QStringLiteral(" (protocol)"));
+    p.layout = sim::parseLayout(QJsonDocument(o.value("layout").toObject()).toJson().toStdString(),
+                                (where + QStringLiteral(" (layout)")).toStdString());
+    p.partner = o.value("partner").toString();
+    p.preset = o.value("preset").toString();
+    bool ok = false;
+    p.seed = o.value("seed").toString().toULongLong(&ok);
+    p.backend = o.value("backend").toString();
+    if (!ok || p.partner.isEmpty() || p.preset.isEmpty() ||
+        (p.backend != "sim" && p.backend != "rig"))
+        throw std::runtime_error(
+            QStringLiteral("%1 lacks a partner, preset, seed or backend").arg(where).toStdString());
+    return p;
+}
+
+} // namespace
+
+int salvage(const Options& o) {
+    // Read only, table by table: a table that cannot be read whole is named
+    // and left out (never written short); the rest is exported.
+    if (!QFileInfo::exists(o.db))
+        throw Failure(kExitBadArguments, QStringLiteral("--salvage-csv: no study %1").arg(o.db));
+    try {
+        const StudyDatabase ro = StudyDatabase::openReadOnly(o.db);
+        const CsvExport csv(ro);
+        const QDir dir(o.salvageDir);
+        if (!QDir().mkpath(o.salvageDir))
+            throw Failure(kExitCsv,
+                          QStringLiteral("--salvage-csv %1: cannot create it").arg(o.salvageDir));
+        int written = 0;
+        QStringList lost;
+        for (const QString& name : CsvExport::fileNames()) {
+            try {
+                csv.exportTable(name, dir.filePath(name));
+                ++written;
+            } catch (const std::exception& e) {
+                lost << name;
+                std::fprintf(stderr, "cotilt-run: salvage: %s: %s\n", qPrintable(name), e.what());
+            }
+        }
+        std::fprintf(stderr, "cotilt-run: salvage: wrote %d of %lld CSV files to %s%s\n", written,
+                     static_cast<long long>(CsvExport::fileNames().size()),
+                     qPrintable(dir.absolutePath()),
+                     lost.isEmpty()
+                         ? ""
+                         : qPrintable(QStringLiteral("; not readable whole: ") + lost.join(", ")));
+        return lost.isEmpty() ? kExitCompleted : kExitDatabase;
+    } catch (const std::exception& e) {
+        throw Failure(kExitDatabase, QStringLiteral("--salvage-csv: %1").arg(e.what()));
+    }
+}
+
+std::unique_ptr<StudyDatabase> openStudy(const Options& o) {
+    // A damaged study is not written to: a new session would mix with pages
+    // SQLite can no longer vouch for. What it still holds can be salvaged.
+    if (const QStringList problems = StudyDatabase::integrityProblems(o.db); !problems.isEmpty())
+        throw Failure(kExitDatabase,
+                      QStringLiteral("%1 is damaged (PRAGMA quick_check: %2); nothing was run or "
+                                     "written. Export what can still be read with cotilt-run --db "
+                                     "%1 --salvage-csv DIR")
+                          .arg(o.db, problems.mid(0, 3).join("; ")));
+
+    std::unique_ptr<StudyDatabase> db;
+    try {
+        db = std::make_unique<StudyDatabase>(o.db);
+    } catch (const std::exception& e) {
+        throw Failure(kExitDatabase, QString::fromUtf8(e.what()));
+    }
+
+    return db;
+}
+
+RunPlan planRun(const Options& o, StudyDatabase& db, const Inputs& in) {
+    // The plan of subject k of this command line.
+    auto commandLinePlan = [&](int k) {
+        SubjectPlan p;
+        p.protocol = in.protocol;
+        p.layout = in.layout;
+        p.partner = subjectPartner(o, k);
+        p.preset = presetSpec(o.preset, o.sac);
+        p.seed = o.seed + static_cast<quint64>(k);
+        p.backend = o.backend;
+        return p;
+    };
+
+    // Which sessions to run: (subject, resume session id or 0 for a new one, its plan).
+    RunPlan run;
+    std::vector<Job>& jobs = run.jobs;
+    std::vector<qint64>& reportSessions = run.reportSessions;
+    try {
+        if (o.resume) {
+            // The study's own record decides: every subject of it with a plan
+            // (or, in a study of an older build, S01..S<--subjects>), resumed
+            // if interrupted, run with its plan if it has no session yet.
+            // The legacy codes only when asked for with --subjects: a study of the
+            // GUI's own subjects is never given an S01 it did not have.
+            QStringList legacy;
+            for (int k = 0; o.subjectsGiven && k < o.subjects; ++k)
+                legacy << QStringLiteral("S%1").arg(k + 1, 2, 10, QChar('0'));
+            for (const SubjectRecord& subject : db.subjects()) {
+                const auto planText = db.metaValue(planKey(subject.code));
+                const int legacyK = static_cast<int>(legacy.indexOf(subject.code));
+                const auto sessions = db.sessionsForSubject(subject.id);
+                bool done = false;
+                qint64 resumable = 0;
+                for (const SessionRecord& s : sessions) {
+                    if (s.status == SessionStatus::Completed) {
+                        done = true;
+                        reportSessions.push_back(s.id);
+                    } else if (s.status != SessionStatus::Aborted) {
+                        resumable = s.id;
+                    }
+                }
+                if (done)
+                    continue;
+                if (resumable != 0) {
+                    jobs.push_back({subject.id, subject.code, resumable, {}});
+                    continue;
+                }
+                if (planText) {
+                    try {
+                        jobs.push_back(
+                            {subject.id, subject.code, 0, planFromJson(subject.code, *planText)});
+                    } catch (const std::exception& e) {
+                        throw Failure(kExitBadFiles, QString::fromUtf8(e.what()));
+                    }
+                } else if (legacyK >= 0) {
+                    jobs.push_back({subject.id, subject.code, 0, commandLinePlan(legacyK)});
+                }
+            }
+            // An older build's study run with --subjects N may lack subjects still.
+            for (int k = 0; k < legacy.size(); ++k) {
+                if (db.subjectByCode(legacy[k]))
+                    continue;
+                SubjectRecord r;
+                r.code = legacy[k];
+                r.notes = QStringLiteral("simulated: %1").arg(subjectPartner(o, k));
+                const SubjectPlan plan = commandLinePlan(k);
+                db.transaction([&] {
+                    r = db.addSubject(r);
+                    db.setMetaValue(planKey(r.code), planToJson(plan));
+                });
+                jobs.push_back({r.id, r.code, 0, plan});
+            }
+        } else {
+            int k = 0;
+            int number = 1;
+            while (k < o.subjects) {
+                const QString code = QStringLiteral("S%1").arg(number++, 2, 10, QChar('0'));
+                auto subject = db.subjectByCode(code);
+                if (subject && !db.sessionsForSubject(subject->id).isEmpty())
+                    continue; // a fresh run takes the next free codes
+                const SubjectPlan plan = commandLinePlan(k);
+                db.transaction([&] {
+                    if (!subject) {
+                        SubjectRecord r;
+                        r.code = code;
+                        r.notes = QStringLiteral("simulated: %1").arg(plan.partner);
+                        subject = db.addSubject(r);
+                    }
+                    // Written with the subject, before any session: a run killed
+                    // at any point leaves what --resume needs to finish it.
+                    db.setMetaValue(planKey(code), planToJson(plan));
+                });
+                jobs.push_back({subject->id, code, 0, plan});
+                ++k;
+            }
+        }
+    } catch (const std::exception& e) {
+        throw Failure(kExitDatabase, QString::fromUtf8(e.what()));
+    }
+    std::sort(jobs.begin(), jobs.end(), [](const Job& a, const Job& b) { return a.code < b.code; });
+
+    return run;
+}
+
+} // namespace cotilt::run

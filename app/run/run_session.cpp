@@ -1,0 +1,198 @@
+// One session of a cotilt-run: prepared (a resume or a new session) and run,
+// with progress on stderr and signals turned into an abort (an e-stop on the rig).
+
+#include "run_common.h"
+
+#include "cotilt/app/duration.h"
+#include "cotilt/app/mocap_hand_partner.h"
+#include "cotilt/robot/rig_setup.h"
+
+#include <QEventLoop>
+#include <QJsonObject>
+#include <QTimer>
+
+#include <cstdio>
+#include <unistd.h>
+
+namespace cotilt::run {
+
+using namespace cotilt::app;
+
+void prepareJob(ExperimentController& controller, const Job& job, const Options& o,
+                const StudyDatabase& db, QString& protocolName) {
+    try {
+        if (job.resumeSessionId != 0) {
+            const auto rec = db.session(job.resumeSessionId);
+            if (!rec)
+                throw Failure(kExitDatabase, QStringLiteral("session %1 vanished from %2")
+                                                 .arg(job.resumeSessionId)
+                                                 .arg(o.db));
+            ControlLoop::EnvironmentFactory factory;
+            if (rec->backend == "rig" && o.backend != "rig") {
+                // Say exactly what to pass: the links the session last ran with.
+                const QJsonObject was =
+                    ExperimentController::recordedBackendConfig(db, job.resumeSessionId);
+                const QString robot = was.value("robot").toString().section(':', 0, 0);
+                const QString mocap = was.value("mocap").toString().section(':', 0, 0);
+                const QString calibration = was.value("calibration").toString();
+                throw Failure(
+                    kExitBadArguments,
+                    QStringLiteral(
+                        "%1: session %2 ran on the rig; resume it on the rig: cotilt-run "
+                        "--db %3 --resume --backend rig --robot %4 --mocap %5%6")
+                        .arg(job.code)
+                        .arg(job.resumeSessionId)
+                        .arg(o.db, robot.isEmpty() ? QStringLiteral("HOST") : robot,
+                             mocap.isEmpty() || mocap == "none" ? QStringLiteral("HOST") : mocap,
+                             calibration.isEmpty()
+                                 ? QStringLiteral(" [--calibration FILE]")
+                                 : QStringLiteral(" --calibration ") + calibration));
+            }
+            if (rec->backend != "rig" && o.backend == "rig")
+                throw Failure(kExitBadArguments,
+                              QStringLiteral("%1: session %2 ran on the simulated tray "
+                                             "(backend '%3'); it cannot continue on the rig: "
+                                             "resume it without --backend rig")
+                                  .arg(job.code)
+                                  .arg(job.resumeSessionId)
+                                  .arg(rec->backend));
+            if (rec->backend == "rig") {
+                sim::Layout sessionLayout;
+                try {
+                    sessionLayout =
+                        sim::parseLayout(rec->layoutJson.toStdString(), "session layout");
+                } catch (const std::exception& e) {
+                    throw Failure(kExitNotCompleted, QStringLiteral("session %1's layout: %2")
+                                                         .arg(job.resumeSessionId)
+                                                         .arg(e.what()));
+                }
+                Options ro = o;
+                ro.partner = rec->partner; // the session's person, not --partner
+                QString why;
+                const auto rig = rigSettings(ro, sessionLayout, &why);
+                if (!rig)
+                    throw Failure(kExitBadArguments, why);
+                factory = robot::rigEnvironmentFactory(*rig);
+                controller.setResumeBackendConfig(robot::rigDescription(*rig, o.calibration),
+                                                  o.acceptCalibrationChange);
+            }
+            controller.prepareResume(job.resumeSessionId, nullptr, factory);
+            try {
+                protocolName = parseProtocol(rec->protocolJson.toUtf8(), "session").name;
+            } catch (const std::exception&) {
+                // prepareResume parsed it already; keep --protocol's name
+            }
+            std::fprintf(stderr, "cotilt-run: %s: resuming session %lld (attempt %d)\n",
+                         qPrintable(job.code), static_cast<long long>(job.resumeSessionId),
+                         controller.attempt());
+        } else {
+            const SubjectPlan& plan = job.plan;
+            SessionSetup setup;
+            setup.protocol = plan.protocol;
+            setup.layout = plan.layout;
+            setup.partnerSpec = plan.partner;
+            setup.preset = plan.preset;
+            setup.seed = plan.seed;
+            if (plan.backend == "rig" && o.backend != "rig")
+                throw Failure(kExitBadArguments,
+                              QStringLiteral("%1: the study runs it on the rig: give --backend "
+                                             "rig --robot HOST --mocap HOST [--calibration "
+                                             "FILE]")
+                                  .arg(job.code));
+            if (plan.backend != "rig" && o.backend == "rig")
+                throw Failure(kExitBadArguments,
+                              QStringLiteral("%1: the study runs it on the simulated tray: "
+                                             "resume without --backend rig")
+                                  .arg(job.code));
+            if (plan.backend == "rig") {
+                Options ro = o;
+                ro.partner = plan.partner;
+                QString why;
+                const auto rig = rigSettings(ro, plan.layout, &why);
+                if (!rig)
+                    throw Failure(kExitBadArguments, why);
+                setup.backend = "rig";
+                setup.environmentFactory = robot::rigEnvironmentFactory(*rig);
+                setup.backendConfig = robot::rigDescription(*rig, o.calibration);
+                if (plan.partner == "mocap")
+                    setup.person = std::make_shared<MocapHandPartner>();
+            }
+            controller.prepareSession(job.subjectId, setup);
+        }
+    } catch (const StorageError& e) {
+        throw Failure(kExitDatabase, QString::fromUtf8(e.what()));
+    } catch (const std::exception& e) {
+        throw Failure(kExitNotCompleted, QString::fromUtf8(e.what()));
+    }
+}
+
+SessionOutcome runJob(QCoreApplication& app, ExperimentController& controller, const Job& job,
+                      const Options& o, const QString& protocolName) {
+    const bool tty = isatty(fileno(stderr));
+    QEventLoop loop;
+    SessionOutcome outcome;
+    QElapsedTimer lastPrint;
+    lastPrint.start();
+    bool printedLine = false;
+    QObject::connect(
+        &controller, &ExperimentController::progress, &app, [&](const SessionProgress& p) {
+            if (lastPrint.elapsed() < (tty ? 250 : 5000))
+                return;
+            lastPrint.restart();
+            QString what =
+                p.activity == "updates"
+                    ? QStringLiteral("updates %1/%2").arg(p.updates).arg(p.updatesPlanned)
+                    : QStringLiteral("%1 step %2/%3, updates %4/%5")
+                          .arg(p.activity)
+                          .arg(p.step)
+                          .arg(p.stepsPlanned)
+                          .arg(p.updates)
+                          .arg(p.updatesPlanned);
+            const QString line = QStringLiteral("[%1 %2] block %3/%4 %5, ETA %6")
+                                     .arg(protocolName, job.code)
+                                     .arg(p.block)
+                                     .arg(p.blocks - 1)
+                                     .arg(what, formatDuration(p.etaSeconds));
+            if (tty) {
+                std::fprintf(stderr, "\r%-100s", qPrintable(line));
+                printedLine = true;
+            } else {
+                std::fprintf(stderr, "%s\n", qPrintable(line));
+            }
+        });
+    QObject::connect(&controller, &ExperimentController::error, &app, [&](const QString& m) {
+        std::fprintf(stderr, "%scotilt-run: %s: %s\n", printedLine ? "\n" : "",
+                     qPrintable(job.code), qPrintable(m));
+        printedLine = false;
+    });
+    QObject::connect(&controller, &ExperimentController::sessionFinished, &loop,
+                     [&](const SessionOutcome& out) {
+                         outcome = out;
+                         loop.quit();
+                     });
+    QTimer signalPoll;
+    bool stopRequested = false;
+    QObject::connect(&signalPoll, &QTimer::timeout, &controller, [&] {
+        if (g_signal.load() == 0 || stopRequested)
+            return;
+        stopRequested = true;
+        // On the arm a signal is an emergency stop: stopl now, not after the step.
+        if (o.backend == "rig") {
+            std::fprintf(stderr, "%scotilt-run: %s: signal %d: emergency stop\n",
+                         printedLine ? "\n" : "", qPrintable(job.code), g_signal.load());
+            printedLine = false;
+            controller.emergencyStop();
+        } else {
+            controller.abort();
+        }
+    });
+    signalPoll.start(o.backend == "rig" ? 10 : 20); // on the arm a signal is an e-stop
+    QTimer::singleShot(0, &controller, &ExperimentController::start);
+    loop.exec();
+    signalPoll.stop();
+    if (printedLine)
+        std::fprintf(stderr, "\n");
+    return outcome;
+}
+
+} // namespace cotilt::run
