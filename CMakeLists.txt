@@ -31,10 +31,12 @@ qt_standard_project_setup()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 include(CotiltTesting)
+include(CotiltInstall)
 enable_testing()
 
-# Dependencies point one way: ui -> report -> app -> {agent, sim, robot}; robot -> sim (twin).
-set(COTILT_MODULES agent sim robot app)
+# Dependencies point one way: ui -> report -> app -> {base, agent, sim, robot}; robot -> sim
+# (twin). base/ (QtCore) is what every program shares: resources, version, axis ticks.
+set(COTILT_MODULES base agent sim robot app)
 if(COTILT_BUILD_GUI)
   list(APPEND COTILT_MODULES report ui)
 endif()
@@ -44,3 +46,6 @@ foreach(module IN LISTS COTILT_MODULES)
   endif()
 endforeach()
 add_subdirectory(tests)
+# Installing and the Debian package: resources, desktop file, icon, AppStream
+# metadata, changelog, CPack (docs/install.md).
+add_subdirectory(packaging)

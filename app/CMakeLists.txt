@@ -52,11 +52,10 @@ list(APPEND COTILT_APP_HEADERS
 
 add_library(cotilt_app STATIC ${COTILT_APP_SOURCES} ${COTILT_APP_HEADERS})
 target_include_directories(cotilt_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# base/: the version written into each study database's meta table, the resources.
 target_link_libraries(cotilt_app
-  PUBLIC Qt6::Core Qt6::Sql Qt6::Concurrent Boost::headers
+  PUBLIC cotilt_base Qt6::Core Qt6::Sql Qt6::Concurrent Boost::headers
 )
-# Written into each study database's meta table.
-target_compile_definitions(cotilt_app PRIVATE COTILT_VERSION="${PROJECT_VERSION}")
 
 # The engine drives the tray and the learner.
 target_link_libraries(cotilt_app PUBLIC cotilt_sim cotilt_agent)
@@ -65,7 +64,7 @@ target_link_libraries(cotilt_app PUBLIC cotilt_sim cotilt_agent)
 add_executable(cotilt-run run/cotilt_run_main.cpp)
 target_link_libraries(cotilt-run PRIVATE cotilt_app)
 target_link_libraries(cotilt-run PRIVATE cotilt_robot) # --backend rig
-target_compile_definitions(cotilt-run PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")
+cotilt_install_program(cotilt-run)
 
 add_subdirectory(bench)
 add_subdirectory(twin)

@@ -49,10 +49,10 @@ target_link_libraries(cotilt_ui
   PUBLIC cotilt_app cotilt_report cotilt_robot Qt6::Widgets Qt6::Charts Qt6::OpenGLWidgets Qt6::Svg OpenGL::OpenGL
   PRIVATE SDL2::SDL2)
 
+# The window's icon, the same drawing the package installs in the hicolor theme.
+qt_add_resources(cotilt_ui "cotilt_icon" PREFIX "/cotilt" BASE ${CMAKE_SOURCE_DIR}/resources
+  FILES ${CMAKE_SOURCE_DIR}/resources/cotilt.svg)
+
 add_executable(cotilt src/main.cpp)
 target_link_libraries(cotilt PRIVATE cotilt_ui)
-target_compile_definitions(cotilt PRIVATE
-  COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources"
-  COTILT_VERSION="${PROJECT_VERSION}")
-install(TARGETS cotilt RUNTIME DESTINATION bin)
-install(FILES ${CMAKE_SOURCE_DIR}/resources/cotilt.desktop DESTINATION share/applications OPTIONAL)
+cotilt_install_program(cotilt)

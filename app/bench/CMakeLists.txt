@@ -3,7 +3,7 @@ add_executable(cotilt-bench
   bench_main.cpp
 )
 target_include_directories(cotilt-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(cotilt-bench PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")
+cotilt_install_program(cotilt-bench)
 
 # The learner's benchmarks (sac, learn-pendulum).
 target_sources(cotilt-bench PRIVATE bench_sac.cpp bench_learn_pendulum.cpp)

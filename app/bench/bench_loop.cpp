@@ -5,6 +5,7 @@
 // and the overruns.
 
 #include "bench_options.h"
+#include "bench_registry.h"
 
 #include "cotilt/app/control_loop.h"
 #include "cotilt/app/learner_worker.h"
@@ -45,7 +46,7 @@ int runLoop(const Args& args) {
         args, {{"seconds", "20"}, {"preset", "paper"}, {"layout", "paper"}, {"period-ms", "200"}});
     const double seconds = opt.real("seconds");
     const double periodMs = opt.real("period-ms");
-    sim::Layout layout = sim::resolveLayout(opt.str("layout"), COTILT_RESOURCES_DIR);
+    sim::Layout layout = sim::resolveLayout(opt.str("layout"), resourcesDir().toStdString());
     layout.periodS = periodMs / 1000.0;
     const int steps = std::max(1, static_cast<int>(seconds * 1000.0 / periodMs));
     registerRecordMetaTypes();

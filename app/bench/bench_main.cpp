@@ -3,7 +3,11 @@
 
 #include "bench_registry.h"
 
+#include "cotilt/base/resources.h"
+#include "cotilt/base/version.h"
+
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -18,6 +22,15 @@ int benchLoop(const Args& args);
 int benchSweep(const Args& args);
 int benchLayouts(const Args& args);
 int benchRobustness(const Args& args);
+QString resourcesDir() {
+    const base::ResourceLocation located = base::locateResources();
+    if (!located.found()) {
+        std::fprintf(stderr, "cotilt-bench: %s\n", qPrintable(located.error()));
+        std::exit(3);
+    }
+    return located.dir;
+}
+
 } // namespace cotilt::bench
 
 namespace {
@@ -50,7 +63,8 @@ void printUsage(FILE* out) {
     std::fprintf(out, "usage: cotilt-bench <subcommand> [options]\n\nsubcommands:\n");
     for (const auto& s : subcommands())
         std::fprintf(out, "  %-16s %s\n", s.name, s.summary);
-    std::fprintf(out, "\n'cotilt-bench <subcommand> --help' shows its options.\n");
+    std::fprintf(out, "\n'cotilt-bench <subcommand> --help' shows its options; "
+                      "'cotilt-bench --version' the version.\n");
 }
 
 } // namespace
@@ -59,6 +73,10 @@ int main(int argc, char** argv) {
     if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
         printUsage(argc < 2 ? stderr : stdout);
         return argc < 2 ? 2 : 0;
+    }
+    if (!std::strcmp(argv[1], "--version")) {
+        std::printf("%s\n", qPrintable(cotilt::base::versionLine("cotilt-bench")));
+        return 0;
     }
     const std::vector<std::string> args(argv + 2, argv + argc);
     for (const auto& s : subcommands())

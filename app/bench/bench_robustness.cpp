@@ -13,6 +13,7 @@
 // human–human. Summary lines for the tuning part, the held-out part and all.
 
 #include "bench_options.h"
+#include "bench_registry.h"
 #include "bench_session.h"
 
 #include "cotilt/app/protocol.h"
@@ -224,8 +225,7 @@ int runRobustness(const Args& args) {
         sac = sacOverrides(preset, opt.str("sac"));
     else
         (void)agent::SacConfig::preset(preset); // an unknown name fails here, before any run
-    Protocol protocol =
-        loadProtocol(QString::fromStdString(opt.str("protocol")), COTILT_RESOURCES_DIR);
+    Protocol protocol = loadProtocol(QString::fromStdString(opt.str("protocol")), resourcesDir());
     protocol.humanHumanTrials = static_cast<int>(opt.integer("hh-trials"));
     if (protocol.humanHumanTrials < 1)
         throw std::invalid_argument("option '--hh-trials' must be >= 1 (the baseline)");

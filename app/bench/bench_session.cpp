@@ -1,4 +1,5 @@
 #include "bench_session.h"
+#include "bench_registry.h"
 
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/sac_spec.h"
@@ -57,7 +58,7 @@ RunResult runSession(const QString& dbPath, const QString& code, const SessionSe
 }
 
 Difficulty randomAgentDifficulty(const sim::Layout& layout, int seeds, const QString& partner) {
-    Protocol p = loadProtocol(QStringLiteral("exp1"), COTILT_RESOURCES_DIR);
+    Protocol p = loadProtocol(QStringLiteral("exp1"), resourcesDir());
     // Block 0 and the first training block: both act at random, nothing to learn.
     p.blocks.resize(2);
     p.blocks[1].offlineUpdates = 0;

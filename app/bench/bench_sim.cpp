@@ -8,6 +8,7 @@
 
 #include "bench_json.h"
 #include "bench_options.h"
+#include "bench_registry.h"
 
 #include "cotilt/sim/layout.h"
 #include "cotilt/sim/layout_generator.h"
@@ -96,7 +97,8 @@ int benchSim(const Args& args) {
         if (mode != "speed" && mode != "check")
             throw std::invalid_argument("option '--mode' must be speed or check, got '" + mode +
                                         "'");
-        const sim::Layout layout = sim::resolveLayout(opt.str("layout"), COTILT_RESOURCES_DIR);
+        const sim::Layout layout =
+            sim::resolveLayout(opt.str("layout"), resourcesDir().toStdString());
         return mode == "check" ? runCheck(layout) : runSpeed(layout, seconds);
     } catch (const BenchOptions::HelpRequested&) {
         printSimHelp();

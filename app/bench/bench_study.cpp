@@ -10,6 +10,7 @@
 // One JSON line per figure on stdout.
 
 #include "bench_options.h"
+#include "bench_registry.h"
 #include "bench_session.h"
 
 #include "cotilt/app/experiment_controller.h"
@@ -83,14 +84,14 @@ int runStudy(const Args& args) {
     const bool compare = mode == "compare";
     const QString protocolName = QString::fromStdString(
         opt.given("protocol") ? opt.str("protocol") : (compare ? "exp2" : "exp1"));
-    Protocol protocol = loadProtocol(protocolName, COTILT_RESOURCES_DIR);
+    Protocol protocol = loadProtocol(protocolName, resourcesDir());
     const double scale = opt.real("updates-scale");
     if (scale != 1.0) {
         for (auto& b : protocol.blocks)
             b.offlineUpdates = static_cast<int>(std::lround(b.offlineUpdates * scale));
         protocol.updatesPerStep *= scale;
     }
-    const sim::Layout layout = sim::resolveLayout(opt.str("layout"), COTILT_RESOURCES_DIR);
+    const sim::Layout layout = sim::resolveLayout(opt.str("layout"), resourcesDir().toStdString());
     const quint64 seed0 = static_cast<quint64>(opt.integer("seed"));
     const int runs = compare ? static_cast<int>(opt.integer("subjects"))
                              : (mode == "curve" ? static_cast<int>(opt.integer("seeds")) : 1);

@@ -9,6 +9,7 @@
 // One JSON line per figure on stdout.
 
 #include "bench_options.h"
+#include "bench_registry.h"
 
 #include "sweep.h"
 
@@ -84,7 +85,7 @@ int runSweepBench(const Args& args) {
     QCoreApplication app(argc, argv);
     BenchOptions opt(args, {{"mode", "plan"}, {"repeat", ""}, {"jobs", "8"}, {"cache", ""}});
     const std::string mode = opt.str("mode");
-    const QString resources = COTILT_RESOURCES_DIR;
+    const QString resources = resourcesDir();
 
     if (mode == "plan") {
         const int repeat = opt.given("repeat") ? int(opt.integer("repeat")) : 5;

@@ -12,6 +12,8 @@
 #include "cotilt/app/sac_spec.h"
 #include "cotilt/app/statistics.h"
 #include "cotilt/app/study_database.h"
+#include "cotilt/base/resources.h"
+#include "cotilt/base/version.h"
 #include "cotilt/robot/rig_environment.h"
 #include "cotilt/robot/rig_setup.h"
 #include "cotilt/sim/layout.h"
@@ -78,7 +80,10 @@ const char* kUsage =
     "                        (a rig session needs --backend rig --robot --mocap [--calibration])\n"
     "  --accept-calibration-change  rig resume: continue although the calibration file differs\n"
     "                        from the one the session ran with (recorded as an event)\n"
+    "  --version             the version and git revision\n"
     "  --help                this text\n\n"
+    "shipped protocols and layouts: $COTILT_RESOURCES, else <bin>/../share/cotilt, else the\n"
+    "source tree (docs/install.md)\n\n"
     "exit codes: 0 completed, 1 a session did not complete, 2 bad arguments, 3 bad protocol or\n"
     "layout file, 4 database cannot be created/opened/written (or has a newer schema), 5 CSV\n"
     "folder cannot be written, 6 stopped by a signal (resume with --resume)\n";
@@ -112,12 +117,6 @@ int fail(int code, const QString& message) {
     std::fprintf(stderr, "cotilt-run: %s\n", qPrintable(message));
     return code;
 }
-
-QString resourcesDir() {
-    const QByteArray env = qgetenv("COTILT_RESOURCES");
-    return env.isEmpty() ? QStringLiteral(COTILT_RESOURCES_DIR) : QString::fromLocal8Bit(env);
-}
-
 
 QString fmt(double v, int decimals = 1) {
     return std::isfinite(v) ? QString::number(v, 'f', decimals) : QStringLiteral("—");
@@ -181,6 +180,9 @@ int main(int argc, char** argv) {
         QString v;
         if (a == "--help" || a == "-h") {
             std::fputs(kUsage, stdout);
+            return kExitCompleted;
+        } else if (a == "--version") {
+            std::printf("%s\n", qPrintable(base::versionLine("cotilt-run")));
             return kExitCompleted;
         } else if (a == "--resume") {
             o.resume = true;
@@ -262,7 +264,10 @@ int main(int argc, char** argv) {
     } catch (const std::exception& e) {
         return fail(kExitBadArguments, QStringLiteral("--sac: %1").arg(e.what()));
     }
-    const QString resources = resourcesDir();
+    const base::ResourceLocation located = base::locateResources();
+    if (!located.found())
+        return fail(kExitBadFiles, located.error());
+    const QString resources = located.dir;
     Protocol protocol;
     sim::Layout layout;
     try {

@@ -2,14 +2,12 @@
 
 #include "cotilt/app/study_database.h"
 
+#include "cotilt/base/version.h"
+
 #include <QSqlDatabase>
 #include <QSqlError>
 #include <QSqlQuery>
 #include <QVariant>
-
-#ifndef COTILT_VERSION
-#define COTILT_VERSION "unknown"
-#endif
 
 namespace cotilt::app {
 
@@ -209,7 +207,7 @@ void migrateSchema(QSqlDatabase& db, const QString& path, int fromVersion, int t
                                     "ON CONFLICT(key) DO UPDATE SET value = excluded.value"));
         const QList<QPair<QString, QString>> values = {
             {QStringLiteral("schema_version"), QString::number(toVersion)},
-            {QStringLiteral("app_version"), QStringLiteral(COTILT_VERSION)},
+            {QStringLiteral("app_version"), base::version()},
         };
         for (const auto& [key, value] : values) {
             meta.addBindValue(key);

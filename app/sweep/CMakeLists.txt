@@ -5,10 +5,9 @@ add_library(cotilt_sweep STATIC sweep.h sweep_plan.cpp sweep_run.cpp sweep_slurm
             sweep_merge.cpp)
 target_include_directories(cotilt_sweep PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cotilt_sweep PUBLIC cotilt_app)
-target_compile_definitions(cotilt_sweep PRIVATE COTILT_VERSION="${PROJECT_VERSION}")
 
 add_executable(cotilt-sweep sweep_main.cpp)
 target_link_libraries(cotilt-sweep PRIVATE cotilt_sweep)
-target_compile_definitions(cotilt-sweep PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")
+cotilt_install_program(cotilt-sweep)
 # Each job is a cotilt-run process; cotilt-sweep finds it beside itself.
 add_dependencies(cotilt-sweep cotilt-run)

@@ -3,6 +3,9 @@
 
 #include "sweep.h"
 
+#include "cotilt/base/resources.h"
+#include "cotilt/base/version.h"
+
 #include <QCoreApplication>
 #include <QDir>
 #include <QFile>
@@ -11,6 +14,7 @@
 
 #include <cstdio>
 #include <set>
+#include <stdexcept>
 #include <unistd.h>
 
 using namespace cotilt::sweep;
@@ -48,7 +52,8 @@ const char* kUsage =
     "                            summary.csv (per grid cell) and jobs.csv beside it; again\n"
     "                            later merges only what is new\n"
     "  exec DIR --jobs-file F --task I   run task I of a submitted array (the sbatch script)\n\n"
-    "  --cotilt-run PATH         the cotilt-run to run [beside cotilt-sweep]\n\n"
+    "  --cotilt-run PATH         the cotilt-run to run [beside cotilt-sweep]\n"
+    "  --version                 the version and git revision\n\n"
     "exit codes: 0 done, 1 a job did not complete, 2 bad arguments, 3 bad spec, manifest,\n"
     "input file or merge output (nothing was run or merged), 6 stopped by a signal\n";
 
@@ -57,9 +62,12 @@ int fail(int code, const QString& message) {
     return code;
 }
 
+// The shipped layouts and protocols (base/resources.h); throws, listing where it looked.
 QString resourcesDir() {
-    const QByteArray env = qgetenv("COTILT_RESOURCES");
-    return env.isEmpty() ? QStringLiteral(COTILT_RESOURCES_DIR) : QString::fromLocal8Bit(env);
+    const base::ResourceLocation located = base::locateResources();
+    if (!located.found())
+        throw std::runtime_error(located.error().toStdString());
+    return located.dir;
 }
 
 QString defaultCotiltRun() {
@@ -84,7 +92,7 @@ Args parse(const QStringList& argv) {
         "--time",  "--mem",       "--max-parallel", "--array-limit",
         "--setup", "--jobs-file", "--task",         "--cotilt-run"};
     static const std::set<QString> flags = {"--resume", "--restart", "--slurm", "--dry-run",
-                                            "--all",    "--help",    "-h"};
+                                            "--all",    "--help",    "-h",      "--version"};
     Args a;
     for (int i = 0; i < argv.size(); ++i) {
         const QString& s = argv[i];
@@ -342,6 +350,10 @@ int main(int argc, char** argv) {
     const Args a = parse(app.arguments().mid(1));
     if (a.flags.count("--help") || a.flags.count("-h") || a.command == "help") {
         std::fputs(kUsage, stdout);
+        return kExitOk;
+    }
+    if (a.flags.count("--version")) {
+        std::printf("%s\n", qPrintable(base::versionLine("cotilt-sweep")));
         return kExitOk;
     }
     if (!a.error.isEmpty())

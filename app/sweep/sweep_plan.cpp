@@ -7,6 +7,7 @@
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/sac_spec.h"
 #include "cotilt/app/simulated_person.h"
+#include "cotilt/base/version.h"
 #include "cotilt/sim/layout.h"
 
 #include <QCryptographicHash>
@@ -20,10 +21,6 @@
 
 #include <map>
 #include <set>
-
-#ifndef COTILT_VERSION
-#define COTILT_VERSION "unknown"
-#endif
 
 namespace cotilt::sweep {
 
@@ -409,7 +406,7 @@ Manifest parseSpec(const QByteArray& json, const QString& specPath, const QStrin
                     }
     m.specSha256 = sha256Hex(json);
     m.created = QDateTime::currentDateTimeUtc().toString(Qt::ISODate);
-    m.cotiltVersion = QStringLiteral(COTILT_VERSION);
+    m.cotiltVersion = base::version();
     return m;
 }
 

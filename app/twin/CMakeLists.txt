@@ -7,4 +7,4 @@ target_link_libraries(cotilt_twin PUBLIC cotilt_app cotilt_robot cotilt_sim Qt6:
 
 add_executable(cotilt-twin twin_main.cpp)
 target_link_libraries(cotilt-twin PRIVATE cotilt_twin)
-target_compile_definitions(cotilt-twin PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")
+cotilt_install_program(cotilt-twin)

@@ -7,6 +7,9 @@
 #include "raw_terminal.h"
 #include "twin_server.h"
 
+#include "cotilt/base/resources.h"
+#include "cotilt/base/version.h"
+
 #include <QCoreApplication>
 #include <QSocketNotifier>
 #include <QTimer>
@@ -19,6 +22,7 @@
 #include <fcntl.h>
 #include <optional>
 #include <set>
+#include <stdexcept>
 #include <sys/ioctl.h>
 #include <unistd.h>
 
@@ -49,6 +53,7 @@ const char* kUsage =
     "                         truncate[@T], corrupt[@T], protective-stop@T[+D], estop@T[+D],\n"
     "                         occlusion@T+D (T, D in seconds from start)\n"
     "  --trace FILE           the true state of every mocap frame as CSV\n"
+    "  --version              the version and git revision\n"
     "  --help                 this text\n"
     "Options take their value as the next argument or after '=' (--seed=3).\n\n"
     "Commands on stdin, one a line: drop | stall [D] | truncate | corrupt | protective-stop [D]\n"
@@ -75,9 +80,12 @@ const std::set<QString> kValueOptions{
     "--noise",   "--partner",    "--calibration", "--fault",       "--trace",
 };
 
+// The shipped layouts and protocols (base/resources.h); throws, listing where it looked.
 QString resourcesDir() {
-    const QByteArray env = qgetenv("COTILT_RESOURCES");
-    return env.isEmpty() ? QStringLiteral(COTILT_RESOURCES_DIR) : QString::fromLocal8Bit(env);
+    const base::ResourceLocation located = base::locateResources();
+    if (!located.found())
+        throw std::runtime_error(located.error().toStdString());
+    return located.dir;
 }
 
 int fail(const QString& message) {
@@ -179,6 +187,10 @@ int main(int argc, char** argv) {
         QString a = args[i];
         if (a == "--help" || a == "-h") {
             std::fputs(kUsage, stdout);
+            return 0;
+        }
+        if (a == "--version") {
+            std::printf("%s\n", qPrintable(base::versionLine("cotilt-twin")));
             return 0;
         }
         QString v;

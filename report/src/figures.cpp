@@ -1,5 +1,7 @@
 #include "cotilt/report/figures.h"
 
+#include "cotilt/base/nice_ticks.h"
+
 #include <QFileInfo>
 #include <QImage>
 #include <QPageSize>
@@ -275,34 +277,7 @@ void drawGroupSeries(QPainter& painter, const Axes& a, const std::vector<app::Gr
 } // namespace
 
 std::vector<double> niceTicks(double low, double high, int count) {
-    std::vector<double> ticks;
-    if (!std::isfinite(low) || !std::isfinite(high))
-        return ticks;
-    if (high < low)
-        std::swap(low, high);
-    if (high == low) {
-        const double pad = low == 0 ? 1.0 : std::fabs(low) * 0.1;
-        low -= pad;
-        high += pad;
-    }
-    const double raw = (high - low) / std::max(1, count);
-    const double magnitude = std::pow(10.0, std::floor(std::log10(raw)));
-    double step = magnitude;
-    for (double m : {1.0, 2.0, 2.5, 5.0, 10.0}) {
-        step = m * magnitude;
-        if (step >= raw)
-            break;
-    }
-    const double first = std::floor(low / step + 1e-9) * step;
-    for (double t = first; t <= high + step * 0.5 + 1e-12; t += step) {
-        ticks.push_back(std::fabs(t) < step * 1e-9 ? 0.0 : t);
-        if (ticks.size() > 50)
-            break;
-    }
-    // Cover high: the last tick is at or past it.
-    while (!ticks.empty() && ticks.size() > 1 && ticks[ticks.size() - 2] >= high - 1e-12)
-        ticks.pop_back();
-    return ticks;
+    return base::niceTicks(low, high, count);
 }
 
 void paintGroupLearningCurve(QPainter& painter, const QRectF& rect, const app::ProtocolGroup& group,

@@ -9,6 +9,7 @@
 #include "cotilt/report/study_report.h"
 
 #include "cotilt/app/study_database.h"
+#include "cotilt/base/version.h"
 
 #include <QElapsedTimer>
 #include <QFileInfo>
@@ -48,8 +49,7 @@ int main(int argc, char** argv) {
             usage(stdout);
             return 0;
         } else if (a == QLatin1String("--version")) {
-            std::printf("cotilt-report %s (%s)\n", qPrintable(cotilt::report::cotiltVersion()),
-                        qPrintable(cotilt::report::gitRevision()));
+            std::printf("%s\n", qPrintable(cotilt::base::versionLine("cotilt-report")));
             return 0;
         } else if (a == QLatin1String("-o") || a == QLatin1String("--output")) {
             output = value("-o");

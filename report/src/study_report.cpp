@@ -5,7 +5,7 @@
 #include "cotilt/agent/sac_config.h"
 #include "cotilt/sim/layout.h"
 
-#include "cotilt_git_revision.h" // generated at build time: COTILT_GIT_REVISION
+#include "cotilt/base/version.h"
 
 #include <QAbstractTextDocumentLayout>
 #include <QBuffer>
@@ -21,10 +21,6 @@
 
 #include <algorithm>
 #include <cmath>
-
-#ifndef COTILT_VERSION
-#define COTILT_VERSION "unknown"
-#endif
 
 namespace cotilt::report {
 
@@ -528,11 +524,11 @@ private:
 } // namespace
 
 QString cotiltVersion() {
-    return QStringLiteral(COTILT_VERSION);
+    return base::version();
 }
 
 QString gitRevision() {
-    return QStringLiteral(COTILT_GIT_REVISION);
+    return base::gitRevision();
 }
 
 QString StudyReport::fixed(double value, int decimals) {

@@ -4,35 +4,28 @@
 #include "main_window.h"
 
 #include "cotilt/app/records.h"
+#include "cotilt/base/resources.h"
+#include "cotilt/base/version.h"
 
 #include <QApplication>
 #include <QCommandLineParser>
-#include <QDir>
 #include <QFileInfo>
 #include <QMessageBox>
 
-namespace {
-
-// COTILT_RESOURCES, else the source tree's resources/ (a build run in place),
-// else <prefix>/share/cotilt/resources beside an installed binary.
-QString findResources() {
-    const QString env = qEnvironmentVariable("COTILT_RESOURCES");
-    if (!env.isEmpty())
-        return env;
-    const QString built = QStringLiteral(COTILT_RESOURCES_DIR);
-    if (QFileInfo::exists(built + "/protocols"))
-        return built;
-    return QDir(QCoreApplication::applicationDirPath())
-        .absoluteFilePath("../share/cotilt/resources");
-}
-
-} // namespace
+#include <cstdio>
 
 int main(int argc, char** argv) {
+    // --version needs no display (it is asked over ssh, and by the package's checks).
+    for (int i = 1; i < argc; ++i)
+        if (QByteArray(argv[i]) == "--version" || QByteArray(argv[i]) == "-v") {
+            std::printf("%s\n", qPrintable(cotilt::base::versionLine(QStringLiteral("cotilt"))));
+            return 0;
+        }
     QApplication app(argc, argv);
     QCoreApplication::setOrganizationName("cotilt");
     QCoreApplication::setApplicationName("cotilt");
-    QCoreApplication::setApplicationVersion(COTILT_VERSION);
+    QCoreApplication::setApplicationVersion(
+        QStringLiteral("%1 (git %2)").arg(cotilt::base::version(), cotilt::base::gitRevision()));
     QGuiApplication::setDesktopFileName("cotilt");
     cotilt::app::registerRecordMetaTypes();
 
@@ -45,16 +38,14 @@ int main(int argc, char** argv) {
                                  "[study]");
     parser.process(app);
 
-    const QString resources = findResources();
-    if (!QFileInfo::exists(resources + "/protocols")) {
-        QMessageBox::critical(nullptr, "cotilt",
-                              QObject::tr("The protocols and layouts were not found in %1. Set "
-                                          "COTILT_RESOURCES to the resources folder of cotilt.")
-                                  .arg(QDir::toNativeSeparators(resources)));
+    const cotilt::base::ResourceLocation resources = cotilt::base::locateResources();
+    if (!resources.found()) {
+        std::fprintf(stderr, "cotilt: %s\n", qPrintable(resources.error()));
+        QMessageBox::critical(nullptr, "cotilt", resources.error());
         return 2;
     }
 
-    cotilt::ui::MainWindow window(resources);
+    cotilt::ui::MainWindow window(resources.dir);
     window.show();
     if (!parser.positionalArguments().isEmpty()) {
         const QString path = parser.positionalArguments().first();

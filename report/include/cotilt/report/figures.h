@@ -73,7 +73,8 @@ struct ChartArea {
 ChartArea paintChart(QPainter& painter, const QRectF& rect, const ChartSpec& spec,
                      const FigureStyle& style = {});
 
-// "Nice" tick values covering [low, high] (about `count` of them).
+// "Nice" tick values covering [low, high] (about `count` of them): base::niceTicks,
+// the same as the live plots' axes.
 std::vector<double> niceTicks(double low, double high, int count = 5);
 
 // Writes a figure to a file by its suffix: .png (at `dpi`), .svg or .pdf (vector).

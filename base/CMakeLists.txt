@@ -1,0 +1,30 @@
+# base/: what every program shares, below app/ (QtCore only): finding the shipped
+# resources (installed or in the source tree), the version and git revision that
+# --version prints, and the 1-2-5 tick values of every plot's axes.
+
+# The source revision, refreshed at every build (cmake/GitRevision.cmake): the
+# header for the programs and the package's version file for CPack.
+set(COTILT_GENERATED_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+set(COTILT_REVISION_HEADER ${COTILT_GENERATED_DIR}/cotilt_git_revision.h)
+add_custom_target(cotilt_git_revision
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUTPUT=${COTILT_REVISION_HEADER}
+          -P ${CMAKE_SOURCE_DIR}/cmake/GitRevision.cmake
+  BYPRODUCTS ${COTILT_REVISION_HEADER}
+  COMMENT "Reading the git revision")
+
+add_library(cotilt_base STATIC
+  include/cotilt/base/resources.h
+  src/resources.cpp
+  include/cotilt/base/version.h
+  src/version.cpp
+  include/cotilt/base/nice_ticks.h
+  src/nice_ticks.cpp
+)
+add_dependencies(cotilt_base cotilt_git_revision)
+target_include_directories(cotilt_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${COTILT_GENERATED_DIR})
+target_link_libraries(cotilt_base PUBLIC Qt6::Core)
+# The source tree's resources/, found by a program run from its build folder.
+target_compile_definitions(cotilt_base PRIVATE
+  COTILT_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources"
+  COTILT_VERSION="${PROJECT_VERSION}")
