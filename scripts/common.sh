@@ -7,7 +7,7 @@ COTILT_BUILD="${COTILT_BUILD:-$COTILT_ROOT/build/release}"
 
 cotilt_install_packages() {
     local wanted missing=()
-    mapfile -t wanted < <(grep -vE '^\s*(#|$)' "$COTILT_ROOT/scripts/packages.txt")
+    mapfile -t wanted < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "$COTILT_ROOT/scripts/packages.txt" | grep -v '^$')
     for p in "${wanted[@]}"; do
         if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then
             missing+=("$p")

@@ -4,3 +4,7 @@ foreach(module IN LISTS COTILT_MODULES)
     add_subdirectory(${module})
   endif()
 endforeach()
+# The Debian package, built, installed, run and removed (root only; it holds the GUI).
+if(COTILT_BUILD_GUI)
+  add_subdirectory(package)
+endif()
