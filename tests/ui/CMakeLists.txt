@@ -54,3 +54,14 @@ cotilt_add_test(NAME test_ui_session_browser GL
   SOURCES test_session_browser.cpp gui_test_support.h ${CMAKE_SOURCE_DIR}/tests/report/seeded_study.h
   LIBS cotilt_ui TIMEOUT 120)
 target_include_directories(test_ui_session_browser PRIVATE ${CMAKE_SOURCE_DIR}/tests/report)
+
+# A new user's first steps (issue 16): the subject selected after adding, round
+# y-axis ticks, idle progress bars, labels at 1280 x 800, tab order (offscreen).
+cotilt_add_test(NAME test_ui_first_use
+  SOURCES test_first_use.cpp gui_test_support.h
+  LIBS cotilt_ui TIMEOUT 90)
+# The window at 200 % (QT_SCALE_FACTOR=2) under X: labels fit, and the README's
+# screenshot docs/screenshots/main-window-200.png (kept in build/tests/screenshots).
+cotilt_add_test(NAME test_ui_scaling_200 GL
+  SOURCES test_scaling_200.cpp gui_test_support.h
+  LIBS cotilt_ui TIMEOUT 120)

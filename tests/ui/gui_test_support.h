@@ -11,10 +11,12 @@
 #include "cotilt/app/records.h"
 #include "cotilt/app/study_database.h"
 
+#include <QAbstractButton>
 #include <QApplication>
 #include <QComboBox>
 #include <QFile>
 #include <QGroupBox>
+#include <QLabel>
 #include <QLineEdit>
 #include <QMessageBox>
 #include <QProgressBar>
@@ -106,6 +108,38 @@ inline void startFromPanel(SessionPanel* panel, const QString& subjectCode, cons
     panel->seedBox()->setValue(seed);
     QVERIFY(panel->startButton()->isEnabled());
     QTest::mouseClick(panel->startButton(), Qt::LeftButton);
+}
+
+// The visible widgets under `root` whose text does not fit them: labels (not
+// word-wrapped) and buttons narrower than their minimum size hint, progress
+// bars narrower than their text, group boxes narrower than their title. One
+// "class 'text' width < needed" line each; empty when all fit.
+inline QStringList unfitWidgets(QWidget* root) {
+    QStringList unfit;
+    auto report = [&](QWidget* w, const QString& text, int needed) {
+        if (w->width() + 1 < needed)
+            unfit << QStringLiteral("%1 '%2' %3 < %4")
+                         .arg(w->metaObject()->className(), text.left(60))
+                         .arg(w->width())
+                         .arg(needed);
+    };
+    for (QWidget* w : root->findChildren<QWidget*>()) {
+        if (!w->isVisible() || w->window() != root->window())
+            continue;
+        if (auto* label = qobject_cast<QLabel*>(w)) {
+            if (!label->wordWrap() && !label->text().isEmpty() && label->pixmap().isNull())
+                report(w, label->text(), label->minimumSizeHint().width());
+        } else if (auto* button = qobject_cast<QAbstractButton*>(w)) {
+            if (!button->text().isEmpty())
+                report(w, button->text(), button->minimumSizeHint().width());
+        } else if (auto* bar = qobject_cast<QProgressBar*>(w)) {
+            if (bar->isTextVisible())
+                report(w, bar->text(), bar->fontMetrics().horizontalAdvance(bar->text()) + 8);
+        } else if (auto* box = qobject_cast<QGroupBox*>(w)) {
+            report(w, box->title(), box->fontMetrics().horizontalAdvance(box->title()) + 16);
+        }
+    }
+    return unfit;
 }
 
 } // namespace cotilt::ui::test

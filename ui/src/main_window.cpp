@@ -76,7 +76,8 @@ MainWindow::MainWindow(const QString& resourcesDir, QWidget* parent)
     : QMainWindow(parent)
     , m_resourcesDir(resourcesDir) {
     setObjectName("cotiltMainWindow");
-    setWindowIcon(QIcon::fromTheme("applications-science"));
+    // The installed theme's icon, else the same drawing compiled in (ui/CMakeLists.txt).
+    setWindowIcon(QIcon::fromTheme("cotilt", QIcon(":/cotilt/cotilt.svg")));
     setDockOptions(AnimatedDocks | AllowTabbedDocks | AllowNestedDocks);
     m_host = new SessionHost(resourcesDir, this);
 
@@ -292,6 +293,7 @@ void MainWindow::wire() {
     connect(panel, &SessionPanel::abortRequested, host, &SessionHost::abort);
     connect(panel, &SessionPanel::emergencyStopRequested, host, &SessionHost::emergencyStop);
     connect(m_subjects, &SubjectManager::subjectsChanged, panel, &SessionPanel::reloadSubjects);
+    connect(m_subjects, &SubjectManager::subjectAdded, panel, &SessionPanel::selectSubjectId);
 
     // What the session reports.
     connect(host, &SessionHost::stateChanged, panel, &SessionPanel::setHostState);

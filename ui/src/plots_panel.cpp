@@ -1,5 +1,7 @@
 #include "plots_panel.h"
 
+#include "cotilt/base/nice_ticks.h"
+
 #include <QAreaSeries>
 #include <QChart>
 #include <QChartView>
@@ -55,6 +57,25 @@ std::pair<double, double> paddedRange(const QVector<QPointF>& a, const QVector<Q
     return {lo - pad, hi + pad};
 }
 
+// The axis from the first to the last of base::niceTicks(lo, hi) (the report's
+// figures use the same), one tick each, labelled with the decimals the step needs.
+void setNiceRange(QValueAxis* axis, double lo, double hi) {
+    const std::vector<double> ticks = base::niceTicks(lo, hi);
+    if (ticks.size() < 2) {
+        axis->setRange(lo, hi);
+        return;
+    }
+    const double step = ticks[1] - ticks[0];
+    int decimals = 0;
+    while (decimals < 6 && std::fabs(step * std::pow(10.0, decimals) -
+                                     std::round(step * std::pow(10.0, decimals))) > 1e-6)
+        ++decimals;
+    axis->setTickType(QValueAxis::TicksFixed);
+    axis->setRange(ticks.front(), ticks.back());
+    axis->setTickCount(static_cast<int>(ticks.size()));
+    axis->setLabelFormat(QStringLiteral("%.%1f").arg(decimals));
+}
+
 double maxX(const QVector<QPointF>& v, double atLeast) {
     return v.isEmpty() ? atLeast : std::max(atLeast, v.back().x());
 }
@@ -88,7 +109,9 @@ PlotsPanel::PlotsPanel(QWidget* parent)
     curve->addSeries(m_curveMean);
     curve->addSeries(m_curveMarkers);
     m_curveX = makeAxis(tr("interaction steps"), 0, 500, "%d");
-    auto* curveY = makeAxis(tr("score"), 0, 200, "%d");
+    m_curveY = makeAxis(tr("score"), 0, 200, "%d");
+    auto* curveY = m_curveY;
+    setNiceRange(curveY, 0, 200);
     curve->addAxis(m_curveX, Qt::AlignBottom);
     curve->addAxis(curveY, Qt::AlignLeft);
     for (auto* s :
@@ -258,22 +281,20 @@ void PlotsPanel::redraw() {
     m_curveMarkers->replace(mean);
     m_curveUpper->replace(upper);
     m_curveLower->replace(lower);
-    m_curveX->setRange(0, std::max({m_totalSteps, 50, mean.isEmpty() ? 0 : int(mean.back().x())}));
-    m_curveX->applyNiceNumbers();
+    setNiceRange(m_curveX, 0,
+                 std::max({m_totalSteps, 50, mean.isEmpty() ? 0 : int(mean.back().x())}));
 
     m_returnSeries->replace(m_returns);
-    m_returnX->setRange(0, std::max(10.0, maxX(m_returns, 0) + 1));
-    m_returnX->applyNiceNumbers();
+    setNiceRange(m_returnX, 0, std::max(10.0, maxX(m_returns, 0) + 1));
     const auto [rlo, rhi] = paddedRange(m_returns);
-    m_returnY->setRange(std::min(rlo, -10.0), std::max(rhi, 15.0));
+    setNiceRange(m_returnY, std::min(rlo, -10.0), std::max(rhi, 15.0));
 
     m_criticSeries->replace(m_critic);
     m_actorSeries->replace(m_actor);
     m_alphaSeries->replace(m_alpha);
-    m_lossX->setRange(0, std::max(100.0, maxX(m_critic, 0)));
-    m_lossX->applyNiceNumbers();
+    setNiceRange(m_lossX, 0, std::max(100.0, maxX(m_critic, 0)));
     const auto [llo, lhi] = paddedRange(m_critic, m_actor);
-    m_lossY->setRange(llo, lhi);
+    setNiceRange(m_lossY, llo, lhi);
     double alo = 1, ahi = 1;
     for (const QPointF& p : std::as_const(m_alpha)) {
         alo = std::min(alo, p.y());
@@ -283,10 +304,10 @@ void PlotsPanel::redraw() {
                        std::pow(10.0, std::ceil(std::log10(ahi) + 1e-9)));
 
     m_periodSeries->replace(m_periodErrors);
-    m_periodX->setRange(0, std::max(60.0, maxX(m_periodErrors, 0)));
+    setNiceRange(m_periodX, 0, std::max(60.0, maxX(m_periodErrors, 0)));
     const auto [plo, phi] = paddedRange(m_periodErrors);
     (void)plo;
-    m_periodY->setRange(0, std::max(1.0, phi));
+    setNiceRange(m_periodY, 0, std::max(1.0, phi));
 }
 
 } // namespace cotilt::ui

@@ -35,6 +35,13 @@ public:
     int lossPoints() const;
     int periodErrorPoints() const;
     qint64 redraws() const { return m_redraws; }
+    // The value axes (tests read their ranges and tick counts).
+    QValueAxis* learningCurveAxisY() const { return m_curveY; }
+    QValueAxis* returnAxisY() const { return m_returnY; }
+    QValueAxis* lossAxisY() const { return m_lossY; }
+    QValueAxis* periodAxisY() const { return m_periodY; }
+    // Moves the buffered data into the charts now (the timer does it at 5 Hz).
+    void redrawNow() { redraw(); }
     static constexpr int kRedrawIntervalMs = 200;
 
 public slots:
@@ -68,6 +75,7 @@ private:
     QAreaSeries* m_curveBand;
     QScatterSeries* m_curveMarkers;
     QValueAxis* m_curveX;
+    QValueAxis* m_curveY;
     QScatterSeries* m_returnSeries;
     QValueAxis* m_returnX;
     QValueAxis* m_returnY;

@@ -145,11 +145,21 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     m_sessionBar = new QProgressBar;
     m_sessionBar->setRange(0, 1000);
     m_sessionBar->setValue(0);
-    m_sessionBar->setFormat(tr("session"));
     m_burstBar = new QProgressBar;
     m_burstBar->setRange(0, 1);
     m_burstBar->setValue(0);
-    m_burstBar->setFormat(tr("no update burst"));
+    // The text inside the bar (centred), where styles do not cut it off at the
+    // bar's right end; the bars' texts are short, the tooltips say more.
+    for (QProgressBar* bar : {m_sessionBar, m_burstBar}) {
+        bar->setAlignment(Qt::AlignCenter);
+        bar->setMinimumWidth(bar->fontMetrics().horizontalAdvance("88,888/88,888 · 88:88 left") +
+                             16);
+    }
+    m_sessionBar->setToolTip(tr("The whole session: the share of its time spent, and about how "
+                                "long it has left (from the step and update rates so far)."));
+    m_burstBar->setToolTip(tr("The agent learns after each block's training (an update burst): "
+                              "updates done of the block's, and the time the subject waits."));
+    showIdleBars();
     m_message = new QLabel;
     m_message->setWordWrap(true);
     m_message->setTextInteractionFlags(Qt::TextSelectableByMouse);
@@ -357,9 +367,18 @@ void SessionPanel::reloadSubjects() {
     } catch (const std::exception& e) {
         showMessage(tr("Could not read the subjects: %1").arg(e.what()), true);
     }
+    // The subject chosen before, else the first: the placeholder ("add a subject
+    // first") shows only while the study has none.
     const int i = m_subject->findData(keep);
-    if (i >= 0)
-        m_subject->setCurrentIndex(i);
+    m_subject->setCurrentIndex(i >= 0 ? i : (m_subject->count() > 0 ? 0 : -1));
+}
+
+bool SessionPanel::selectSubjectId(qint64 subjectId) {
+    const int i = m_subject->findData(subjectId);
+    if (i < 0)
+        return false;
+    m_subject->setCurrentIndex(i);
+    return true;
 }
 
 void SessionPanel::reloadInterruptedSessions() {
@@ -452,7 +471,7 @@ void SessionPanel::sessionStarted(qint64 sessionId, const sim::Layout&,
     m_sessionBar->setFormat(tr("starting…"));
     m_burstBar->setRange(0, 1);
     m_burstBar->setValue(0);
-    m_burstBar->setFormat(tr("no update burst"));
+    m_burstBar->setFormat(tr("after this block's training"));
     m_phaseLabel->setText(resumed ? tr("Session %1 resumed.").arg(sessionId)
                                   : tr("Session %1 started.").arg(sessionId));
     reloadInterruptedSessions();
@@ -493,7 +512,7 @@ void SessionPanel::showProgress(const app::SessionProgress& p) {
     const double eta = std::isfinite(p.etaSeconds) ? std::max(p.etaSeconds, 0.0) : 0.0;
     const double done = elapsed + eta > 0 ? elapsed / (elapsed + eta) : 0.0;
     m_sessionBar->setValue(static_cast<int>(std::clamp(done, 0.0, 1.0) * 1000));
-    m_sessionBar->setFormat(tr("%p% · about %1 left").arg(formatDuration(p.etaSeconds)));
+    m_sessionBar->setFormat(tr("%p% · %1 left").arg(formatDuration(p.etaSeconds)));
 
     if (activity == QLatin1String("updates") && p.block >= 0 &&
         p.block < static_cast<int>(m_running.blocks.size())) {
@@ -517,20 +536,27 @@ void SessionPanel::showProgress(const app::SessionProgress& p) {
                 ? tr("%1 left").arg(formatDuration((total - doneUpdates) * elapsed / measured))
                 : tr("timing…");
         m_burstBar->setFormat(
-            tr("%1 / %2 updates · %3")
-                .arg(QLocale().toString(doneUpdates), QLocale().toString(total), left));
+            tr("%1/%2 · %3").arg(QLocale().toString(doneUpdates), QLocale().toString(total), left));
     } else if (m_burstBlock >= 0) {
-        m_burstBlock = -1;
         m_burstBar->setValue(m_burstBar->maximum());
-        m_burstBar->setFormat(tr("burst done"));
+        m_burstBar->setFormat(tr("block %1 learned").arg(m_burstBlock));
+        m_burstBlock = -1;
     }
+}
+
+void SessionPanel::showIdleBars() {
+    m_sessionBar->setValue(0);
+    m_sessionBar->setFormat(tr("not started"));
+    m_burstBar->setRange(0, 1);
+    m_burstBar->setValue(0);
+    m_burstBar->setFormat(tr("after each block"));
 }
 
 void SessionPanel::sessionFinished(const app::SessionOutcome& outcome) {
     m_burstBlock = -1;
     m_burstBar->setRange(0, 1);
     m_burstBar->setValue(0);
-    m_burstBar->setFormat(tr("no update burst"));
+    m_burstBar->setFormat(tr("after each block"));
     if (outcome.completed) {
         m_sessionBar->setValue(m_sessionBar->maximum());
         m_sessionBar->setFormat(tr("completed in %1").arg(formatDuration(outcome.wallSeconds)));

@@ -59,6 +59,8 @@ public:
     QPushButton* resumeSessionButton() const { return m_resumeSession; }
     // Selects the subject with this code in the subject box; false if absent.
     bool selectSubjectCode(const QString& code);
+    // Selects the subject with this id (one just added); false if absent.
+    bool selectSubjectId(qint64 subjectId);
     // Selects the entry of a combo box whose data is `value`.
     static bool selectData(QComboBox* box, const QString& value);
 
@@ -82,6 +84,7 @@ signals:
 
 private:
     static QString formatDuration(double seconds);
+    void showIdleBars(); // before the first session: what the bars will show
     void updateBackend();
     void updatePartnerNote();
     // Before resuming a rig session: the rig's fields filled from its record

@@ -68,6 +68,7 @@ SubjectManager::SubjectManager(QWidget* parent)
     m_notes = new QPlainTextEdit;
     m_notes->setPlaceholderText(tr("Anything the study protocol asks to note"));
     m_notes->setMaximumHeight(60);
+    m_notes->setTabChangesFocus(true); // Tab leaves the notes for the buttons
     m_formError = makeErrorLabel();
 
     m_new = new QPushButton(tr("New"));
@@ -111,6 +112,13 @@ SubjectManager::SubjectManager(QWidget* parent)
     layout->addWidget(m_table, 1);
     layout->addWidget(m_showArchived);
     layout->addWidget(formGroup);
+
+    // Tab through the form as it is filled in: the fields, then Add (the default
+    // button), Save, Archive, New; the table and "Show archived" come first.
+    const QList<QWidget*> order{m_table, m_showArchived, m_code, m_age,     m_sex, m_handedness,
+                                m_notes, m_add,          m_save, m_archive, m_new};
+    for (qsizetype i = 1; i < order.size(); ++i)
+        QWidget::setTabOrder(order[i - 1], order[i]);
 
     connect(m_showArchived, &QCheckBox::toggled, this, &SubjectManager::reload);
     connect(m_table, &QTableWidget::itemSelectionChanged, this,
@@ -292,6 +300,7 @@ void SubjectManager::onAdd() {
         reload();
         selectSubject(stored.id);
         emit subjectsChanged();
+        emit subjectAdded(stored.id);
     } catch (const app::StorageError& e) {
         // The database has the last word on uniqueness (another window may have added it).
         const QString why = QString::fromUtf8(e.what());

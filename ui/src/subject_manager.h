@@ -54,6 +54,8 @@ public slots:
 signals:
     // A subject was added, changed, archived or restored.
     void subjectsChanged();
+    // A subject was added (after subjectsChanged): the session panel selects it.
+    void subjectAdded(qint64 subjectId);
 
 private:
     void onAdd();
