@@ -30,6 +30,9 @@ qt_standard_project_setup()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
+# The git revision header base/ writes at every build; the version tests and the
+# package's version read it too.
+set(COTILT_REVISION_HEADER ${CMAKE_BINARY_DIR}/base/generated/cotilt_git_revision.h)
 include(CotiltTesting)
 include(CotiltInstall)
 enable_testing()

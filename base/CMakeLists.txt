@@ -4,8 +4,8 @@
 
 # The source revision, refreshed at every build (cmake/GitRevision.cmake): the
 # header for the programs and the package's version file for CPack.
+# COTILT_REVISION_HEADER (root CMakeLists.txt) is in ${COTILT_GENERATED_DIR}.
 set(COTILT_GENERATED_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
-set(COTILT_REVISION_HEADER ${COTILT_GENERATED_DIR}/cotilt_git_revision.h)
 add_custom_target(cotilt_git_revision
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUTPUT=${COTILT_REVISION_HEADER}
           -P ${CMAKE_SOURCE_DIR}/cmake/GitRevision.cmake

@@ -65,7 +65,8 @@ add_custom_target(cotilt_package_version ALL
     "-DMAINTAINER=${COTILT_PACKAGE_MAINTAINER}" -DOUT_DIR=${COTILT_PACKAGE_DIR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/PackageVersion.cmake
   BYPRODUCTS ${COTILT_PACKAGE_DIR}/changelog.gz ${COTILT_PACKAGE_DIR}/package-version.txt
-  COMMENT "Writing the package's version and changelog")
+  COMMENT "Writing the package's version and changelog"
+  VERBATIM)
 add_dependencies(cotilt_package_version cotilt_git_revision)
 install(FILES ${COTILT_PACKAGE_DIR}/changelog.gz copyright
   DESTINATION ${CMAKE_INSTALL_DOCDIR})

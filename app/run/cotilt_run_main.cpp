@@ -264,8 +264,12 @@ int main(int argc, char** argv) {
     } catch (const std::exception& e) {
         return fail(kExitBadArguments, QStringLiteral("--sac: %1").arg(e.what()));
     }
+    // Shipped names need the resources; files given by path do not.
+    const auto isFile = [](const QString& v) {
+        return v.contains('/') || v.endsWith(".json") || QFileInfo::exists(v);
+    };
     const base::ResourceLocation located = base::locateResources();
-    if (!located.found())
+    if (!located.found() && (!isFile(o.protocol) || !isFile(o.layout)))
         return fail(kExitBadFiles, located.error());
     const QString resources = located.dir;
     Protocol protocol;

@@ -64,7 +64,7 @@ int fail(int code, const QString& message) {
 
 // The shipped layouts and protocols (base/resources.h); throws, listing where it looked.
 QString resourcesDir() {
-    const base::ResourceLocation located = base::locateResources();
+    const cotilt::base::ResourceLocation located = cotilt::base::locateResources();
     if (!located.found())
         throw std::runtime_error(located.error().toStdString());
     return located.dir;
@@ -353,7 +353,7 @@ int main(int argc, char** argv) {
         return kExitOk;
     }
     if (a.flags.count("--version")) {
-        std::printf("%s\n", qPrintable(base::versionLine("cotilt-sweep")));
+        std::printf("%s\n", qPrintable(cotilt::base::versionLine("cotilt-sweep")));
         return kExitOk;
     }
     if (!a.error.isEmpty())
