@@ -92,9 +92,9 @@ set(CPACK_PACKAGE_CONTACT "${COTILT_PACKAGE_MAINTAINER}")
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_STRIP_FILES ON)
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "human-robot collaborative learning studies on a tilting tray")
+# The synopsis is CPACK_PACKAGE_DESCRIPTION_SUMMARY; this is the extended description.
 set(CPACK_DEBIAN_PACKAGE_DESCRIPTION
-  "human-robot collaborative learning studies on a tilting tray
-A person tilts one axis of a tray with a rolling ball and a Soft Actor-Critic
+  "A person tilts one axis of a tray with a rolling ball and a Soft Actor-Critic
 agent learns from scratch to tilt the other; together they bring the ball
 around obstacles to a goal. cotilt runs the whole study: subjects, training
 and test blocks, the live tray and learning curves, crash-safe recording,

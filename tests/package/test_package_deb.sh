@@ -53,7 +53,7 @@ if dpkg-deb -f "$deb" Depends | grep -q -- '-dev\b'; then
 fi
 
 step "lintian"
-lintian --no-tag-display-limit "$deb" >"$work/lintian.log" 2>&1 || true
+lintian --tag-display-limit 0 "$deb" >"$work/lintian.log" 2>&1 || true
 cat "$work/lintian.log"
 if grep -q '^E:' "$work/lintian.log"; then
     echo "FAIL: lintian reports errors"; exit 1

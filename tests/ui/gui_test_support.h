@@ -113,10 +113,13 @@ inline void startFromPanel(SessionPanel* panel, const QString& subjectCode, cons
 // The visible widgets under `root` whose text does not fit them: labels (not
 // word-wrapped) and buttons narrower than their minimum size hint, progress
 // bars narrower than their text, group boxes narrower than their title. One
-// "class 'text' width < needed" line each; empty when all fit.
-inline QStringList unfitWidgets(QWidget* root) {
+// "class 'text' width < needed" line each; empty when all fit. `checked`: how
+// many widgets were measured.
+inline QStringList unfitWidgets(QWidget* root, int* checked = nullptr) {
     QStringList unfit;
+    int count = 0;
     auto report = [&](QWidget* w, const QString& text, int needed) {
+        ++count;
         if (w->width() + 1 < needed)
             unfit << QStringLiteral("%1 '%2' %3 < %4")
                          .arg(w->metaObject()->className(), text.left(60))
@@ -139,6 +142,8 @@ inline QStringList unfitWidgets(QWidget* root) {
             report(w, box->title(), box->fontMetrics().horizontalAdvance(box->title()) + 16);
         }
     }
+    if (checked)
+        *checked = count;
     return unfit;
 }
 

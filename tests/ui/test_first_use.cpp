@@ -29,6 +29,41 @@ std::vector<double> axisTicks(const QValueAxis* axis) {
     return ticks;
 }
 
+// The same ticks, to rounding (the axis computes them from min, max and count).
+bool sameTicks(const std::vector<double>& a, const std::vector<double>& b) {
+    if (a.size() != b.size())
+        return false;
+    for (std::size_t i = 0; i < a.size(); ++i)
+        if (std::fabs(a[i] - b[i]) > 1e-9 * std::max(1.0, std::fabs(b[i])))
+            return false;
+    return true;
+}
+
+// Evenly spaced by 1, 2, 2.5 or 5 times a power of ten, each a whole multiple of the step.
+bool roundTicks(const std::vector<double>& t) {
+    if (t.size() < 2)
+        return false;
+    const double step = t[1] - t[0];
+    const double magnitude = std::pow(10.0, std::floor(std::log10(step) + 1e-9));
+    const double m = step / magnitude;
+    if (std::fabs(m - 1) > 1e-6 && std::fabs(m - 2) > 1e-6 && std::fabs(m - 2.5) > 1e-6 &&
+        std::fabs(m - 5) > 1e-6)
+        return false;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+        const double k = t[i] / step;
+        if (std::fabs(k - std::round(k)) > 1e-6 || std::fabs(t[i] - t[0] - step * i) > step * 1e-6)
+            return false;
+    }
+    return true;
+}
+
+QString text(const std::vector<double>& v) {
+    QStringList parts;
+    for (double x : v)
+        parts << QString::number(x);
+    return parts.join(", ");
+}
+
 app::EpisodeRecord trainingEpisode(double episodeReturn) {
     app::EpisodeRecord e;
     e.phase = app::Phase::Train;
@@ -119,6 +154,14 @@ void TestFirstUse::subjectSelectedWhenAStudyIsOpened() {
 
 void TestFirstUse::yAxisTicksAreRound() {
     PlotsPanel plots;
+    // Before any session (the window as it opens): every y axis has round ticks.
+    for (const QValueAxis* axis : {plots.learningCurveAxisY(), plots.returnAxisY(),
+                                   plots.lossAxisY(), plots.periodAxisY()}) {
+        const std::vector<double> ticks = axisTicks(axis);
+        QVERIFY2(sameTicks(ticks, base::niceTicks(ticks.front(), ticks.back(), 4)),
+                 qPrintable(axis->titleText() + ": " + text(ticks)));
+        QVERIFY2(roundTicks(ticks), qPrintable(axis->titleText() + ": " + text(ticks)));
+    }
     plots.reset(1000);
     // The returns axis: -216 … 18 had ticks at 10, -42, -95, -147, -200.
     plots.addEpisode(trainingEpisode(-216));
@@ -128,8 +171,9 @@ void TestFirstUse::yAxisTicksAreRound() {
     QVERIFY2(returns.front() <= -216 && returns.back() >= 18,
              qPrintable(QStringLiteral("%1 … %2").arg(returns.front()).arg(returns.back())));
     for (double t : returns)
-        QVERIFY2(std::fabs(t / 50 - std::round(t / 50)) < 1e-9, qPrintable(QString::number(t)));
-    QCOMPARE(returns, base::niceTicks(-216 - 0.08 * 234, 18 + 0.08 * 234));
+        QVERIFY2(std::fabs(t / 50 - std::round(t / 50)) < 1e-6, qPrintable(QString::number(t)));
+    QVERIFY2(sameTicks(returns, base::niceTicks(-216 - 0.08 * 234, 18 + 0.08 * 234, 4)),
+             qPrintable(text(returns)));
 
     // Losses of 6.05 … -0.148 (ticks had read 6.05, 2.95, -0.148): whole numbers now.
     QVector<app::UpdateRecord> updates(2);
@@ -146,11 +190,12 @@ void TestFirstUse::yAxisTicksAreRound() {
     const double step = losses[1] - losses[0];
     QVERIFY2(step == 1 || step == 2 || step == 2.5 || step == 5, qPrintable(QString::number(step)));
     for (double t : losses)
-        QVERIFY2(std::fabs(t / step - std::round(t / step)) < 1e-9, qPrintable(QString::number(t)));
+        QVERIFY2(std::fabs(t / step - std::round(t / step)) < 1e-6, qPrintable(QString::number(t)));
     QCOMPARE(plots.lossAxisY()->labelFormat(),
              step == 2.5 ? QStringLiteral("%.1f") : QStringLiteral("%.0f"));
     // The score axis of the learning curve: 0, 50, … 200.
-    QCOMPARE(axisTicks(plots.learningCurveAxisY()), (std::vector<double>{0, 50, 100, 150, 200}));
+    QVERIFY2(sameTicks(axisTicks(plots.learningCurveAxisY()), {0, 50, 100, 150, 200}),
+             qPrintable(text(axisTicks(plots.learningCurveAxisY()))));
 }
 
 void TestFirstUse::idleProgressBarsSaySomething() {
@@ -182,8 +227,10 @@ void TestFirstUse::labelsFitAt1280x800() {
     QVERIFY2(window.openStudy(m_dir.filePath("fit.db"), true, &why), qPrintable(why));
     test::addSubjectThroughForm(window.subjectManager(), "S01", 27);
     QCoreApplication::processEvents();
-    const QStringList unfit = test::unfitWidgets(&window);
+    int checked = 0;
+    const QStringList unfit = test::unfitWidgets(&window, &checked);
     QVERIFY2(unfit.isEmpty(), qPrintable(unfit.join('\n')));
+    QVERIFY2(checked >= 30, qPrintable(QString::number(checked))); // the window was looked at
 }
 
 void TestFirstUse::tabOrderThroughSubjectsAndSession() {

@@ -7,9 +7,12 @@
 #include "gui_test_support.h"
 
 #include "plots_panel.h"
+#include "tray_view.h"
 
 #include <QDir>
 #include <QImage>
+#include <QPainter>
+#include <QValueAxis>
 
 using namespace cotilt;
 using namespace cotilt::ui;
@@ -58,10 +61,31 @@ void TestScaling200::labelsFitAndScreenshot() {
     QVERIFY2(outcome.completed, qPrintable(outcome.message));
     QTest::qWait(2 * PlotsPanel::kRedrawIntervalMs + 100); // the plots' last redraw
 
-    const QStringList unfit = test::unfitWidgets(&window);
+    int checked = 0;
+    const QStringList unfit = test::unfitWidgets(&window, &checked);
     QVERIFY2(unfit.isEmpty(), qPrintable(unfit.join('\n')));
+    QVERIFY2(checked >= 30, qPrintable(QString::number(checked)));
 
-    const QImage shot = window.grab().toImage();
+    // Every value axis shows its labels whole (Qt Charts elides them to "…" when crowded).
+    const PlotsPanel* plots = window.plotsPanel();
+    for (const QValueAxis* axis : {plots->learningCurveAxisY(), plots->returnAxisY(),
+                                   plots->lossAxisY(), plots->periodAxisY()})
+        QVERIFY2(!axis->labelsTruncated(), qPrintable(QStringLiteral("%1: %2 … %3, %4 ticks, %5")
+                                                          .arg(axis->titleText())
+                                                          .arg(axis->min())
+                                                          .arg(axis->max())
+                                                          .arg(axis->tickCount())
+                                                          .arg(axis->labelFormat())));
+    // The tray is a native OpenGL window inside the main one, which grab() leaves
+    // out: its framebuffer goes where it sits.
+    QImage shot = window.grab().toImage();
+    {
+        TrayView* tray = window.trayView();
+        const QImage frame = tray->grabFramebuffer();
+        QVERIFY(!frame.isNull());
+        QPainter painter(&shot);
+        painter.drawImage(QRect(tray->mapTo(&window, QPoint(0, 0)), tray->size()), frame);
+    }
     QCOMPARE(shot.size(), QSize(2560, 1600));
     QString dir = qEnvironmentVariable("COTILT_SCREENSHOT_DIR");
     if (dir.isEmpty())

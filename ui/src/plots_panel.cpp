@@ -33,12 +33,36 @@ QChart* makeChart(const QString& title) {
     return chart;
 }
 
-QValueAxis* makeAxis(const QString& title, double min, double max, const QString& format = "%g") {
+// The axis from the first to the last of base::niceTicks(lo, hi) (the report's
+// figures use the same), one tick each, labelled with the decimals the step needs.
+// About four intervals up the (short) y axes, five along x: Qt Charts elides
+// labels ("…") that crowd each other.
+void setNiceRange(QValueAxis* axis, double lo, double hi, Qt::Orientation along) {
+    const std::vector<double> ticks = base::niceTicks(lo, hi, along == Qt::Vertical ? 4 : 5);
+    if (ticks.size() < 2) {
+        axis->setRange(lo, hi);
+        return;
+    }
+    const double step = ticks[1] - ticks[0];
+    int decimals = 0;
+    while (decimals < 6 && std::fabs(step * std::pow(10.0, decimals) -
+                                     std::round(step * std::pow(10.0, decimals))) > 1e-6)
+        ++decimals;
+    axis->setTickType(QValueAxis::TicksFixed);
+    axis->setTruncateLabels(false); // the axis' width follows the labels, not the other way
+    axis->setRange(ticks.front(), ticks.back());
+    axis->setTickCount(static_cast<int>(ticks.size()));
+    axis->setLabelFormat(QStringLiteral("%.%1f").arg(decimals));
+}
+
+void setNiceRange(QValueAxis* axis, double lo, double hi) {
+    setNiceRange(axis, lo, hi, axis->orientation());
+}
+
+QValueAxis* makeAxis(const QString& title, double min, double max, Qt::Orientation along) {
     auto* axis = new QValueAxis;
     axis->setTitleText(title);
-    axis->setRange(min, max);
-    axis->setLabelFormat(format);
-    axis->setTickCount(5);
+    setNiceRange(axis, min, max, along);
     return axis;
 }
 
@@ -55,25 +79,6 @@ std::pair<double, double> paddedRange(const QVector<QPointF>& a, const QVector<Q
         return {0.0, 1.0};
     const double pad = std::max((hi - lo) * 0.08, 1e-3);
     return {lo - pad, hi + pad};
-}
-
-// The axis from the first to the last of base::niceTicks(lo, hi) (the report's
-// figures use the same), one tick each, labelled with the decimals the step needs.
-void setNiceRange(QValueAxis* axis, double lo, double hi) {
-    const std::vector<double> ticks = base::niceTicks(lo, hi);
-    if (ticks.size() < 2) {
-        axis->setRange(lo, hi);
-        return;
-    }
-    const double step = ticks[1] - ticks[0];
-    int decimals = 0;
-    while (decimals < 6 && std::fabs(step * std::pow(10.0, decimals) -
-                                     std::round(step * std::pow(10.0, decimals))) > 1e-6)
-        ++decimals;
-    axis->setTickType(QValueAxis::TicksFixed);
-    axis->setRange(ticks.front(), ticks.back());
-    axis->setTickCount(static_cast<int>(ticks.size()));
-    axis->setLabelFormat(QStringLiteral("%.%1f").arg(decimals));
 }
 
 double maxX(const QVector<QPointF>& v, double atLeast) {
@@ -108,10 +113,9 @@ PlotsPanel::PlotsPanel(QWidget* parent)
     curve->addSeries(m_curveBand);
     curve->addSeries(m_curveMean);
     curve->addSeries(m_curveMarkers);
-    m_curveX = makeAxis(tr("interaction steps"), 0, 500, "%d");
-    m_curveY = makeAxis(tr("score"), 0, 200, "%d");
+    m_curveX = makeAxis(tr("interaction steps"), 0, 500, Qt::Horizontal);
+    m_curveY = makeAxis(tr("score"), 0, 200, Qt::Vertical);
     auto* curveY = m_curveY;
-    setNiceRange(curveY, 0, 200);
     curve->addAxis(m_curveX, Qt::AlignBottom);
     curve->addAxis(curveY, Qt::AlignLeft);
     for (auto* s :
@@ -129,8 +133,8 @@ PlotsPanel::PlotsPanel(QWidget* parent)
     m_returnSeries->setColor(person);
     m_returnSeries->setBorderColor(person);
     returns->addSeries(m_returnSeries);
-    m_returnX = makeAxis(tr("training episode"), 0, 10, "%d");
-    m_returnY = makeAxis(tr("return"), -200, 10, "%d");
+    m_returnX = makeAxis(tr("training episode"), 0, 10, Qt::Horizontal);
+    m_returnY = makeAxis(tr("return"), -200, 10, Qt::Vertical);
     returns->addAxis(m_returnX, Qt::AlignBottom);
     returns->addAxis(m_returnY, Qt::AlignLeft);
     m_returnSeries->attachAxis(m_returnX);
@@ -151,8 +155,8 @@ PlotsPanel::PlotsPanel(QWidget* parent)
     losses->addSeries(m_criticSeries);
     losses->addSeries(m_actorSeries);
     losses->addSeries(m_alphaSeries);
-    m_lossX = makeAxis(tr("updates"), 0, 1000, "%d");
-    m_lossY = makeAxis(tr("loss"), 0, 1, "%.3g");
+    m_lossX = makeAxis(tr("updates"), 0, 1000, Qt::Horizontal);
+    m_lossY = makeAxis(tr("loss"), 0, 1, Qt::Vertical);
     m_alphaY = new QLogValueAxis;
     m_alphaY->setTitleText(tr("α"));
     m_alphaY->setBase(10);
@@ -174,8 +178,8 @@ PlotsPanel::PlotsPanel(QWidget* parent)
     m_periodSeries->setName(tr("largest start error per second"));
     m_periodSeries->setPen(QPen(QColor(0xc0, 0x39, 0x2b), 1.6));
     period->addSeries(m_periodSeries);
-    m_periodX = makeAxis(tr("session time (s)"), 0, 60, "%d");
-    m_periodY = makeAxis(tr("ms"), 0, 5, "%.1f");
+    m_periodX = makeAxis(tr("session time (s)"), 0, 60, Qt::Horizontal);
+    m_periodY = makeAxis(tr("ms"), 0, 5, Qt::Vertical);
     period->addAxis(m_periodX, Qt::AlignBottom);
     period->addAxis(m_periodY, Qt::AlignLeft);
     m_periodSeries->attachAxis(m_periodX);

@@ -1,5 +1,6 @@
 #include "tray_view.h"
 
+#include <QFontMetricsF>
 #include <QGuiApplication>
 #include <QHBoxLayout>
 #include <QOpenGLContext>
@@ -175,11 +176,19 @@ void TrayGlWindow::drawLabels(QPainter& painter, const TrayGeometry& g) {
                      Qt::AlignLeft | Qt::AlignBottom, QString::asprintf("−%.2f", limit));
 
     // The person's axis, under its bars.
+    // Between the limits when it fits (a small tray, a 1280 x 800 window), shorter or
+    // on the next line when not: the texts never run into each other.
     painter.setPen(pal.personAxis.lighter(130));
     const QRectF ly = g.labelYArea;
-    painter.drawText(
-        ly, Qt::AlignHCenter | Qt::AlignTop,
-        tr("Person   tilt y %1   command %2").arg(rad(m_frame.tiltYRad), cmd(m_frame.commandY)));
+    const QFontMetricsF fm(painter.font());
+    const double room = ly.width() - 2 * fm.horizontalAdvance(QString::asprintf("−%.2f  ", limit));
+    QString person =
+        tr("Person   tilt y %1   command %2").arg(rad(m_frame.tiltYRad), cmd(m_frame.commandY));
+    if (fm.horizontalAdvance(person) > room)
+        person = tr("Person y %1  cmd %2").arg(rad(m_frame.tiltYRad), cmd(m_frame.commandY));
+    const QRectF personRect =
+        fm.horizontalAdvance(person) > room ? ly.adjusted(0, fm.lineSpacing(), 0, 0) : ly;
+    painter.drawText(personRect, Qt::AlignHCenter | Qt::AlignTop, person);
     painter.setPen(pal.gaugeZero);
     painter.drawText(ly, Qt::AlignLeft | Qt::AlignTop, QString::asprintf("−%.2f", limit));
     painter.drawText(ly, Qt::AlignRight | Qt::AlignTop, QString::asprintf("+%.2f", limit));
