@@ -54,6 +54,44 @@ if(COTILT_BUILD_GUI)
   endforeach()
 endif()
 
+# Manual pages, written at build time by help2man from each program's --help and
+# --version (section 1, gzip -9n). Without help2man the package has none (lintian
+# then warns no-manual-page; docs/install.md).
+find_program(COTILT_HELP2MAN help2man)
+set(COTILT_MAN_PAGES
+  "cotilt|the window for human-robot collaborative learning studies on a tilting tray"
+  "cotilt-run|run cotilt study protocols headless, on a simulated tray or on the rig"
+  "cotilt-sweep|parameter sweeps of simulated cotilt studies, here or on SLURM"
+  "cotilt-report|write the study report of a cotilt study database as PDF or HTML"
+  "cotilt-twin|a UR controller and a Motive on loopback, driven by a simulated tray"
+  "cotilt-bench|cotilt's benchmarks, one JSON line per figure")
+if(COTILT_HELP2MAN)
+  set(man_files)
+  foreach(entry IN LISTS COTILT_MAN_PAGES)
+    string(REPLACE "|" ";" entry "${entry}")
+    list(GET entry 0 program)
+    list(GET entry 1 summary)
+    if(NOT TARGET ${program})
+      continue()
+    endif()
+    set(page ${CMAKE_CURRENT_BINARY_DIR}/man/${program}.1)
+    add_custom_command(OUTPUT ${page}.gz
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/man
+      COMMAND ${CMAKE_COMMAND} -E env QT_QPA_PLATFORM=offscreen
+        ${COTILT_HELP2MAN} --no-info --section=1 --name=${summary} --output=${page}
+        $<TARGET_FILE:${program}>
+      COMMAND gzip -9nf ${page}
+      DEPENDS ${program}
+      COMMENT "Writing the manual page of ${program}"
+      VERBATIM)
+    list(APPEND man_files ${page}.gz)
+  endforeach()
+  add_custom_target(cotilt_man_pages ALL DEPENDS ${man_files})
+  install(FILES ${man_files} DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+else()
+  message(STATUS "help2man not found: no manual pages (scripts/packages.txt lists it)")
+endif()
+
 # The package's version and changelog, refreshed at every build with the git
 # revision (after base/'s cotilt_git_revision).
 set(COTILT_PACKAGE_DIR ${CMAKE_CURRENT_BINARY_DIR}/package)

@@ -471,7 +471,7 @@ void SessionPanel::sessionStarted(qint64 sessionId, const sim::Layout&,
     m_sessionBar->setFormat(tr("starting…"));
     m_burstBar->setRange(0, 1);
     m_burstBar->setValue(0);
-    m_burstBar->setFormat(tr("after this block's training"));
+    m_burstBar->setFormat(tr("after training"));
     m_phaseLabel->setText(resumed ? tr("Session %1 resumed.").arg(sessionId)
                                   : tr("Session %1 started.").arg(sessionId));
     reloadInterruptedSessions();
