@@ -130,6 +130,10 @@ void ResultsView::reload() {
         m_note->setText(tr("Open a study to see its results."));
     else if (!problems.isEmpty())
         m_note->setText(tr("Some sessions could not be compared: %1").arg(problems.join("; ")));
+    else if (rows.empty())
+        m_note->setText(tr("No session with human–human trials has completed yet. Run one from "
+                           "the Session panel (exp2 and smoke end with them); its human–agent "
+                           "and human–human scores are compared here."));
     else
         m_note->setText(tr("%n subject(s) with a completed session. Human–agent: the test trials "
                            "of the last block; human–human: the expert on the agent's axis; p: "
