@@ -48,11 +48,18 @@ void setNiceRange(QValueAxis* axis, double lo, double hi, Qt::Orientation along)
     while (decimals < 6 && std::fabs(step * std::pow(10.0, decimals) -
                                      std::round(step * std::pow(10.0, decimals))) > 1e-6)
         ++decimals;
-    axis->setTickType(QValueAxis::TicksFixed);
-    axis->setTruncateLabels(false); // the axis' width follows the labels, not the other way
-    axis->setRange(ticks.front(), ticks.back());
-    axis->setTickCount(static_cast<int>(ticks.size()));
-    axis->setLabelFormat(QStringLiteral("%.%1f").arg(decimals));
+    // Only what changed: each change lays the chart out again (5 times a second).
+    if (axis->tickType() != QValueAxis::TicksFixed)
+        axis->setTickType(QValueAxis::TicksFixed);
+    if (axis->truncateLabels())
+        axis->setTruncateLabels(false); // the axis' width follows the labels, not the other way
+    if (axis->min() != ticks.front() || axis->max() != ticks.back())
+        axis->setRange(ticks.front(), ticks.back());
+    if (axis->tickCount() != static_cast<int>(ticks.size()))
+        axis->setTickCount(static_cast<int>(ticks.size()));
+    const QString format = QStringLiteral("%.%1f").arg(decimals);
+    if (axis->labelFormat() != format)
+        axis->setLabelFormat(format);
 }
 
 void setNiceRange(QValueAxis* axis, double lo, double hi) {
