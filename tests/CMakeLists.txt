@@ -5,3 +5,7 @@ foreach(module IN LISTS COTILT_MODULES)
   endif()
 endforeach()
 add_subdirectory(checks)
+# The Debian package, built, installed, run and removed (root only; it holds the GUI).
+if(COTILT_BUILD_GUI)
+  add_subdirectory(package)
+endif()

@@ -5,7 +5,7 @@ add_executable(cotilt-bench
 target_include_directories(cotilt-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # Every figure is stated with the build it came from (COTILT_NATIVE on or off).
 target_compile_definitions(cotilt-bench PRIVATE COTILT_NATIVE_BUILD=$<BOOL:${COTILT_NATIVE}>)
-target_compile_definitions(cotilt-bench PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")
+cotilt_install_program(cotilt-bench)
 
 # The learner's benchmarks (sac, learn-pendulum).
 target_sources(cotilt-bench PRIVATE bench_sac.cpp bench_learn_pendulum.cpp)

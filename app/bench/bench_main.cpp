@@ -3,7 +3,11 @@
 
 #include "bench_registry.h"
 
+#include "cotilt/base/resources.h"
+#include "cotilt/base/version.h"
+
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -19,6 +23,15 @@ int benchSweep(const Args& args);
 int benchLayouts(const Args& args);
 int benchRobustness(const Args& args);
 int benchStudyDb(const Args& args);
+QString resourcesDir() {
+    const base::ResourceLocation located = base::locateResources();
+    if (!located.found()) {
+        std::fprintf(stderr, "cotilt-bench: %s\n", qPrintable(located.error()));
+        std::exit(3);
+    }
+    return located.dir;
+}
+
 } // namespace cotilt::bench
 
 namespace {
@@ -53,7 +66,8 @@ void printUsage(FILE* out) {
     std::fprintf(out, "usage: cotilt-bench <subcommand> [options]\n\nsubcommands:\n");
     for (const auto& s : subcommands())
         std::fprintf(out, "  %-16s %s\n", s.name, s.summary);
-    std::fprintf(out, "\n'cotilt-bench <subcommand> --help' shows its options.\n");
+    std::fprintf(out, "\n'cotilt-bench <subcommand> --help' shows its options; "
+                      "'cotilt-bench --version' the version.\n");
 }
 
 } // namespace
@@ -62,6 +76,10 @@ int main(int argc, char** argv) {
     if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
         printUsage(argc < 2 ? stderr : stdout);
         return argc < 2 ? 2 : 0;
+    }
+    if (!std::strcmp(argv[1], "--version")) {
+        std::printf("%s\n", qPrintable(cotilt::base::versionLine("cotilt-bench")));
+        return 0;
     }
     const std::vector<std::string> args(argv + 2, argv + argc);
     // On stderr, so that stdout stays one JSON record per figure.

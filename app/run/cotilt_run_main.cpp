@@ -6,6 +6,7 @@
 #include "run_common.h"
 
 #include "cotilt/app/duration.h"
+#include "cotilt/base/version.h"
 
 #include <QCoreApplication>
 #include <QElapsedTimer>
@@ -39,6 +40,10 @@ int main(int argc, char** argv) {
         Options o = parseArguments(app.arguments().mid(1));
         if (o.help) {
             std::fputs(kUsage, stdout);
+            return kExitCompleted;
+        }
+        if (o.version) {
+            std::printf("%s\n", qPrintable(base::versionLine("cotilt-run")));
             return kExitCompleted;
         }
         const Inputs in = checkInputs(o);

@@ -64,7 +64,8 @@ struct Options {
     QString calibration;
     bool acceptCalibrationChange = false;
     int commitIntervalMs = 1000;
-    bool help = false; // --help: print kUsage and exit
+    bool help = false;    // --help: print kUsage and exit
+    bool version = false; // --version: print the version line and exit
 };
 
 // The command line, as given; throws Failure (kExitBadArguments) naming the option.

@@ -5,6 +5,7 @@
 #include "cotilt/agent/sac_config.h"
 #include "cotilt/app/sac_spec.h"
 #include "cotilt/app/simulated_person.h"
+#include "cotilt/base/resources.h"
 #include "cotilt/robot/rig_setup.h"
 
 #include <QDir>
@@ -51,19 +52,13 @@ const char* const kUsage =
     "                        by table, even a damaged one; nothing is run or written to it\n"
     "  --accept-calibration-change  rig resume: continue although the calibration file differs\n"
     "                        from the one the session ran with (recorded as an event)\n"
+    "  --version             the version and git revision\n"
     "  --help                this text\n\n"
+    "shipped protocols and layouts: $COTILT_RESOURCES, else <bin>/../share/cotilt, else the\n"
+    "source tree (docs/install.md)\n\n"
     "exit codes: 0 completed, 1 a session did not complete, 2 bad arguments, 3 bad protocol or\n"
     "layout file, 4 database cannot be created/opened/written (or has a newer schema), 5 CSV\n"
     "folder cannot be written, 6 stopped by a signal (resume with --resume)\n";
-
-namespace {
-
-QString resourcesDir() {
-    const QByteArray env = qgetenv("COTILT_RESOURCES");
-    return env.isEmpty() ? QStringLiteral(COTILT_RESOURCES_DIR) : QString::fromLocal8Bit(env);
-}
-
-} // namespace
 
 QString fmt(double v, int decimals) {
     return std::isfinite(v) ? QString::number(v, 'f', decimals) : QStringLiteral("—");
@@ -120,6 +115,9 @@ Options parseArguments(const QStringList& args) {
         QString v;
         if (a == "--help" || a == "-h") {
             o.help = true;
+            return o;
+        } else if (a == "--version") {
+            o.version = true;
             return o;
         } else if (a == "--resume") {
             o.resume = true;
@@ -207,7 +205,14 @@ Inputs checkInputs(Options& o) {
     } catch (const std::exception& e) {
         throw Failure(kExitBadArguments, QStringLiteral("--sac: %1").arg(e.what()));
     }
-    const QString resources = resourcesDir();
+    // Shipped names need the resources; files given by path do not.
+    const auto isFile = [](const QString& v) {
+        return v.contains('/') || v.endsWith(".json") || QFileInfo::exists(v);
+    };
+    const base::ResourceLocation located = base::locateResources();
+    if (!located.found() && (!isFile(o.protocol) || !isFile(o.layout)))
+        throw Failure(kExitBadFiles, located.error());
+    const QString resources = located.dir;
     Inputs in;
     try {
         in.protocol = loadProtocol(o.protocol, resources);

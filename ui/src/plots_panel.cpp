@@ -1,5 +1,7 @@
 #include "plots_panel.h"
 
+#include "cotilt/base/nice_ticks.h"
+
 #include <QAreaSeries>
 #include <QChart>
 #include <QChartView>
@@ -31,12 +33,43 @@ QChart* makeChart(const QString& title) {
     return chart;
 }
 
-QValueAxis* makeAxis(const QString& title, double min, double max, const QString& format = "%g") {
+// The axis from the first to the last of base::niceTicks(lo, hi) (the report's
+// figures use the same), one tick each, labelled with the decimals the step needs.
+// About four intervals up the (short) y axes, five along x: Qt Charts elides
+// labels ("…") that crowd each other.
+void setNiceRange(QValueAxis* axis, double lo, double hi, Qt::Orientation along) {
+    const std::vector<double> ticks = base::niceTicks(lo, hi, along == Qt::Vertical ? 4 : 5);
+    if (ticks.size() < 2) {
+        axis->setRange(lo, hi);
+        return;
+    }
+    const double step = ticks[1] - ticks[0];
+    int decimals = 0;
+    while (decimals < 6 && std::fabs(step * std::pow(10.0, decimals) -
+                                     std::round(step * std::pow(10.0, decimals))) > 1e-6)
+        ++decimals;
+    // Only what changed: each change lays the chart out again (5 times a second).
+    if (axis->tickType() != QValueAxis::TicksFixed)
+        axis->setTickType(QValueAxis::TicksFixed);
+    if (axis->truncateLabels())
+        axis->setTruncateLabels(false); // the axis' width follows the labels, not the other way
+    if (axis->min() != ticks.front() || axis->max() != ticks.back())
+        axis->setRange(ticks.front(), ticks.back());
+    if (axis->tickCount() != static_cast<int>(ticks.size()))
+        axis->setTickCount(static_cast<int>(ticks.size()));
+    const QString format = QStringLiteral("%.%1f").arg(decimals);
+    if (axis->labelFormat() != format)
+        axis->setLabelFormat(format);
+}
+
+void setNiceRange(QValueAxis* axis, double lo, double hi) {
+    setNiceRange(axis, lo, hi, axis->orientation());
+}
+
+QValueAxis* makeAxis(const QString& title, double min, double max, Qt::Orientation along) {
     auto* axis = new QValueAxis;
     axis->setTitleText(title);
-    axis->setRange(min, max);
-    axis->setLabelFormat(format);
-    axis->setTickCount(5);
+    setNiceRange(axis, min, max, along);
     return axis;
 }
 
@@ -87,8 +120,9 @@ PlotsPanel::PlotsPanel(QWidget* parent)
     curve->addSeries(m_curveBand);
     curve->addSeries(m_curveMean);
     curve->addSeries(m_curveMarkers);
-    m_curveX = makeAxis(tr("interaction steps"), 0, 500, "%d");
-    auto* curveY = makeAxis(tr("score"), 0, 200, "%d");
+    m_curveX = makeAxis(tr("interaction steps"), 0, 500, Qt::Horizontal);
+    m_curveY = makeAxis(tr("score"), 0, 200, Qt::Vertical);
+    auto* curveY = m_curveY;
     curve->addAxis(m_curveX, Qt::AlignBottom);
     curve->addAxis(curveY, Qt::AlignLeft);
     for (auto* s :
@@ -106,8 +140,8 @@ PlotsPanel::PlotsPanel(QWidget* parent)
     m_returnSeries->setColor(person);
     m_returnSeries->setBorderColor(person);
     returns->addSeries(m_returnSeries);
-    m_returnX = makeAxis(tr("training episode"), 0, 10, "%d");
-    m_returnY = makeAxis(tr("return"), -200, 10, "%d");
+    m_returnX = makeAxis(tr("training episode"), 0, 10, Qt::Horizontal);
+    m_returnY = makeAxis(tr("return"), -200, 10, Qt::Vertical);
     returns->addAxis(m_returnX, Qt::AlignBottom);
     returns->addAxis(m_returnY, Qt::AlignLeft);
     m_returnSeries->attachAxis(m_returnX);
@@ -128,8 +162,8 @@ PlotsPanel::PlotsPanel(QWidget* parent)
     losses->addSeries(m_criticSeries);
     losses->addSeries(m_actorSeries);
     losses->addSeries(m_alphaSeries);
-    m_lossX = makeAxis(tr("updates"), 0, 1000, "%d");
-    m_lossY = makeAxis(tr("loss"), 0, 1, "%.3g");
+    m_lossX = makeAxis(tr("updates"), 0, 1000, Qt::Horizontal);
+    m_lossY = makeAxis(tr("loss"), 0, 1, Qt::Vertical);
     m_alphaY = new QLogValueAxis;
     m_alphaY->setTitleText(tr("α"));
     m_alphaY->setBase(10);
@@ -151,8 +185,8 @@ PlotsPanel::PlotsPanel(QWidget* parent)
     m_periodSeries->setName(tr("largest start error per second"));
     m_periodSeries->setPen(QPen(QColor(0xc0, 0x39, 0x2b), 1.6));
     period->addSeries(m_periodSeries);
-    m_periodX = makeAxis(tr("session time (s)"), 0, 60, "%d");
-    m_periodY = makeAxis(tr("ms"), 0, 5, "%.1f");
+    m_periodX = makeAxis(tr("session time (s)"), 0, 60, Qt::Horizontal);
+    m_periodY = makeAxis(tr("ms"), 0, 5, Qt::Vertical);
     period->addAxis(m_periodX, Qt::AlignBottom);
     period->addAxis(m_periodY, Qt::AlignLeft);
     m_periodSeries->attachAxis(m_periodX);
@@ -258,22 +292,20 @@ void PlotsPanel::redraw() {
     m_curveMarkers->replace(mean);
     m_curveUpper->replace(upper);
     m_curveLower->replace(lower);
-    m_curveX->setRange(0, std::max({m_totalSteps, 50, mean.isEmpty() ? 0 : int(mean.back().x())}));
-    m_curveX->applyNiceNumbers();
+    setNiceRange(m_curveX, 0,
+                 std::max({m_totalSteps, 50, mean.isEmpty() ? 0 : int(mean.back().x())}));
 
     m_returnSeries->replace(m_returns);
-    m_returnX->setRange(0, std::max(10.0, maxX(m_returns, 0) + 1));
-    m_returnX->applyNiceNumbers();
+    setNiceRange(m_returnX, 0, std::max(10.0, maxX(m_returns, 0) + 1));
     const auto [rlo, rhi] = paddedRange(m_returns);
-    m_returnY->setRange(std::min(rlo, -10.0), std::max(rhi, 15.0));
+    setNiceRange(m_returnY, std::min(rlo, -10.0), std::max(rhi, 15.0));
 
     m_criticSeries->replace(m_critic);
     m_actorSeries->replace(m_actor);
     m_alphaSeries->replace(m_alpha);
-    m_lossX->setRange(0, std::max(100.0, maxX(m_critic, 0)));
-    m_lossX->applyNiceNumbers();
+    setNiceRange(m_lossX, 0, std::max(100.0, maxX(m_critic, 0)));
     const auto [llo, lhi] = paddedRange(m_critic, m_actor);
-    m_lossY->setRange(llo, lhi);
+    setNiceRange(m_lossY, llo, lhi);
     double alo = 1, ahi = 1;
     for (const QPointF& p : std::as_const(m_alpha)) {
         alo = std::min(alo, p.y());
@@ -283,10 +315,10 @@ void PlotsPanel::redraw() {
                        std::pow(10.0, std::ceil(std::log10(ahi) + 1e-9)));
 
     m_periodSeries->replace(m_periodErrors);
-    m_periodX->setRange(0, std::max(60.0, maxX(m_periodErrors, 0)));
+    setNiceRange(m_periodX, 0, std::max(60.0, maxX(m_periodErrors, 0)));
     const auto [plo, phi] = paddedRange(m_periodErrors);
     (void)plo;
-    m_periodY->setRange(0, std::max(1.0, phi));
+    setNiceRange(m_periodY, 0, std::max(1.0, phi));
 }
 
 } // namespace cotilt::ui
