@@ -8,6 +8,9 @@ set(COTILT_APP_SOURCES
   src/protocol.cpp
   src/schema.cpp
   src/study_database.cpp
+  src/study_database_impl.h
+  src/study_database_queries.cpp
+  src/study_database_write.cpp
   src/recorder.cpp
   src/replay_episode.cpp
   src/csv_export.cpp
@@ -42,6 +45,9 @@ list(APPEND COTILT_APP_SOURCES
   src/period_clock.cpp
   src/learner_worker.cpp
   src/experiment_controller.cpp
+  src/experiment_internal.h
+  src/experiment_prepare.cpp
+  src/experiment_stages.cpp
 )
 list(APPEND COTILT_APP_HEADERS
   include/cotilt/app/partner.h

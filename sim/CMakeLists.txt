@@ -3,6 +3,8 @@ find_package(nlohmann_json 3 REQUIRED)
 
 add_library(cotilt_sim STATIC
   src/layout.cpp
+  src/layout_geometry.cpp
+  src/layout_geometry.h
   src/layout_generator.cpp
   src/path.cpp
   src/tray_world.cpp

@@ -131,20 +131,61 @@ QByteArray Protocol::toJson() const {
     return QJsonDocument(root).toJson(QJsonDocument::Indented);
 }
 
-Protocol parseProtocol(const QByteArray& json, const QString& sourceName) {
-    const Reader r(sourceName);
-    const QJsonObject root = r.document(json);
-    r.rejectUnknownKeys(root, QString(), kTopKeys);
+namespace {
 
-    Protocol p;
-    p.name = r.string(r.required(root, QString(), QStringLiteral("name")), QStringLiteral("name"));
-    if (p.name.trimmed().isEmpty())
-        r.fail(QStringLiteral("name"), QStringLiteral("must not be empty"));
-    if (root.contains(QStringLiteral("description"))) {
-        p.description =
-            r.string(root.value(QStringLiteral("description")), QStringLiteral("description"));
+// blocks[i]: its steps, updates and trials; block 0 is the test before learning.
+ProtocolBlock parseBlock(const Reader& r, const QJsonObject& object, const QString& prefix,
+                         qsizetype i, Schedule schedule) {
+    r.rejectUnknownKeys(object, prefix, kBlockKeys);
+    ProtocolBlock b;
+    b.interactionSteps =
+        static_cast<int>(r.integer(r.required(object, prefix, QStringLiteral("interactionSteps")),
+                                   prefix + QStringLiteral("interactionSteps"), 0, INT_MAX));
+    if (object.contains(QStringLiteral("offlineUpdates"))) {
+        b.offlineUpdates =
+            static_cast<int>(r.integer(object.value(QStringLiteral("offlineUpdates")),
+                                       prefix + QStringLiteral("offlineUpdates"), 0, INT_MAX));
+    } else if (schedule == Schedule::Offline) {
+        r.fail(prefix + QStringLiteral("offlineUpdates"),
+               QStringLiteral("missing (required by the offline schedule)"));
     }
+    b.testTrials =
+        static_cast<int>(r.integer(r.required(object, prefix, QStringLiteral("testTrials")),
+                                   prefix + QStringLiteral("testTrials"), 0, INT_MAX));
+    if (object.contains(QStringLiteral("probeTrials"))) {
+        b.probeTrials =
+            static_cast<int>(r.integer(object.value(QStringLiteral("probeTrials")),
+                                       prefix + QStringLiteral("probeTrials"), 0, INT_MAX));
+    }
+    if (i == 0) {
+        if (b.interactionSteps != 0) {
+            r.fail(prefix + QStringLiteral("interactionSteps"),
+                   QStringLiteral("must be 0: block 0 is the test before any learning "
+                                  "(got %1)")
+                       .arg(b.interactionSteps));
+        }
+        if (b.offlineUpdates != 0) {
+            r.fail(prefix + QStringLiteral("offlineUpdates"),
+                   QStringLiteral("must be 0: block 0 has no data to learn from (got %1)")
+                       .arg(b.offlineUpdates));
+        }
+        b.randomAgent = true;
+        if (object.contains(QStringLiteral("randomAgent")) &&
+            !r.boolean(object.value(QStringLiteral("randomAgent")),
+                       prefix + QStringLiteral("randomAgent"))) {
+            r.fail(prefix + QStringLiteral("randomAgent"),
+                   QStringLiteral("must be true: in block 0 the agent has no policy yet "
+                                  "and acts at random (got false)"));
+        }
+    } else if (object.contains(QStringLiteral("randomAgent"))) {
+        b.randomAgent = r.boolean(object.value(QStringLiteral("randomAgent")),
+                                  prefix + QStringLiteral("randomAgent"));
+    }
+    return b;
+}
 
+// The schedule and its updatesPerStep.
+void parseSchedule(const Reader& r, const QJsonObject& root, Protocol& p) {
     const QString schedule = r.string(r.required(root, QString(), QStringLiteral("schedule")),
                                       QStringLiteral("schedule"));
     if (schedule == QLatin1String("offline")) {
@@ -177,6 +218,25 @@ Protocol parseProtocol(const QByteArray& json, const QString& sourceName) {
                               "\"offline\")")
                    .arg(p.updatesPerStep));
     }
+}
+
+} // namespace
+
+Protocol parseProtocol(const QByteArray& json, const QString& sourceName) {
+    const Reader r(sourceName);
+    const QJsonObject root = r.document(json);
+    r.rejectUnknownKeys(root, QString(), kTopKeys);
+
+    Protocol p;
+    p.name = r.string(r.required(root, QString(), QStringLiteral("name")), QStringLiteral("name"));
+    if (p.name.trimmed().isEmpty())
+        r.fail(QStringLiteral("name"), QStringLiteral("must not be empty"));
+    if (root.contains(QStringLiteral("description"))) {
+        p.description =
+            r.string(root.value(QStringLiteral("description")), QStringLiteral("description"));
+    }
+
+    parseSchedule(r, root, p);
 
     if (root.contains(QStringLiteral("episodeStepCap"))) {
         // The score is 201 − k for a goal at step k (the paper's, for its
@@ -232,52 +292,7 @@ Protocol parseProtocol(const QByteArray& json, const QString& sourceName) {
             r.fail(prefix.chopped(1),
                    QStringLiteral("must be an object (got %1)").arg(describeJson(value)));
         }
-        const QJsonObject object = value.toObject();
-        r.rejectUnknownKeys(object, prefix, kBlockKeys);
-        ProtocolBlock b;
-        b.interactionSteps = static_cast<int>(
-            r.integer(r.required(object, prefix, QStringLiteral("interactionSteps")),
-                      prefix + QStringLiteral("interactionSteps"), 0, INT_MAX));
-        if (object.contains(QStringLiteral("offlineUpdates"))) {
-            b.offlineUpdates =
-                static_cast<int>(r.integer(object.value(QStringLiteral("offlineUpdates")),
-                                           prefix + QStringLiteral("offlineUpdates"), 0, INT_MAX));
-        } else if (p.schedule == Schedule::Offline) {
-            r.fail(prefix + QStringLiteral("offlineUpdates"),
-                   QStringLiteral("missing (required by the offline schedule)"));
-        }
-        b.testTrials =
-            static_cast<int>(r.integer(r.required(object, prefix, QStringLiteral("testTrials")),
-                                       prefix + QStringLiteral("testTrials"), 0, INT_MAX));
-        if (object.contains(QStringLiteral("probeTrials"))) {
-            b.probeTrials =
-                static_cast<int>(r.integer(object.value(QStringLiteral("probeTrials")),
-                                           prefix + QStringLiteral("probeTrials"), 0, INT_MAX));
-        }
-        if (i == 0) {
-            if (b.interactionSteps != 0) {
-                r.fail(prefix + QStringLiteral("interactionSteps"),
-                       QStringLiteral("must be 0: block 0 is the test before any learning "
-                                      "(got %1)")
-                           .arg(b.interactionSteps));
-            }
-            if (b.offlineUpdates != 0) {
-                r.fail(prefix + QStringLiteral("offlineUpdates"),
-                       QStringLiteral("must be 0: block 0 has no data to learn from (got %1)")
-                           .arg(b.offlineUpdates));
-            }
-            b.randomAgent = true;
-            if (object.contains(QStringLiteral("randomAgent")) &&
-                !r.boolean(object.value(QStringLiteral("randomAgent")),
-                           prefix + QStringLiteral("randomAgent"))) {
-                r.fail(prefix + QStringLiteral("randomAgent"),
-                       QStringLiteral("must be true: in block 0 the agent has no policy yet "
-                                      "and acts at random (got false)"));
-            }
-        } else if (object.contains(QStringLiteral("randomAgent"))) {
-            b.randomAgent = r.boolean(object.value(QStringLiteral("randomAgent")),
-                                      prefix + QStringLiteral("randomAgent"));
-        }
+        const ProtocolBlock b = parseBlock(r, value.toObject(), prefix, i, p.schedule);
         steps += b.interactionSteps;
         tests += b.testTrials;
         if (steps > INT_MAX || tests > INT_MAX)

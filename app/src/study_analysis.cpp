@@ -117,13 +117,15 @@ void addDistinct(QStringList& list, const QString& value) {
 
 } // namespace
 
-QString fileSha256(const QString& path) {
+QString fileSha256(const QString& path, qint64* size) {
     QFile file(path);
     if (!file.open(QIODevice::ReadOnly))
         return QString();
     QCryptographicHash hash(QCryptographicHash::Sha256);
     if (!hash.addData(&file))
         return QString();
+    if (size)
+        *size = file.size();
     return QString::fromLatin1(hash.result().toHex());
 }
 

@@ -176,13 +176,61 @@ int terminalColumns(int fd) {
     return ::ioctl(fd, TIOCGWINSZ, &w) == 0 && w.ws_col > 0 ? w.ws_col : 80;
 }
 
-} // namespace
+// What arrived on stdin: keys for the hand tray (--partner keyboard), else
+// commands, one a line (drop, stall, ..., clear, quit).
+void readInput(QSocketNotifier& input, twin::KeyDecoder& decoder, bool keyboard,
+               twin::TwinServer& server) {
+    char buffer[4096];
+    const ssize_t n = ::read(STDIN_FILENO, buffer, sizeof buffer);
+    if (n < 0 && (errno == EINTR || errno == EAGAIN)) {
+        return;
+    }
+    if (n <= 0) {
+        input.setEnabled(false); // stdin closed: keep serving
+        if (keyboard) {
+            printLine(QStringLiteral("stdin closed: the hand tray holds its target"));
+        }
+        return;
+    }
+    if (keyboard) {
+        for (const twin::HandKey key :
+             decoder.feed(std::string_view(buffer, static_cast<std::size_t>(n)))) {
+            if (key == twin::HandKey::Quit) {
+                QCoreApplication::quit();
+                return;
+            }
+            server.pressKey(key);
+        }
+        return;
+    }
+    const QString text = QString::fromLocal8Bit(buffer, static_cast<qsizetype>(n));
+    for (const QString& line : text.split('\n', Qt::SkipEmptyParts)) {
+        const QStringList w = line.simplified().split(' ');
+        const QString cmd = w.value(0);
+        if (cmd == "quit") {
+            QCoreApplication::quit();
+            return;
+        }
+        if (cmd == "clear") {
+            server.clearFaults();
+            continue;
+        }
+        QString spec = cmd == "occlude" ? QStringLiteral("occlusion") : cmd;
+        if (w.size() > 1) {
+            spec += QStringLiteral("@0+%1").arg(w[1]);
+        }
+        QString why;
+        if (const auto f = twin::parseTwinFault(spec, &why)) {
+            server.inject(*f);
+        } else {
+            printLine(why);
+        }
+    }
+}
 
-int main(int argc, char** argv) {
-    QCoreApplication app(argc, argv);
-    twin::TwinSettings s;
-    QString layout = "paper";
-    const QStringList args = app.arguments().mid(1);
+// The command line into `s` and `layout`; an exit code when the program should
+// stop here (--help, --version, or a refusal already printed).
+std::optional<int> parseArguments(const QStringList& args, twin::TwinSettings& s, QString& layout) {
     for (int i = 0; i < args.size(); ++i) {
         QString a = args[i];
         if (a == "--help" || a == "-h") {
@@ -267,6 +315,17 @@ int main(int argc, char** argv) {
             return fail(QStringLiteral("%1: bad value '%2' (see --help)").arg(a, v));
         }
     }
+    return std::nullopt;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    QCoreApplication app(argc, argv);
+    twin::TwinSettings s;
+    QString layout = "paper";
+    if (const auto exitCode = parseArguments(app.arguments().mid(1), s, layout))
+        return *exitCode;
     try {
         s.layout = sim::resolveLayout(layout.toStdString(), resourcesDir().toStdString());
     } catch (const std::exception& e) {
@@ -327,54 +386,8 @@ int main(int argc, char** argv) {
     try {
         twin::KeyDecoder decoder;
         QSocketNotifier input(STDIN_FILENO, QSocketNotifier::Read);
-        QObject::connect(&input, &QSocketNotifier::activated, [&] {
-            char buffer[4096];
-            const ssize_t n = ::read(STDIN_FILENO, buffer, sizeof buffer);
-            if (n < 0 && (errno == EINTR || errno == EAGAIN)) {
-                return;
-            }
-            if (n <= 0) {
-                input.setEnabled(false); // stdin closed: keep serving
-                if (keyboard) {
-                    printLine(QStringLiteral("stdin closed: the hand tray holds its target"));
-                }
-                return;
-            }
-            if (keyboard) {
-                for (const twin::HandKey key :
-                     decoder.feed(std::string_view(buffer, static_cast<std::size_t>(n)))) {
-                    if (key == twin::HandKey::Quit) {
-                        QCoreApplication::quit();
-                        return;
-                    }
-                    server.pressKey(key);
-                }
-                return;
-            }
-            const QString text = QString::fromLocal8Bit(buffer, static_cast<qsizetype>(n));
-            for (const QString& line : text.split('\n', Qt::SkipEmptyParts)) {
-                const QStringList w = line.simplified().split(' ');
-                const QString cmd = w.value(0);
-                if (cmd == "quit") {
-                    QCoreApplication::quit();
-                    return;
-                }
-                if (cmd == "clear") {
-                    server.clearFaults();
-                    continue;
-                }
-                QString spec = cmd == "occlude" ? QStringLiteral("occlusion") : cmd;
-                if (w.size() > 1) {
-                    spec += QStringLiteral("@0+%1").arg(w[1]);
-                }
-                QString why;
-                if (const auto f = twin::parseTwinFault(spec, &why)) {
-                    server.inject(*f);
-                } else {
-                    printLine(why);
-                }
-            }
-        });
+        QObject::connect(&input, &QSocketNotifier::activated,
+                         [&] { readInput(input, decoder, keyboard, server); });
 
         // The status line, on a terminal.
         QTimer statusTimer;

@@ -1,5 +1,7 @@
 #include "cotilt/sim/layout.h"
 
+#include "layout_geometry.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -13,6 +15,8 @@
 #include <sstream>
 
 namespace cotilt::sim {
+
+using namespace geometry;
 
 namespace {
 
@@ -150,57 +154,6 @@ private:
     std::string m_path;
 };
 
-// Convex polygon distance in double precision: 0 if they overlap.
-using Polygon = std::vector<Vec2>;
-
-double dot(Vec2 a, Vec2 b) {
-    return a.x * b.x + a.y * b.y;
-}
-Vec2 sub(Vec2 a, Vec2 b) {
-    return {a.x - b.x, a.y - b.y};
-}
-double length(Vec2 a) {
-    return std::sqrt(dot(a, a));
-}
-
-bool separatedAlongEdgesOf(const Polygon& a, const Polygon& b) {
-    for (std::size_t i = 0; i < a.size(); ++i) {
-        const Vec2 e = sub(a[(i + 1) % a.size()], a[i]);
-        const Vec2 n{-e.y, e.x};
-        if (n.x == 0.0 && n.y == 0.0)
-            continue;
-        double minA = dot(n, a[0]), maxA = minA, minB = dot(n, b[0]), maxB = minB;
-        for (const Vec2& p : a) {
-            minA = std::min(minA, dot(n, p));
-            maxA = std::max(maxA, dot(n, p));
-        }
-        for (const Vec2& p : b) {
-            minB = std::min(minB, dot(n, p));
-            maxB = std::max(maxB, dot(n, p));
-        }
-        if (maxA < minB || maxB < minA)
-            return true;
-    }
-    return false;
-}
-
-double polygonDistance(const Polygon& a, const Polygon& b) {
-    if (!separatedAlongEdgesOf(a, b) && !separatedAlongEdgesOf(b, a))
-        return 0.0;
-    double d = INFINITY;
-    for (std::size_t i = 0; i < a.size(); ++i)
-        for (const Vec2& p : b)
-            d = std::min(d, distanceToSegment(p, a[i], a[(i + 1) % a.size()]));
-    for (std::size_t i = 0; i < b.size(); ++i)
-        for (const Vec2& p : a)
-            d = std::min(d, distanceToSegment(p, b[i], b[(i + 1) % b.size()]));
-    return d;
-}
-
-Polygon regionPolygon(const Region& r) {
-    return corners(Obstacle{r.centre, r.halfExtents, 0.0});
-}
-
 // The physical ranges of a layout's quantities (docs/formats.md): far beyond
 // any tray a lab builds, but finite, so that Box2D and the partners never see
 // a value that turns states into NaN.
@@ -248,35 +201,31 @@ LayoutError::LayoutError(std::string file, std::string field, const std::string&
     , m_field(std::move(field))
     , m_problem(problem) {}
 
-double distanceToSegment(Vec2 p, Vec2 a, Vec2 b) {
-    const Vec2 ab = sub(b, a);
-    const double len2 = dot(ab, ab);
-    double t = len2 > 0.0 ? dot(sub(p, a), ab) / len2 : 0.0;
-    t = std::clamp(t, 0.0, 1.0);
-    return length(sub(p, {a.x + t * ab.x, a.y + t * ab.y}));
-}
-
-std::vector<Vec2> corners(const Obstacle& o) {
-    const double c = std::cos(o.angleRad), s = std::sin(o.angleRad);
-    const std::array<Vec2, 4> local{{{-o.halfExtents.x, -o.halfExtents.y},
-                                     {o.halfExtents.x, -o.halfExtents.y},
-                                     {o.halfExtents.x, o.halfExtents.y},
-                                     {-o.halfExtents.x, o.halfExtents.y}}};
-    std::vector<Vec2> out;
-    out.reserve(4);
-    for (const Vec2& l : local)
-        out.push_back({o.centre.x + c * l.x - s * l.y, o.centre.y + s * l.x + c * l.y});
-    return out;
-}
-
-double signedDistance(const Obstacle& o, Vec2 p) {
-    // Into the rectangle's own frame, then the usual box distance.
-    const double c = std::cos(o.angleRad), s = std::sin(o.angleRad);
-    const Vec2 d = sub(p, o.centre);
-    const double lx = std::abs(c * d.x + s * d.y) - o.halfExtents.x;
-    const double ly = std::abs(-s * d.x + c * d.y) - o.halfExtents.y;
-    const double outside = std::hypot(std::max(lx, 0.0), std::max(ly, 0.0));
-    return outside + std::min(std::max(lx, ly), 0.0);
+// The tilt actuation, the sensor and the timing (docs/formats.md gives the ranges).
+void validateActuationAndTiming(const Layout& L, const std::string& file) {
+    requireRange(file, "actuation.tilt_limit_rad", L.tiltLimitRad, 1e-6, 0.5);
+    requirePositiveAtMost(file, "actuation.max_tilt_rate_rad_per_s", L.maxTiltRateRadPerS,
+                          kMaxTiltRateRadPerS, "rad/s");
+    requireRange(file, "actuation.lag_s", L.actuationLagS, 0.0, 10.0);
+    for (std::size_t k = 0; k < L.startTiltsRad.size(); ++k) {
+        const Vec2 t = L.startTiltsRad[k];
+        if (!(std::abs(t.x) <= L.tiltLimitRad && std::abs(t.y) <= L.tiltLimitRad))
+            throw LayoutError(file, "actuation.start_tilts_rad[" + std::to_string(k) + "]",
+                              "beyond the tilt limit ±" + num(L.tiltLimitRad) + " rad (got " +
+                                  point(t) + ")");
+    }
+    requireRange(file, "sensor.position_noise_std_m", L.positionNoiseStdM, 0.0, 0.1);
+    requirePositiveAtMost(file, "timing.period_s", L.periodS, kMaxPeriodS, "s");
+    if (!(L.substepHz >= 240.0 && L.substepHz <= 100000.0))
+        throw LayoutError(file, "timing.substep_hz",
+                          "must be in [240, 100000] (got " + num(L.substepHz) + ")");
+    const double n = L.periodS * L.substepHz;
+    if (std::abs(n - std::round(n)) > 1e-6 * n)
+        throw LayoutError(file, "timing.substep_hz",
+                          "period_s × substep_hz must be a whole number of sub-steps (got " +
+                              num(n) + ")");
+    requirePositiveAtMost(file, "timing.gravity_m_per_s2", L.gravityMPerS2, kMaxGravityMPerS2,
+                          "m/s²");
 }
 
 void validateLayout(const Layout& L, const std::string& file) {
@@ -377,34 +326,13 @@ void validateLayout(const Layout& L, const std::string& file) {
                                   num(L.goal.radius) + " m)");
     }
 
-    requireRange(file, "actuation.tilt_limit_rad", L.tiltLimitRad, 1e-6, 0.5);
-    requirePositiveAtMost(file, "actuation.max_tilt_rate_rad_per_s", L.maxTiltRateRadPerS,
-                          kMaxTiltRateRadPerS, "rad/s");
-    requireRange(file, "actuation.lag_s", L.actuationLagS, 0.0, 10.0);
-    for (std::size_t k = 0; k < L.startTiltsRad.size(); ++k) {
-        const Vec2 t = L.startTiltsRad[k];
-        if (!(std::abs(t.x) <= L.tiltLimitRad && std::abs(t.y) <= L.tiltLimitRad))
-            throw LayoutError(file, "actuation.start_tilts_rad[" + std::to_string(k) + "]",
-                              "beyond the tilt limit ±" + num(L.tiltLimitRad) + " rad (got " +
-                                  point(t) + ")");
-    }
-    requireRange(file, "sensor.position_noise_std_m", L.positionNoiseStdM, 0.0, 0.1);
-    requirePositiveAtMost(file, "timing.period_s", L.periodS, kMaxPeriodS, "s");
-    if (!(L.substepHz >= 240.0 && L.substepHz <= 100000.0))
-        throw LayoutError(file, "timing.substep_hz",
-                          "must be in [240, 100000] (got " + num(L.substepHz) + ")");
-    const double n = L.periodS * L.substepHz;
-    if (std::abs(n - std::round(n)) > 1e-6 * n)
-        throw LayoutError(file, "timing.substep_hz",
-                          "period_s × substep_hz must be a whole number of sub-steps (got " +
-                              num(n) + ")");
-    requirePositiveAtMost(file, "timing.gravity_m_per_s2", L.gravityMPerS2, kMaxGravityMPerS2,
-                          "m/s²");
+    validateActuationAndTiming(L, file);
 }
 
-Layout parseLayout(const std::string& text, const std::string& file) {
+// The layout's JSON; nlohmann::json keeps the last of duplicate keys silently,
+// so they are refused here, naming the key.
+json parseRefusingDuplicates(const std::string& text, const std::string& file) {
     json doc;
-    // nlohmann::json keeps the last of duplicate keys silently: refuse them.
     std::vector<std::set<std::string>> keys;
     std::vector<std::string> keyPath;
     std::string duplicate;
@@ -449,6 +377,12 @@ Layout parseLayout(const std::string& text, const std::string& file) {
         throw LayoutError(file, duplicate,
                           "the key appears twice in its object: remove one, so that no value is "
                           "silently dropped");
+
+    return doc;
+}
+
+Layout parseLayout(const std::string& text, const std::string& file) {
+    const json doc = parseRefusingDuplicates(text, file);
 
     Layout L;
     const Reader top(file, doc, "");

@@ -192,6 +192,9 @@ signals:
 private:
     struct Stage;
     void buildStages(int fromBlock);
+    // Resuming a rig session: the events that record its calibration now, or
+    // a SessionError when it changed and the change was not accepted.
+    QVector<EventRecord> resumeCalibrationEvents(qint64 sessionId) const;
     void buildObjects(const SessionSetup& setup, const SessionRecord& session);
     void wire(bool threaded);
     bool runStageSync(const Stage& stage);

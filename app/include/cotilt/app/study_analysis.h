@@ -135,7 +135,7 @@ struct StudyAnalysis {
 // Reads the whole study through `db` (reads only). Throws StorageError.
 StudyAnalysis analyzeStudy(const StudyDatabase& db);
 
-// sha256 of a file, lower-case hex; empty if it cannot be read.
-QString fileSha256(const QString& path);
+// sha256 of a file, lower-case hex, and its size; empty if it cannot be read.
+QString fileSha256(const QString& path, qint64* size = nullptr);
 
 } // namespace cotilt::app

@@ -1,0 +1,474 @@
+// A new session and a resume: the objects, the checks of what resume reads
+// (checkpoints, engine.json, the rig calibration), the engine state.
+
+#include "experiment_internal.h"
+
+#include "cotilt/agent/sac_agent.h"
+#include "cotilt/app/keyboard_partner.h"
+#include "cotilt/app/learner_worker.h"
+#include "cotilt/app/mocap_hand_partner.h"
+#include "cotilt/app/random_partner.h"
+#include "cotilt/app/recorder.h"
+#include "cotilt/app/sac_spec.h"
+#include "cotilt/app/study_analysis.h"
+#include "cotilt/app/study_database.h"
+#include "cotilt/sim/tray_world.h"
+
+#include <QCryptographicHash>
+#include <QDir>
+#include <QFile>
+#include <QFileInfo>
+#include <QJsonArray>
+#include <QJsonDocument>
+#include <QJsonObject>
+#include <QSaveFile>
+#include <QThread>
+
+#include <algorithm>
+#include <cmath>
+#ifdef __linux__
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
+#include <exception>
+
+namespace cotilt::app {
+
+using namespace detail;
+
+void ExperimentController::buildObjects(const SessionSetup& setup, const SessionRecord& session) {
+    m_setup = setup;
+    m_session = session;
+    m_sessionId = session.id;
+    m_attempt = session.attempt;
+    const quint64 seed = session.seed;
+
+    agent::SacConfig sac;
+    if (setup.sacConfig) {
+        sac = *setup.sacConfig;
+    } else {
+        try {
+            sac = sacConfigFromPresetSpec(setup.preset);
+        } catch (const std::exception& e) {
+            throw SessionError(QStringLiteral("--preset '%1': %2 (known: paper, sb3)")
+                                   .arg(setup.preset, e.what())
+                                   .toStdString());
+        }
+    }
+    sac.seed = mixSeed(seed, kTagAgent);
+
+    if (setup.person) {
+        m_person = setup.person;
+    } else if (setup.partnerSpec == "random") {
+        m_person = std::make_shared<RandomPartner>(TrayAxis::Y, mixSeed(seed, kTagPerson));
+    } else if (setup.partnerSpec == "keyboard") {
+        m_person = std::make_shared<KeyboardPartner>(TrayAxis::Y);
+    } else if (setup.partnerSpec == "mocap" && setup.environmentFactory) {
+        m_person = std::make_shared<MocapHandPartner>();
+    } else {
+        QString why;
+        const auto profile = PersonProfile::parse(setup.partnerSpec, &why);
+        if (!profile)
+            throw SessionError(QStringLiteral("--partner: %1").arg(why).toStdString());
+        m_person = std::make_shared<SimulatedPerson>(*profile, setup.layout, TrayAxis::Y,
+                                                     mixSeed(seed, kTagPerson));
+    }
+    m_expert = std::make_shared<ExpertPartner>(setup.layout, mixSeed(seed, kTagExpert));
+
+    m_slot = std::make_shared<PolicySlot>();
+    LearnerConfig lc;
+    lc.sessionId = m_sessionId;
+    lc.attempt = m_attempt;
+    try {
+        m_learner = new LearnerWorker(sac, m_slot, lc);
+    } catch (const std::exception& e) {
+        throw SessionError(QStringLiteral("agent settings: %1").arg(e.what()).toStdString());
+    }
+
+    ControlLoopConfig cc;
+    cc.sessionId = m_sessionId;
+    cc.attempt = m_attempt;
+    cc.realTime = !setup.environmentFactory && (setup.realTime || m_person->isPerson());
+    cc.environmentKeepsTime = static_cast<bool>(setup.environmentFactory);
+    cc.tiltStart = setup.tiltStart;
+    cc.startTiltsRad = setup.layout.startTiltsRad;
+    m_loop = new ControlLoop(nullptr, m_slot, cc);
+    const sim::Layout layout = setup.layout;
+    m_loop->setEnvironmentFactory([layout](quint64 s) -> std::unique_ptr<sim::Environment> {
+        return std::make_unique<sim::TrayWorld>(layout, s);
+    });
+    if (setup.environmentFactory)
+        m_loop->setEnvironmentFactory(setup.environmentFactory);
+    m_recorder = new Recorder(m_dbPath);
+    m_recorder->setCommitIntervalMs(m_commitIntervalMs);
+}
+
+qint64 ExperimentController::prepareSession(qint64 subjectId, const SessionSetup& setup) {
+    if (m_prepared)
+        throw SessionError("this controller has already prepared a session; make a new one");
+    if (setup.protocol.blocks.empty())
+        throw SessionError("the protocol has no blocks");
+    if (!m_db)
+        m_db = std::make_unique<StudyDatabase>(m_dbPath);
+    if (!m_db->subject(subjectId))
+        throw SessionError(QStringLiteral("no subject with id %1 in %2")
+                               .arg(subjectId)
+                               .arg(m_dbPath)
+                               .toStdString());
+
+    // Check everything that can be wrong before the session row exists.
+    // The row's backend decides how the session may be resumed: it must say the truth.
+    if (setup.environmentFactory && setup.backend == QLatin1String("sim"))
+        throw SessionError("an environment factory (the rig) was given for a session whose "
+                           "backend is 'sim': set SessionSetup::backend to \"rig\"");
+    if (!setup.environmentFactory && setup.backend == QLatin1String("rig"))
+        throw SessionError("a 'rig' session needs the rig's environment factory "
+                           "(robot::rigEnvironmentFactory)");
+    if (setup.partnerSpec == "mocap" && !setup.person && !setup.environmentFactory)
+        throw SessionError("--partner mocap: the hand tray needs the rig (--backend rig)");
+    if (!setup.person && setup.partnerSpec != "random" && setup.partnerSpec != "keyboard" &&
+        setup.partnerSpec != "mocap") {
+        QString why;
+        if (!PersonProfile::parse(setup.partnerSpec, &why))
+            throw SessionError(QStringLiteral("--partner: %1").arg(why).toStdString());
+    }
+    if (!setup.sacConfig) {
+        try {
+            (void)sacConfigFromPresetSpec(setup.preset);
+        } catch (const std::exception& e) {
+            throw SessionError(
+                QStringLiteral("--preset '%1': %2").arg(setup.preset, e.what()).toStdString());
+        }
+    }
+    try {
+        sim::validateLayout(setup.layout, setup.layout.name);
+    } catch (const std::exception& e) {
+        throw SessionError(QStringLiteral("layout: %1").arg(e.what()).toStdString());
+    }
+
+    SessionRecord s;
+    s.subjectId = subjectId;
+    s.protocolJson = QString::fromUtf8(setup.protocol.toJson());
+    s.layoutJson = QString::fromStdString(sim::layoutToJson(setup.layout));
+    s.partner = setup.person ? setup.person->name() : setup.partnerSpec;
+    s.backend = setup.backend;
+    s.preset = setup.sacConfig ? QStringLiteral("custom") : setup.preset;
+    s.seed = setup.seed;
+    s.started = QDateTime::currentDateTimeUtc();
+    s.status = SessionStatus::Created;
+    s.lastCompletedBlock = -1;
+    s.attempt = 0;
+    s = m_db->createSession(s);
+
+    m_checkpointDir = setup.checkpointDir.isEmpty()
+                          ? QStringLiteral("%1.checkpoints/session-%2").arg(m_dbPath).arg(s.id)
+                          : setup.checkpointDir;
+    if (!QDir().mkpath(m_checkpointDir))
+        throw SessionError(QStringLiteral("cannot create the checkpoint folder %1")
+                               .arg(m_checkpointDir)
+                               .toStdString());
+
+    buildObjects(setup, s);
+    if (!setup.backendConfig.isEmpty()) {
+        EventRecord e;
+        e.sessionId = s.id;
+        e.attempt = s.attempt;
+        e.type = QStringLiteral("backend-config");
+        e.detail = setup.backendConfig;
+        m_startEvents.push_back(e);
+    }
+    buildStages(0);
+    m_prepared = true;
+    return s.id;
+}
+
+QJsonObject ExperimentController::recordedBackendConfig(const StudyDatabase& db, qint64 sessionId) {
+    QJsonObject found;
+    for (const EventRecord& e : db.events(sessionId)) {
+        if (e.type == QLatin1String("backend-config")) {
+            // By time: the newest description wins ("unchecked" notes of a
+            // resume that had none are not one).
+            const QJsonObject o = parseObject(e.detail);
+            if (o.contains(QLatin1String("calibrationSha256")))
+                found = o;
+        }
+    }
+    return found;
+}
+
+// An event of the controller's own (not the loop's): to the recorder in its
+// thread, and to the GUI.
+void ExperimentController::recordOwnEvent(const EventRecord& e) {
+    if (m_threaded)
+        QMetaObject::invokeMethod(
+            m_recorder, [r = m_recorder, e] { r->recordEvent(e); }, Qt::QueuedConnection);
+    else
+        m_recorder->recordEvent(e);
+    emit eventOccurred(e);
+}
+
+void ExperimentController::recordStartEvents() {
+    const QDateTime now = QDateTime::currentDateTimeUtc();
+    for (EventRecord e : m_startEvents) {
+        e.time = now;
+        recordOwnEvent(e);
+    }
+    m_startEvents.clear();
+}
+
+QVector<EventRecord> ExperimentController::resumeCalibrationEvents(qint64 sessionId) const {
+    QVector<EventRecord> startEvents;
+    const QJsonObject before = recordedBackendConfig(*m_db, sessionId);
+    const QJsonObject now = parseObject(m_resumeBackendConfig);
+    const QString hashBefore = before.value("calibrationSha256").toString();
+    const QString hashNow = now.value("calibrationSha256").toString();
+    auto event = [&](const QString& type, const QString& detail) {
+        EventRecord e;
+        e.sessionId = sessionId;
+        e.type = type;
+        e.detail = detail;
+        startEvents.push_back(e);
+    };
+    if (now.isEmpty()) {
+        QJsonObject o;
+        o["unchecked"] = QStringLiteral(
+            "resumed without a description of the rig: its calibration was not checked");
+        event(QStringLiteral("backend-config"),
+              QString::fromUtf8(QJsonDocument(o).toJson(QJsonDocument::Compact)));
+    } else {
+        if (!before.isEmpty() && hashBefore != hashNow) {
+            const QString what =
+                QStringLiteral("session %1 ran with the calibration %2 (sha256 %3); the rig "
+                               "now has %4 (sha256 %5)")
+                    .arg(sessionId)
+                    .arg(before.value("calibration").toString(QStringLiteral("(defaults)")),
+                         hashBefore,
+                         now.value("calibration").toString(QStringLiteral("(defaults)")), hashNow);
+            if (!m_acceptCalibrationChange)
+                throw SessionError(
+                    (what +
+                     QStringLiteral(": the tray frame, and so every recorded tilt and ball "
+                                    "position, would change mid-session. Resume with the "
+                                    "session's calibration file, or accept the change "
+                                    "explicitly (cotilt-run --accept-calibration-change; it is "
+                                    "recorded)"))
+                        .toStdString());
+            event(QStringLiteral("calibration-changed"), what + QStringLiteral(" (accepted)"));
+        }
+        event(QStringLiteral("backend-config"), m_resumeBackendConfig);
+    }
+    return startEvents;
+}
+
+qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Partner> person,
+                                           ControlLoop::EnvironmentFactory environmentFactory) {
+    if (m_prepared)
+        throw SessionError("this controller has already prepared a session; make a new one");
+    if (!m_db)
+        m_db = std::make_unique<StudyDatabase>(m_dbPath);
+    const auto rec = m_db->session(sessionId);
+    if (!rec)
+        throw SessionError(
+            QStringLiteral("no session %1 in %2").arg(sessionId).arg(m_dbPath).toStdString());
+    if (rec->status == SessionStatus::Completed)
+        throw SessionError(QStringLiteral("session %1 in %2 is already completed")
+                               .arg(sessionId)
+                               .arg(m_dbPath)
+                               .toStdString());
+
+    SessionSetup setup;
+    try {
+        setup.protocol = parseProtocol(rec->protocolJson.toUtf8(),
+                                       QStringLiteral("session %1's protocol").arg(sessionId));
+        setup.layout = sim::parseLayout(rec->layoutJson.toStdString(), "session layout");
+    } catch (const std::exception& e) {
+        throw SessionError(QStringLiteral("session %1 cannot be resumed: %2")
+                               .arg(sessionId)
+                               .arg(e.what())
+                               .toStdString());
+    }
+    setup.partnerSpec = rec->partner;
+    setup.person = std::move(person);
+    setup.preset = rec->preset;
+    setup.seed = rec->seed;
+    setup.backend = rec->backend;
+    // The world the session ran in, and only that one.
+    if (setup.backend == QLatin1String("rig")) {
+        if (!environmentFactory)
+            throw SessionError(
+                QStringLiteral(
+                    "session %1 ran on the rig: resume it with the rig's links, e.g. cotilt-run "
+                    "--resume --backend rig --robot HOST --mocap HOST [--calibration FILE] (the "
+                    "GUI: choose the rig backend and its settings)")
+                    .arg(sessionId)
+                    .toStdString());
+        setup.environmentFactory = std::move(environmentFactory);
+    } else if (setup.backend == QLatin1String("sim")) {
+        if (environmentFactory)
+            throw SessionError(
+                QStringLiteral("session %1 ran on the simulated tray (backend 'sim'): it cannot "
+                               "continue on the rig; resume it without the rig (no --backend rig)")
+                    .arg(sessionId)
+                    .toStdString());
+    } else {
+        throw SessionError(QStringLiteral("session %1 ran on the unknown backend '%2'; this "
+                                          "build resumes 'sim' and 'rig' sessions")
+                               .arg(sessionId)
+                               .arg(setup.backend)
+                               .toStdString());
+    }
+    // A rig session: its calibration then and now (a change refused unless accepted).
+    QVector<EventRecord> startEvents;
+    if (setup.backend == QLatin1String("rig"))
+        startEvents = resumeCalibrationEvents(sessionId);
+
+    const int last = rec->lastCompletedBlock;
+    QString checkpointFile;
+    QJsonObject engineState;
+    if (last >= 0) {
+        // Every file the resume reads is checked against the database before
+        // anything is written, so a refused resume leaves the session as it was.
+        engineState = checkedEngineState(*m_db, sessionId, last, &checkpointFile);
+        m_checkpointDir = QFileInfo(checkpointFile).absolutePath();
+    } else {
+        m_checkpointDir = QStringLiteral("%1.checkpoints/session-%2").arg(m_dbPath).arg(sessionId);
+    }
+    QDir().mkpath(m_checkpointDir);
+
+    // The objects of the next attempt, with the checkpoint loaded, before the
+    // database is told: a checkpoint that does not load leaves the session,
+    // and its attempt, as they were.
+    SessionRecord next = *rec;
+    next.attempt = rec->attempt + 1;
+    buildObjects(setup, next);
+    if (!checkpointFile.isEmpty()) {
+        QString failure;
+        auto c = connect(m_learner, &LearnerWorker::failed, this,
+                         [&failure](const QString& m) { failure = m; });
+        m_learner->loadCheckpoint(checkpointFile);
+        disconnect(c);
+        if (!failure.isEmpty())
+            throw SessionError(
+                QStringLiteral("session %1: %2").arg(sessionId).arg(failure).toStdString());
+        applyEngineState(engineState, checkpointFile + QStringLiteral(".engine.json"));
+    }
+    const SessionRecord resumed = m_db->beginResume(sessionId);
+    if (resumed.attempt != next.attempt)
+        throw SessionError(QStringLiteral("session %1 was resumed by another program meanwhile "
+                                          "(attempt %2, expected %3)")
+                               .arg(sessionId)
+                               .arg(resumed.attempt)
+                               .arg(next.attempt)
+                               .toStdString());
+    m_session = resumed;
+    for (EventRecord& e : startEvents) {
+        e.attempt = resumed.attempt;
+        m_startEvents.push_back(e);
+    }
+    m_curve =
+        cotilt::app::learningCurve(m_db->scoresByBlock(sessionId, Phase::Test), setup.protocol);
+    buildStages(last + 1);
+    m_prepared = true;
+    return sessionId;
+}
+
+void ExperimentController::writeEngineState(int block, const QString& checkpointSha256) {
+    QJsonObject o;
+    o["block"] = block;
+    o["personTrials"] = m_person->trialsCompleted();
+    o["updates"] = static_cast<qint64>(m_updatesDone);
+    // The partners' random streams as they are at the block's end: a resume
+    // continues them, so the next block draws what it would have drawn.
+    o["personRng"] = m_person->randomState();
+    o["expertRng"] = m_expert->randomState();
+    o["checkpointSha256"] = checkpointSha256;
+    QSaveFile f(checkpointPath(block) + ".engine.json");
+    if (!f.open(QIODevice::WriteOnly) || f.write(QJsonDocument(o).toJson()) < 0 || !f.commit())
+        m_failure = QStringLiteral("cannot write %1: %2").arg(f.fileName(), f.errorString());
+}
+
+QJsonObject ExperimentController::checkedEngineState(const StudyDatabase& db, qint64 sessionId,
+                                                     int block, QString* checkpointFile) {
+    auto refuse = [&](const QString& what) {
+        return SessionError(QStringLiteral("session %1 cannot be resumed from block %2: %3")
+                                .arg(sessionId)
+                                .arg(block)
+                                .arg(what)
+                                .toStdString());
+    };
+    const auto ck = db.checkpointForBlock(sessionId, block);
+    if (!ck)
+        throw refuse(QStringLiteral("no checkpoint recorded for its last completed block"));
+    if (!QFileInfo::exists(ck->path))
+        throw refuse(QStringLiteral("the checkpoint %1 is missing").arg(ck->path));
+    qint64 size = -1;
+    const QString sha = fileSha256(ck->path, &size);
+    if (sha.isEmpty())
+        throw refuse(QStringLiteral("the checkpoint %1 cannot be read").arg(ck->path));
+    if (ck->sha256.isEmpty())
+        throw refuse(QStringLiteral("the database holds no sha256 of the checkpoint %1, so it "
+                                    "cannot be checked")
+                         .arg(ck->path));
+    if (sha != ck->sha256)
+        throw refuse(QStringLiteral("the checkpoint %1 is not the one the database recorded "
+                                    "(sha256 %2, %3 bytes recorded; the file has sha256 %4, %5 "
+                                    "bytes): it was replaced or damaged")
+                         .arg(ck->path, ck->sha256)
+                         .arg(ck->sizeBytes)
+                         .arg(sha)
+                         .arg(size));
+    const QString enginePath = ck->path + QStringLiteral(".engine.json");
+    QFile f(enginePath);
+    if (!f.open(QIODevice::ReadOnly))
+        throw refuse(QStringLiteral("%1 is missing (the engine state beside the checkpoint)")
+                         .arg(enginePath));
+    QJsonParseError pe;
+    const QJsonDocument doc = QJsonDocument::fromJson(f.readAll(), &pe);
+    if (pe.error != QJsonParseError::NoError || !doc.isObject())
+        throw refuse(QStringLiteral("%1 is not a JSON object (%2 at byte %3): cut short or "
+                                    "damaged")
+                         .arg(enginePath, pe.errorString())
+                         .arg(pe.offset));
+    const QJsonObject o = doc.object();
+    if (!o.value("block").isDouble() || o.value("block").toInt(-1) != block)
+        throw refuse(
+            QStringLiteral("%1: 'block' is %2, not %3")
+                .arg(enginePath, QString::fromUtf8(QJsonDocument(QJsonArray{o.value("block")})
+                                                       .toJson(QJsonDocument::Compact)))
+                .arg(block));
+    const QJsonValue trials = o.value("personTrials");
+    if (!trials.isDouble() || trials.toDouble() < 0 || trials.toDouble() > 1e9 ||
+        trials.toDouble() != std::floor(trials.toDouble()))
+        throw refuse(QStringLiteral("%1: 'personTrials' is missing or not a whole number >= 0")
+                         .arg(enginePath));
+    if (o.contains("checkpointSha256") && o.value("checkpointSha256").toString() != sha)
+        throw refuse(QStringLiteral("%1 belongs to another checkpoint (sha256 %2, the checkpoint "
+                                    "has %3)")
+                         .arg(enginePath, o.value("checkpointSha256").toString(), sha));
+    for (const char* key : {"personRng", "expertRng"})
+        if (o.contains(QLatin1String(key)) && !o.value(QLatin1String(key)).isString())
+            throw refuse(QStringLiteral("%1: '%2' is not a text").arg(enginePath, key));
+    if (checkpointFile)
+        *checkpointFile = ck->path;
+    return o;
+}
+
+void ExperimentController::applyEngineState(const QJsonObject& o, const QString& enginePath) {
+    m_person->setTrialsCompleted(o.value("personTrials").toInt());
+    // A file of an older build has no streams: the partners then start theirs anew.
+    auto restore = [&](Partner& p, const char* key) {
+        if (!o.contains(QLatin1String(key)))
+            return;
+        if (!p.setRandomState(o.value(QLatin1String(key)).toString()))
+            throw SessionError(QStringLiteral("session %1: %2: '%3' is not a random state of "
+                                              "the %4 partner")
+                                   .arg(m_sessionId)
+                                   .arg(enginePath, key, p.name())
+                                   .toStdString());
+    };
+    restore(*m_person, "personRng");
+    restore(*m_expert, "expertRng");
+}
+
+} // namespace cotilt::app

@@ -1,0 +1,120 @@
+// The recorder's batches, each in one transaction.
+
+#include "study_database_impl.h"
+
+namespace cotilt::app {
+
+using namespace dbdetail;
+
+void StudyDatabase::writeBatch(const RecordBatch& batch) {
+    if (batch.isEmpty())
+        return;
+    d->inTransaction([&] {
+        if (!batch.episodesStarted.isEmpty() || !batch.episodesFinished.isEmpty()) {
+            const QString columns = QStringLiteral(
+                "(session_id, attempt, seq, block, phase, idx, steps, reached, score, "
+                "episode_return, "
+                "status, partner, agent_mode) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+            auto values = [](const EpisodeRecord& e) {
+                return QVariantList{e.sessionId,
+                                    e.attempt,
+                                    e.seq,
+                                    e.block,
+                                    phaseName(e.phase),
+                                    e.index,
+                                    e.steps,
+                                    e.reached ? 1 : 0,
+                                    e.score,
+                                    e.episodeReturn,
+                                    episodeStatusName(e.status),
+                                    e.partner,
+                                    e.agentMode};
+            };
+            for (const EpisodeRecord& e : batch.episodesStarted)
+                d->exec(QStringLiteral("INSERT OR IGNORE INTO episodes ") + columns, values(e));
+            for (const EpisodeRecord& e : batch.episodesFinished) {
+                d->exec(
+                    QStringLiteral("INSERT INTO episodes ") + columns +
+                        QStringLiteral(
+                            " ON CONFLICT(session_id, attempt, seq) DO UPDATE SET "
+                            "block = excluded.block, phase = excluded.phase, idx = excluded.idx, "
+                            "steps = excluded.steps, reached = excluded.reached, "
+                            "score = excluded.score, episode_return = excluded.episode_return, "
+                            "status = excluded.status, partner = excluded.partner, "
+                            "agent_mode = excluded.agent_mode"),
+                    values(e));
+            }
+        }
+        if (!batch.transitions.isEmpty()) {
+            QSqlQuery q(d->db);
+            q.prepare(QStringLiteral(
+                "INSERT OR IGNORE INTO transitions (session_id, attempt, episode_seq, t, s_x, s_y, "
+                "s_vx, s_vy, s_tilt_x, s_tilt_y, agent_action, human_command, reward, next_x, "
+                "next_y, next_vx, next_vy, next_tilt_x, next_tilt_y, done) VALUES (?, ?, ?, ?, ?, "
+                "?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"));
+            for (const TransitionRecord& t : batch.transitions) {
+                q.addBindValue(t.sessionId);
+                q.addBindValue(t.attempt);
+                q.addBindValue(t.episodeSeq);
+                q.addBindValue(t.t);
+                for (float v : t.state)
+                    q.addBindValue(double(v));
+                q.addBindValue(double(t.agentAction));
+                q.addBindValue(double(t.humanCommand));
+                q.addBindValue(double(t.reward));
+                for (float v : t.nextState)
+                    q.addBindValue(double(v));
+                q.addBindValue(t.done ? 1 : 0);
+                if (!q.exec())
+                    d->fail(
+                        QStringLiteral("cannot write a transition: %1").arg(q.lastError().text()));
+            }
+        }
+        if (!batch.updates.isEmpty()) {
+            QSqlQuery q(d->db);
+            q.prepare(QStringLiteral("INSERT OR IGNORE INTO updates (session_id, attempt, block, "
+                                     "update_index, critic_loss, actor_loss, alpha, entropy) "
+                                     "VALUES (?, ?, ?, ?, ?, ?, ?, ?)"));
+            for (const UpdateRecord& u : batch.updates) {
+                q.addBindValue(u.sessionId);
+                q.addBindValue(u.attempt);
+                q.addBindValue(u.block);
+                q.addBindValue(u.updateIndex);
+                q.addBindValue(double(u.criticLoss));
+                q.addBindValue(double(u.actorLoss));
+                q.addBindValue(double(u.alpha));
+                q.addBindValue(double(u.entropy));
+                if (!q.exec())
+                    d->fail(QStringLiteral("cannot write an update: %1").arg(q.lastError().text()));
+            }
+        }
+        for (const EventRecord& e : batch.events) {
+            d->exec(QStringLiteral("INSERT OR IGNORE INTO events (session_id, attempt, time, type, "
+                                   "detail, episode_seq) VALUES (?, ?, ?, ?, ?, ?)"),
+                    {e.sessionId, e.attempt, timeValue(e.time), e.type, e.detail, e.episodeSeq});
+        }
+        for (const CheckpointRecord& c : batch.checkpoints) {
+            d->exec(QStringLiteral("INSERT INTO checkpoints (session_id, attempt, block, path, "
+                                   "sha256, size_bytes, created) VALUES (?, ?, ?, ?, ?, ?, ?) "
+                                   "ON CONFLICT(session_id, attempt, block) DO UPDATE SET "
+                                   "path = excluded.path, sha256 = excluded.sha256, "
+                                   "size_bytes = excluded.size_bytes, created = excluded.created"),
+                    {c.sessionId, c.attempt, c.block, c.path, c.sha256, c.sizeBytes,
+                     timeValue(c.created)});
+        }
+        for (const SessionRecord& s : batch.sessionStates) {
+            QSqlQuery q =
+                d->exec(QStringLiteral("UPDATE sessions SET status = ?, started = "
+                                       "COALESCE(?, started), ended = ?, "
+                                       "last_completed_block = ?, attempt = ? WHERE id = ?"),
+                        {sessionStatusName(s.status), timeValue(s.started), timeValue(s.ended),
+                         s.lastCompletedBlock, s.attempt, s.id});
+            if (q.numRowsAffected() == 0)
+                d->fail(QStringLiteral("no session with id %1").arg(s.id));
+        }
+    });
+}
+
+// ---- meta, provenance, transactions ---------------------------------------
+
+} // namespace cotilt::app
