@@ -17,6 +17,7 @@ add_library(cotilt_base STATIC
   src/resources.cpp
   include/cotilt/base/version.h
   src/version.cpp
+  include/cotilt/base/json_duplicates.h
   include/cotilt/base/nice_ticks.h
   src/nice_ticks.cpp
 )

@@ -28,7 +28,8 @@ add_library(cotilt_robot STATIC
 )
 target_include_directories(cotilt_robot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(cotilt_robot PUBLIC Qt6::Core Qt6::Network)
+# base/: the duplicate-key check of the calibration file.
+target_link_libraries(cotilt_robot PUBLIC cotilt_base Qt6::Core Qt6::Network)
 
 # The rig as a sim::Environment (issue 6): the engine's control loop drives the
 # arm through it; it uses the layout and the path tools of sim/.

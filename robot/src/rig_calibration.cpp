@@ -1,5 +1,7 @@
 #include "cotilt/robot/rig_calibration.h"
 
+#include "cotilt/base/json_duplicates.h"
+
 #include <QDateTime>
 #include <QFile>
 #include <QJsonArray>
@@ -169,13 +171,23 @@ std::optional<RigCalibration> RigCalibration::load(const QString& path, QString*
         }
         return std::nullopt;
     }
+    const QByteArray text = file.readAll();
     QJsonParseError parseError;
-    const QJsonDocument doc = QJsonDocument::fromJson(file.readAll(), &parseError);
+    const QJsonDocument doc = QJsonDocument::fromJson(text, &parseError);
     if (doc.isNull() || !doc.isObject()) {
         if (error) {
             *error = QStringLiteral("calibration: %1 is not a JSON object (%2 at byte %3)")
                          .arg(path, parseError.errorString())
                          .arg(parseError.offset);
+        }
+        return std::nullopt;
+    }
+    if (const auto duplicate = base::findDuplicateKey(text)) {
+        if (error) {
+            *error = QStringLiteral("calibration: %1: the key %2 appears twice in its object (byte "
+                                    "%3): remove one, so that no value is silently dropped")
+                         .arg(path, duplicate->path)
+                         .arg(duplicate->offset);
         }
         return std::nullopt;
     }

@@ -301,6 +301,22 @@ private slots:
         QVERIFY2(error.contains("broken.json"), qPrintable(error));
         QVERIFY(!RigCalibration::load(dir.filePath("missing.json"), &error));
         QVERIFY(error.contains("missing.json"));
+
+        // A key written twice: QJsonDocument would keep the second silently.
+        QByteArray text = QJsonDocument(good).toJson(QJsonDocument::Indented);
+        const int at = text.indexOf("\"ballMarkerId\"");
+        QVERIFY(at > 0);
+        text.insert(at, "\"ballMarkerId\": 99,\n        ");
+        const QString twice = dir.filePath("twice.json");
+        QFile t(twice);
+        QVERIFY(t.open(QIODevice::WriteOnly));
+        t.write(text);
+        t.close();
+        QVERIFY(QJsonDocument::fromJson(text).isObject()); // valid JSON, one value lost
+        QVERIFY(!RigCalibration::load(twice, &error));
+        QVERIFY2(error.contains("twice.json") && error.contains("mocap.ballMarkerId") &&
+                     error.contains("appears twice"),
+                 qPrintable(error));
     }
 
     void teleoperationIsTheLabPController() {
