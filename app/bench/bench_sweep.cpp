@@ -48,12 +48,14 @@ QString loadAverage() {
     return QString::fromLatin1(f.readAll()).section(' ', 0, 2);
 }
 
-QByteArray spec(const char* name, int seeds, const char* partners) {
-    return QStringLiteral(R"({"name": "%1", "grid": {"protocols": ["smoke"], "layouts": ["paper"],
+QByteArray spec(const char* name, int seeds, const char* partners,
+                const QString& protocol = QStringLiteral("smoke")) {
+    return QStringLiteral(R"({"name": "%1", "grid": {"protocols": ["%4"], "layouts": ["paper"],
  "partners": [%2], "seeds": {"first": 1, "count": %3}}})")
         .arg(name)
         .arg(partners)
         .arg(seeds)
+        .arg(protocol)
         .toUtf8();
 }
 
@@ -73,7 +75,8 @@ void printHelp() {
     std::printf("usage: cotilt-bench sweep [--mode plan|merge|run] [options]\n"
                 "  --repeat N   plan: runs (default 5); merge: merges (default 1); run: pairs "
                 "(default 3)\n"
-                "  --jobs N     run: smoke jobs per run (default 8)\n"
+                "  --jobs N     run: jobs per run (default 8)\n"
+                "  --protocol P run: the jobs' shipped protocol (default smoke)\n"
                 "  --cache DIR  merge: where the 1,000 job databases are kept (default\n"
                 "               <build>/bench-cache/sweep-merge-1000)\n");
 }
@@ -83,7 +86,9 @@ int runSweepBench(const Args& args) {
     char name[] = "cotilt-bench";
     char* argv[] = {name, nullptr};
     QCoreApplication app(argc, argv);
-    BenchOptions opt(args, {{"mode", "plan"}, {"repeat", ""}, {"jobs", "8"}, {"cache", ""}});
+    BenchOptions opt(
+        args,
+        {{"mode", "plan"}, {"repeat", ""}, {"jobs", "8"}, {"cache", ""}, {"protocol", "smoke"}});
     const std::string mode = opt.str("mode");
     const QString resources = resourcesDir();
 
@@ -156,6 +161,9 @@ int runSweepBench(const Args& args) {
     if (mode == "run") {
         const int repeat = opt.given("repeat") ? int(opt.integer("repeat")) : 3;
         const int jobs = int(opt.integer("jobs"));
+        // smoke: jobs of a fraction of a second, so the figure is the sweep's own overhead;
+        // a longer protocol (exp1: seconds to a minute) is what a pilot sweep runs.
+        const QString protocolName = QString::fromStdString(opt.str("protocol"));
         std::vector<double> ratios;
         for (int r = 0; r < repeat; ++r) {
             double wall[2] = {0, 0};
@@ -163,7 +171,8 @@ int runSweepBench(const Args& args) {
             for (int p = 1; p <= 2; ++p) {
                 QTemporaryDir tmp;
                 const Manifest m =
-                    planSweep(writeSpec(tmp.path(), spec("run-bench", jobs, "\"intermediate\"")),
+                    planSweep(writeSpec(tmp.path(),
+                                        spec("run-bench", jobs, "\"intermediate\"", protocolName)),
                               tmp.filePath("sw"), resources);
                 std::vector<const Job*> all;
                 for (const Job& j : m.jobs)
@@ -179,11 +188,12 @@ int runSweepBench(const Args& args) {
                     throw std::runtime_error("a job did not complete");
             }
             ratios.push_back(wall[0] / wall[1]);
-            std::printf("{\"figure\":\"sweep_run_pair\",\"jobs\":%d,\"j1_s\":%.2f,\"j2_s\":%.2f,"
+            std::printf("{\"figure\":\"sweep_run_pair\",\"protocol\":\"%s\",\"jobs\":%d,"
+                        "\"j1_s\":%.2f,\"j2_s\":%.2f,"
                         "\"ratio\":%.2f,\"load_average_before_j1\":\"%s\","
                         "\"load_average_before_j2\":\"%s\"}\n",
-                        jobs, wall[0], wall[1], wall[0] / wall[1], qPrintable(load[0]),
-                        qPrintable(load[1]));
+                        qPrintable(protocolName), jobs, wall[0], wall[1], wall[0] / wall[1],
+                        qPrintable(load[0]), qPrintable(load[1]));
             std::fflush(stdout);
         }
         std::printf("{\"figure\":\"sweep_run_j2_over_j1\",\"value\":%.2f,\"pairs\":%d,"
