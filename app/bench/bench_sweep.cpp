@@ -3,8 +3,10 @@
 //   --mode merge  merge 1,000 job databases (target ≤ 60 s). The job databases
 //                 are made once and cached in --cache: 4 real smoke jobs, each
 //                 copied to 250 job folders.
-//   --mode run    the throughput of `run -j 2` against `-j 1` on --jobs smoke
-//                 jobs (target ≥ 1.8×), median ratio of --repeat pairs, with the
+//   --mode run    the throughput of `run -j 2` against `-j 1` on --jobs jobs of
+//                 --protocol (smoke, the default, lasts a fraction of a second, so its
+//                 figure is the sweep's own overhead; exp1, seconds, is a pilot's job)
+//                 (target ≥ 1.8×), median ratio of --repeat pairs, with the
 //                 load average before each.
 // One JSON line per figure on stdout.
 
@@ -161,8 +163,6 @@ int runSweepBench(const Args& args) {
     if (mode == "run") {
         const int repeat = opt.given("repeat") ? int(opt.integer("repeat")) : 3;
         const int jobs = int(opt.integer("jobs"));
-        // smoke: jobs of a fraction of a second, so the figure is the sweep's own overhead;
-        // a longer protocol (exp1: seconds to a minute) is what a pilot sweep runs.
         const QString protocolName = QString::fromStdString(opt.str("protocol"));
         std::vector<double> ratios;
         for (int r = 0; r < repeat; ++r) {
