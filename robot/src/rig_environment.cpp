@@ -21,26 +21,6 @@ namespace cotilt::robot {
 
 namespace {
 
-// Events that end an episode: the arm stopped or is about to, or an input the
-// step depends on went stale.
-bool isFaultEvent(SafetyEventType t) {
-    switch (t) {
-    case SafetyEventType::AgentStale:
-    case SafetyEventType::PersonStale:
-    case SafetyEventType::MocapStale:
-    case SafetyEventType::MocapDropoutStop:
-    case SafetyEventType::RobotStateStale:
-    case SafetyEventType::RobotNotRunning:
-    case SafetyEventType::RobotSafetyStop:
-    case SafetyEventType::EmergencyStop:
-    case SafetyEventType::TiltImplausible:
-    case SafetyEventType::ConnectionLost:
-        return true;
-    default:
-        return false;
-    }
-}
-
 // Stale commands while no episode runs (between segments, during the
 // learner's burst) are expected: the supervisor ramps to zero, which is right,
 // and a reset refreshes both commands.
@@ -383,7 +363,7 @@ std::string RigEnvironment::recordEvents(const std::vector<SafetyEvent>& events,
                                          bool (*excused)(SafetyEventType)) {
     std::string why;
     for (const SafetyEvent& e : events) {
-        if (why.empty() && isFaultEvent(e.type) && !(excused && excused(e.type))) {
+        if (why.empty() && safetyEventEndsEpisode(e.type) && !(excused && excused(e.type))) {
             why = describe(e);
         }
         record(e);

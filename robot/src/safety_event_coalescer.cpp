@@ -61,16 +61,12 @@ void SafetyEventCoalescer::add(const SafetyEvent& e) {
     case SafetyEventType::MotionResumed:
         resume(e);
         break;
-    case SafetyEventType::AgentStale:
-    case SafetyEventType::PersonStale:
-    case SafetyEventType::MocapStale:
-    case SafetyEventType::MocapDropoutStop:
-    case SafetyEventType::RobotStateStale:
-    case SafetyEventType::RobotNotRunning:
-    case SafetyEventType::RobotSafetyStop:
-    case SafetyEventType::EmergencyStop:
-    case SafetyEventType::TiltImplausible:
-        halt(e);
+    default:
+        // The rest of the rules that end an episode (a lost link is one too,
+        // but has its own interval above).
+        if (safetyEventEndsEpisode(e.type)) {
+            halt(e);
+        }
         break;
     }
 }

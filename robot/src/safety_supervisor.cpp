@@ -70,6 +70,24 @@ std::string SafetyConfig::validate() const {
     return {};
 }
 
+bool safetyEventEndsEpisode(SafetyEventType type) {
+    switch (type) {
+    case SafetyEventType::AgentStale:
+    case SafetyEventType::PersonStale:
+    case SafetyEventType::MocapStale:
+    case SafetyEventType::MocapDropoutStop:
+    case SafetyEventType::RobotStateStale:
+    case SafetyEventType::RobotNotRunning:
+    case SafetyEventType::RobotSafetyStop:
+    case SafetyEventType::EmergencyStop:
+    case SafetyEventType::TiltImplausible:
+    case SafetyEventType::ConnectionLost:
+        return true;
+    default:
+        return false;
+    }
+}
+
 std::string safetyEventName(SafetyEventType type) {
     switch (type) {
     case SafetyEventType::NonFiniteCommand:

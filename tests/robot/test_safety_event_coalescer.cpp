@@ -5,6 +5,7 @@
 
 #include <QtTest>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,33 @@ class TestSafetyEventCoalescer : public QObject {
     Q_OBJECT
 
 private slots:
+    // The one list of rules that end an episode, pinned, and the coalescer
+    // halting on exactly those (a lost link has its own "link-lost" row).
+    void theRulesThatEndAnEpisodeAreOneListAndTheCoalescerHaltsOnThem() {
+        using T = SafetyEventType;
+        const std::vector<T> ending{T::AgentStale,       T::PersonStale,     T::MocapStale,
+                                    T::MocapDropoutStop, T::RobotStateStale, T::RobotNotRunning,
+                                    T::RobotSafetyStop,  T::EmergencyStop,   T::TiltImplausible,
+                                    T::ConnectionLost};
+        for (int i = 0; i <= int(T::MocapTrackingRestored); ++i) {
+            const T t = T(i);
+            const bool expected = std::find(ending.begin(), ending.end(), t) != ending.end();
+            QVERIFY2(safetyEventEndsEpisode(t) == expected, safetyEventName(t).c_str());
+
+            SafetyEventCoalescer c;
+            c.add(safetyEvent(T::MotionResumed, 0.0)); // motion seen: halts count
+            c.take();
+            c.add(safetyEvent(t, 1.0));
+            c.flush(1.0, false);
+            const QStringList rows = types(c.take());
+            const bool halted = rows.contains("safety-halt");
+            QVERIFY2(halted == (expected && t != T::ConnectionLost), safetyEventName(t).c_str());
+            if (t == T::ConnectionLost) {
+                QCOMPARE(rows, QStringList{"link-lost"});
+            }
+        }
+    }
+
     void aClampIsARowWhenItBeginsAndWhenItHasStayedOff() {
         SafetyEventCoalescer c;
         c.add(clamp(1.0, SafetyAxis::X, "tilt about x at 0.0950 rad"));

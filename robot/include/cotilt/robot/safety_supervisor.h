@@ -85,6 +85,13 @@ enum class SafetyEventType {
 // The rule's stable name ("tilt_limit", "agent_stale", ...).
 std::string safetyEventName(SafetyEventType type);
 
+// Whether a rule halts the arm or means an input the step depends on went
+// stale, so that the episode running then cannot count: the stale inputs, a
+// mocap dropout past its grace period, the robot stopped or not running, an
+// implausible tilt, a lost link. The one list of them (the environment ends
+// the episode on these; the event coalescer closes open intervals on them).
+bool safetyEventEndsEpisode(SafetyEventType type);
+
 // The tray axis a rule acted on: TiltLimit and TiltLimitCleared name one.
 enum class SafetyAxis { None, X, Y };
 // "x", "y" ("" for None).
