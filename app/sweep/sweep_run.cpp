@@ -249,225 +249,270 @@ void checkJobInputs(const QString& sweepDir, const Manifest& m,
     }
 }
 
+namespace {
+
+// One `cotilt-sweep run`: up to `parallel` cotilt-run processes at a time, a
+// progress line, and SIGINT/SIGTERM stopping the running jobs (resumable).
+class JobRunner {
+public:
+    JobRunner(const QString& sweepDir, const Manifest& m, const std::vector<const Job*>& jobs,
+              const RunOptions& options)
+        : m_dir(sweepDir)
+        , m_manifest(m)
+        , m_jobs(jobs)
+        , m_options(options)
+        , m_host(QSysInfo::machineHostName())
+        , m_slurm(slurmJobName())
+        , m_parallel(std::max(1, options.parallel)) {}
+
+    RunSummary run();
+
+private:
+    void progress(bool force);
+    void say(const QString& text);
+    bool lock(Running& r, const JobPaths& p);
+    void start(const Job* job);
+    void fill();
+    void finish(Running* r, int exitCode, QProcess::ExitStatus status);
+    void onTick();
+
+    const QString& m_dir;
+    const Manifest& m_manifest;
+    const std::vector<const Job*>& m_jobs;
+    const RunOptions& m_options;
+    const QString m_host;
+    const QString m_slurm;
+    const int m_parallel;
+    RunSummary m_summary;
+    size_t m_next = 0;
+    std::vector<std::unique_ptr<Running>> m_running;
+    int m_done = 0;
+    double m_doneSeconds = 0;
+    QEventLoop m_loop;
+    bool m_stopping = false;
+    QString m_lastLine;
+    bool m_lineOpen = false;
+};
+
+void JobRunner::progress(bool force) {
+    const int finished = m_summary.completed + m_summary.failed + m_summary.interrupted;
+    const int remaining = static_cast<int>(m_jobs.size()) - finished - m_summary.skipped;
+    const double perJob = m_done > 0 ? m_doneSeconds / m_done : NAN;
+    const double eta = perJob * std::max(0, remaining) / m_parallel;
+    const QString line =
+        QStringLiteral("cotilt-sweep: %1/%2 done, %3 running, %4 failed%5, "
+                       "ETA %6")
+            .arg(m_summary.completed)
+            .arg(m_jobs.size())
+            .arg(m_running.size())
+            .arg(m_summary.failed + m_summary.interrupted)
+            .arg(m_summary.skipped ? QStringLiteral(", %1 skipped").arg(m_summary.skipped)
+                                   : QString())
+            .arg(formatDuration(eta));
+    if (m_options.tty) {
+        std::fprintf(stderr, "\r%-90s", qPrintable(line));
+        m_lineOpen = true;
+    } else if (force || line != m_lastLine) {
+        std::fprintf(stderr, "%s\n", qPrintable(line));
+    }
+    m_lastLine = line;
+}
+
+void JobRunner::say(const QString& text) {
+    std::fprintf(stderr, "%s%s\n", m_lineOpen ? "\n" : "", qPrintable(text));
+    m_lineOpen = false;
+}
+
+void JobRunner::finish(Running* r, int exitCode, QProcess::ExitStatus status) {
+    const JobPaths p = jobPaths(m_dir, r->job->id);
+    r->result.ended = QDateTime::currentDateTimeUtc().toString(Qt::ISODateWithMs);
+    r->result.wallSeconds = r->clock.nsecsElapsed() * 1e-9;
+    if (status != QProcess::NormalExit) {
+        r->result.exitCode = -1;
+        r->result.message = QStringLiteral("cotilt-run crashed or was killed");
+    } else {
+        r->result.exitCode = exitCode;
+        if (exitCode == 0) {
+            const QString problem = checkCompleted(p.db);
+            r->result.completed = problem.isEmpty();
+            r->result.message = problem;
+            if (!problem.isEmpty())
+                r->result.exitCode = 1;
+        } else {
+            r->result.message = describeExit(exitCode);
+        }
+    }
+    writeResult(p.result, r->result);
+    r->lock->unlock();
+    if (r->result.completed) {
+        ++m_summary.completed;
+        ++m_done;
+        m_doneSeconds += r->result.wallSeconds;
+    } else {
+        if (r->result.exitCode == 6 || r->result.exitCode == -1)
+            ++m_summary.interrupted;
+        else
+            ++m_summary.failed;
+        QString text = QStringLiteral("cotilt-sweep: job %1 (cell %2) %3: %4; last lines of "
+                                      "%5:")
+                           .arg(r->job->id, m_manifest.cellOf(*r->job).id,
+                                r->result.exitCode == 6 ? QStringLiteral("interrupted")
+                                                        : QStringLiteral("failed"),
+                                r->result.message, p.log);
+        for (const QString& l : lastLogLines(m_dir, r->job->id, 6))
+            text += QStringLiteral("\n    ") + l;
+        say(text);
+    }
+    for (auto it = m_running.begin(); it != m_running.end(); ++it) {
+        if (it->get() == r) {
+            it->release()->process.release()->deleteLater();
+            delete r;
+            m_running.erase(it);
+            break;
+        }
+    }
+    fill();
+    progress(false);
+}
+
+// Takes the job's lock (or one left by a task SLURM no longer runs); false,
+// counted as skipped, when a live run holds it.
+bool JobRunner::lock(Running& r, const JobPaths& p) {
+    r.lock = std::make_unique<QLockFile>(p.lock);
+    r.lock->setStaleLockTime(0); // a live holder on another node is never stale
+    if (r.lock->tryLock(0))
+        return true;
+    if (lockIsStale(m_dir, p) && r.lock->removeStaleLockFile() && r.lock->tryLock(0))
+        return true; // taken over from a task SLURM no longer runs
+    qint64 pid = 0;
+    QString lockHost, app;
+    r.lock->getLockInfo(&pid, &lockHost, &app);
+    say(QStringLiteral("cotilt-sweep: job %1 skipped: it is running (%2 pid %3)")
+            .arg(r.job->id, lockHost)
+            .arg(pid));
+    ++m_summary.skipped;
+    return false;
+}
+
+void JobRunner::start(const Job* job) {
+    const JobPaths p = jobPaths(m_dir, job->id);
+    QDir().mkpath(p.dir);
+    auto r = std::make_unique<Running>();
+    r->job = job;
+    if (!lock(*r, p))
+        return;
+    if (!m_slurm.isEmpty()) {
+        QSaveFile owner(QDir(p.dir).filePath("slurm-task"));
+        if (owner.open(QIODevice::WriteOnly)) {
+            owner.write(m_slurm.toUtf8());
+            owner.commit();
+        }
+    } else {
+        QFile::remove(QDir(p.dir).filePath("slurm-task"));
+    }
+    const auto previous = readResult(p.result);
+    QFile::remove(p.result); // a result is the outcome of the latest run only
+    r->result.runs = (previous ? previous->runs : 0) + 1;
+    r->result.host = m_host;
+    r->result.slurmJob = m_slurm;
+    r->result.started = QDateTime::currentDateTimeUtc().toString(Qt::ISODateWithMs);
+    // A job's first run starts its study; a later one continues it
+    // (cotilt-run refuses --resume of a study that does not exist).
+    QStringList args = absoluteArgs(m_dir, *job) << "--db" << p.db;
+    if (QFileInfo::exists(p.db))
+        args << "--resume";
+    {
+        QFile log(p.log);
+        if (log.open(QIODevice::Append)) {
+            log.write(
+                QStringLiteral("=== cotilt-sweep: job %1, run %2, %3 on %4%5: %6 %7\n")
+                    .arg(job->id)
+                    .arg(r->result.runs)
+                    .arg(r->result.started, m_host,
+                         m_slurm.isEmpty() ? QString() : QStringLiteral(" (SLURM %1)").arg(m_slurm),
+                         m_options.cotiltRun, args.join(' '))
+                    .toUtf8());
+        }
+    }
+    r->process = std::make_unique<QProcess>();
+    r->process->setProgram(m_options.cotiltRun);
+    r->process->setArguments(args);
+    r->process->setProcessChannelMode(QProcess::MergedChannels);
+    r->process->setStandardOutputFile(p.log, QIODevice::Append);
+    Running* raw = r.get();
+    QObject::connect(
+        r->process.get(), &QProcess::finished, &m_loop,
+        [this, raw](int code, QProcess::ExitStatus status) { finish(raw, code, status); });
+    QObject::connect(r->process.get(), &QProcess::errorOccurred, &m_loop,
+                     [this, raw](QProcess::ProcessError e) {
+                         if (e == QProcess::FailedToStart)
+                             finish(raw, 127, QProcess::NormalExit);
+                     });
+    r->clock.start();
+    m_running.push_back(std::move(r));
+    raw->process->start();
+}
+
+void JobRunner::fill() {
+    while (!m_stopping && m_running.size() < static_cast<size_t>(m_parallel) &&
+           m_next < m_jobs.size())
+        start(m_jobs[m_next++]);
+    if (m_running.empty())
+        m_loop.quit();
+}
+
+void JobRunner::onTick() {
+    if (g_signal.load() != 0 && !m_stopping) {
+        m_stopping = true;
+        m_summary.stoppedBySignal = true;
+        say(QStringLiteral("cotilt-sweep: signal %1: stopping %2 running job(s) (resumable)")
+                .arg(g_signal.load())
+                .arg(m_running.size()));
+        for (auto& r : m_running)
+            r->process->terminate();
+        if (m_running.empty())
+            m_loop.quit();
+    }
+    if (m_options.tty)
+        progress(false);
+}
+
+RunSummary JobRunner::run() {
+    g_signal.store(0);
+    auto oldInt = std::signal(SIGINT, onSignal);
+    auto oldTerm = std::signal(SIGTERM, onSignal);
+    QElapsedTimer total;
+    total.start();
+    QTimer tick;
+    QObject::connect(&tick, &QTimer::timeout, &m_loop, [this] { onTick(); });
+    tick.start(100);
+    progress(true);
+    QTimer::singleShot(0, &m_loop, [this] { fill(); });
+    m_loop.exec();
+    tick.stop();
+    if (m_lineOpen)
+        std::fprintf(stderr, "\n");
+    std::fprintf(stderr,
+                 "cotilt-sweep: %d completed, %d failed, %d interrupted, %d skipped in %s\n",
+                 m_summary.completed, m_summary.failed, m_summary.interrupted, m_summary.skipped,
+                 qPrintable(formatDuration(total.nsecsElapsed() * 1e-9)));
+    std::signal(SIGINT, oldInt);
+    std::signal(SIGTERM, oldTerm);
+    return m_summary;
+}
+
+} // namespace
+
 RunSummary runJobs(const QString& sweepDir, const Manifest& m, const std::vector<const Job*>& jobs,
                    const RunOptions& options) {
     checkJobInputs(sweepDir, m, jobs);
-    RunSummary summary;
     if (jobs.empty())
-        return summary;
+        return {};
     if (!QFileInfo(options.cotiltRun).isExecutable())
         throw SweepError(QStringLiteral("cotilt-run not found at %1 (give --cotilt-run PATH)")
                              .arg(options.cotiltRun)
                              .toStdString());
-    g_signal.store(0);
-    auto oldInt = std::signal(SIGINT, onSignal);
-    auto oldTerm = std::signal(SIGTERM, onSignal);
-
-    const QString host = QSysInfo::machineHostName();
-    const QString slurm = slurmJobName();
-    const int parallel = std::max(1, options.parallel);
-    size_t next = 0;
-    std::vector<std::unique_ptr<Running>> running;
-    int done = 0;
-    double doneSeconds = 0;
-    QElapsedTimer total;
-    total.start();
-    QEventLoop loop;
-    bool stopping = false;
-    QString lastLine;
-    bool lineOpen = false;
-
-    auto progress = [&](bool force) {
-        const int finished = summary.completed + summary.failed + summary.interrupted;
-        const int remaining = static_cast<int>(jobs.size()) - finished - summary.skipped;
-        const double perJob = done > 0 ? doneSeconds / done : NAN;
-        const double eta = perJob * std::max(0, remaining) / parallel;
-        const QString line =
-            QStringLiteral("cotilt-sweep: %1/%2 done, %3 running, %4 failed%5, "
-                           "ETA %6")
-                .arg(summary.completed)
-                .arg(jobs.size())
-                .arg(running.size())
-                .arg(summary.failed + summary.interrupted)
-                .arg(summary.skipped ? QStringLiteral(", %1 skipped").arg(summary.skipped)
-                                     : QString())
-                .arg(formatDuration(eta));
-        if (options.tty) {
-            std::fprintf(stderr, "\r%-90s", qPrintable(line));
-            lineOpen = true;
-        } else if (force || line != lastLine) {
-            std::fprintf(stderr, "%s\n", qPrintable(line));
-        }
-        lastLine = line;
-    };
-    auto say = [&](const QString& text) {
-        std::fprintf(stderr, "%s%s\n", lineOpen ? "\n" : "", qPrintable(text));
-        lineOpen = false;
-    };
-
-    std::function<void()> fill;
-    auto finish = [&](Running* r, int exitCode, QProcess::ExitStatus status) {
-        const JobPaths p = jobPaths(sweepDir, r->job->id);
-        r->result.ended = QDateTime::currentDateTimeUtc().toString(Qt::ISODateWithMs);
-        r->result.wallSeconds = r->clock.nsecsElapsed() * 1e-9;
-        if (status != QProcess::NormalExit) {
-            r->result.exitCode = -1;
-            r->result.message = QStringLiteral("cotilt-run crashed or was killed");
-        } else {
-            r->result.exitCode = exitCode;
-            if (exitCode == 0) {
-                const QString problem = checkCompleted(p.db);
-                r->result.completed = problem.isEmpty();
-                r->result.message = problem;
-                if (!problem.isEmpty())
-                    r->result.exitCode = 1;
-            } else {
-                r->result.message = describeExit(exitCode);
-            }
-        }
-        writeResult(p.result, r->result);
-        r->lock->unlock();
-        if (r->result.completed) {
-            ++summary.completed;
-            ++done;
-            doneSeconds += r->result.wallSeconds;
-        } else {
-            if (r->result.exitCode == 6 || r->result.exitCode == -1)
-                ++summary.interrupted;
-            else
-                ++summary.failed;
-            QString text = QStringLiteral("cotilt-sweep: job %1 (cell %2) %3: %4; last lines of "
-                                          "%5:")
-                               .arg(r->job->id, m.cellOf(*r->job).id,
-                                    r->result.exitCode == 6 ? QStringLiteral("interrupted")
-                                                            : QStringLiteral("failed"),
-                                    r->result.message, p.log);
-            for (const QString& l : lastLogLines(sweepDir, r->job->id, 6))
-                text += QStringLiteral("\n    ") + l;
-            say(text);
-        }
-        for (auto it = running.begin(); it != running.end(); ++it) {
-            if (it->get() == r) {
-                it->release()->process.release()->deleteLater();
-                delete r;
-                running.erase(it);
-                break;
-            }
-        }
-        fill();
-        progress(false);
-    };
-
-    fill = [&] {
-        while (!stopping && running.size() < static_cast<size_t>(parallel) && next < jobs.size()) {
-            const Job* job = jobs[next++];
-            const JobPaths p = jobPaths(sweepDir, job->id);
-            QDir().mkpath(p.dir);
-            auto r = std::make_unique<Running>();
-            r->job = job;
-            r->lock = std::make_unique<QLockFile>(p.lock);
-            r->lock->setStaleLockTime(0); // a live holder on another node is never stale
-            if (!r->lock->tryLock(0)) {
-                if (lockIsStale(sweepDir, p) && r->lock->removeStaleLockFile() &&
-                    r->lock->tryLock(0)) {
-                    // taken over from a task SLURM no longer runs
-                } else {
-                    qint64 pid = 0;
-                    QString lockHost, app;
-                    r->lock->getLockInfo(&pid, &lockHost, &app);
-                    say(QStringLiteral("cotilt-sweep: job %1 skipped: it is running (%2 pid %3)")
-                            .arg(job->id, lockHost)
-                            .arg(pid));
-                    ++summary.skipped;
-                    continue;
-                }
-            }
-            if (!slurm.isEmpty()) {
-                QSaveFile owner(QDir(p.dir).filePath("slurm-task"));
-                if (owner.open(QIODevice::WriteOnly)) {
-                    owner.write(slurm.toUtf8());
-                    owner.commit();
-                }
-            } else {
-                QFile::remove(QDir(p.dir).filePath("slurm-task"));
-            }
-            const auto previous = readResult(p.result);
-            QFile::remove(p.result); // a result is the outcome of the latest run only
-            r->result.runs = (previous ? previous->runs : 0) + 1;
-            r->result.host = host;
-            r->result.slurmJob = slurm;
-            r->result.started = QDateTime::currentDateTimeUtc().toString(Qt::ISODateWithMs);
-            // A job's first run starts its study; a later one continues it
-            // (cotilt-run refuses --resume of a study that does not exist).
-            QStringList args = absoluteArgs(sweepDir, *job) << "--db" << p.db;
-            if (QFileInfo::exists(p.db))
-                args << "--resume";
-            {
-                QFile log(p.log);
-                if (log.open(QIODevice::Append)) {
-                    log.write(
-                        QStringLiteral("=== cotilt-sweep: job %1, run %2, %3 on %4%5: %6 %7\n")
-                            .arg(job->id)
-                            .arg(r->result.runs)
-                            .arg(r->result.started, host,
-                                 slurm.isEmpty() ? QString()
-                                                 : QStringLiteral(" (SLURM %1)").arg(slurm),
-                                 options.cotiltRun, args.join(' '))
-                            .toUtf8());
-                }
-            }
-            r->process = std::make_unique<QProcess>();
-            r->process->setProgram(options.cotiltRun);
-            r->process->setArguments(args);
-            r->process->setProcessChannelMode(QProcess::MergedChannels);
-            r->process->setStandardOutputFile(p.log, QIODevice::Append);
-            Running* raw = r.get();
-            QObject::connect(
-                r->process.get(), &QProcess::finished, &loop,
-                [&, raw](int code, QProcess::ExitStatus status) { finish(raw, code, status); });
-            QObject::connect(r->process.get(), &QProcess::errorOccurred, &loop,
-                             [&, raw](QProcess::ProcessError e) {
-                                 if (e == QProcess::FailedToStart)
-                                     finish(raw, 127, QProcess::NormalExit);
-                             });
-            r->clock.start();
-            running.push_back(std::move(r));
-            raw->process->start();
-        }
-        if (running.empty())
-            loop.quit();
-    };
-
-    QTimer tick;
-    QObject::connect(&tick, &QTimer::timeout, &loop, [&] {
-        if (g_signal.load() != 0 && !stopping) {
-            stopping = true;
-            summary.stoppedBySignal = true;
-            say(QStringLiteral("cotilt-sweep: signal %1: stopping %2 running job(s) (resumable)")
-                    .arg(g_signal.load())
-                    .arg(running.size()));
-            for (auto& r : running)
-                r->process->terminate();
-            if (running.empty())
-                loop.quit();
-        }
-        if (options.tty)
-            progress(false);
-    });
-    tick.start(100);
-    progress(true);
-    QTimer::singleShot(0, &loop, [&] { fill(); });
-    loop.exec();
-    tick.stop();
-    if (lineOpen)
-        std::fprintf(stderr, "\n");
-    std::fprintf(stderr,
-                 "cotilt-sweep: %d completed, %d failed, %d interrupted, %d skipped in %s\n",
-                 summary.completed, summary.failed, summary.interrupted, summary.skipped,
-                 qPrintable(formatDuration(total.nsecsElapsed() * 1e-9)));
-    std::signal(SIGINT, oldInt);
-    std::signal(SIGTERM, oldTerm);
-    return summary;
+    return JobRunner(sweepDir, m, jobs, options).run();
 }
 
 } // namespace cotilt::sweep

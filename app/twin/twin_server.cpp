@@ -1,7 +1,6 @@
 #include "twin_server.h"
 
 #include <QMutexLocker>
-#include <QNetworkDatagram>
 #include <QTcpServer>
 #include <QTcpSocket>
 #include <QUdpSocket>
@@ -16,23 +15,7 @@ using namespace cotilt::robot;
 
 namespace {
 
-constexpr std::size_t kTruthKept = 120 * 600; // ten minutes of frames
 constexpr std::size_t kLinesKept = 125 * 600;
-constexpr int kFaultKinds = 7;
-
-struct FaultName {
-    TwinFault::Kind kind;
-    const char* name;
-};
-constexpr FaultName kFaultNames[] = {
-    {TwinFault::Kind::DropConnection, "drop-connection"},
-    {TwinFault::Kind::Stall, "stall"},
-    {TwinFault::Kind::Truncate, "truncate"},
-    {TwinFault::Kind::Corrupt, "corrupt"},
-    {TwinFault::Kind::ProtectiveStop, "protective-stop"},
-    {TwinFault::Kind::EmergencyStop, "estop"},
-    {TwinFault::Kind::Occlusion, "occlusion"},
-};
 
 // The tool pose that holds the tray level: R_tool · R_trayInTool = R_level.
 std::array<double, 6> levelToolVector(const ToolTrayCalibration& c) {
@@ -65,72 +48,10 @@ bool openPort(Socket* socket, const QHostAddress& address, quint16 port, const c
 
 } // namespace
 
-QString twinFaultName(TwinFault::Kind kind) {
-    for (const auto& f : kFaultNames) {
-        if (f.kind == kind) {
-            return QString::fromLatin1(f.name);
-        }
-    }
-    return {};
-}
-
-std::optional<TwinFault> parseTwinFault(const QString& spec, QString* error) {
-    QString name = spec.trimmed();
-    TwinFault f;
-    const qsizetype at = name.indexOf('@');
-    if (at >= 0) {
-        QString when = name.mid(at + 1);
-        name = name.left(at);
-        const qsizetype plus = when.indexOf('+');
-        bool ok = true;
-        if (plus >= 0) {
-            f.durationS = when.mid(plus + 1).toDouble(&ok);
-            if (!ok || !(f.durationS > 0)) {
-                *error = QStringLiteral("--fault %1: the duration after '+' must be a positive "
-                                        "number of seconds")
-                             .arg(spec);
-                return std::nullopt;
-            }
-            when = when.left(plus);
-        }
-        f.atS = when.toDouble(&ok);
-        if (!ok || !(f.atS >= 0)) {
-            *error =
-                QStringLiteral("--fault %1: the time after '@' must be a number of seconds ≥ 0")
-                    .arg(spec);
-            return std::nullopt;
-        }
-    }
-    if (name == "protective") {
-        name = "protective-stop";
-    } else if (name == "drop") {
-        name = "drop-connection";
-    } else if (name == "e-stop") {
-        name = "estop";
-    }
-    QStringList known;
-    for (const auto& n : kFaultNames) {
-        known << QString::fromLatin1(n.name);
-        if (name == QLatin1String(n.name)) {
-            f.kind = n.kind;
-            if (f.kind == TwinFault::Kind::Occlusion && f.durationS < 0) {
-                *error =
-                    QStringLiteral("--fault %1: occlusion needs a duration, e.g. occlusion@2+0.4")
-                        .arg(spec);
-                return std::nullopt;
-            }
-            return f;
-        }
-    }
-    *error = QStringLiteral("--fault %1: unknown fault '%2' (known: %3; e.g. stall@2+0.5)")
-                 .arg(spec, name, known.join(", "));
-    return std::nullopt;
-}
-
 TwinServer::TwinServer(QObject* parent)
     : QObject(parent)
     , m_timer(this) // moves with the server to its thread
-    , m_faultStarted(kFaultKinds, -1.0) {
+    , m_faultStarted(kTwinFaultKinds, -1.0) {
     m_timer.setTimerType(Qt::PreciseTimer);
     connect(&m_timer, &QTimer::timeout, this, &TwinServer::onTick);
 }
@@ -265,18 +186,6 @@ double TwinServer::nowS() const {
     return m_clock.isValid() ? static_cast<double>(m_clock.nsecsElapsed()) * 1e-9 : 0.0;
 }
 
-void TwinServer::inject(TwinFault fault) {
-    QMetaObject::invokeMethod(this, [this, fault] { startFault(fault, nowS()); });
-}
-
-void TwinServer::clearFaults() {
-    QMetaObject::invokeMethod(this, [this] {
-        m_stalled = m_occluded = m_truncate = m_corrupt = false;
-        m_arm.setSafetyMode(static_cast<int>(UrSafetyMode::Normal));
-        m_safetyUntilS = -1;
-    });
-}
-
 void TwinServer::pressKey(HandKey key) {
     QMetaObject::invokeMethod(this, [this, key] {
         if (m_keyboard) {
@@ -327,59 +236,6 @@ std::vector<TwinTruth> TwinServer::truthSince(double timeS) const {
 std::vector<TwinScriptLine> TwinServer::scriptLinesSince(double timeS) const {
     QMutexLocker lock(&m_mutex);
     return entriesSince(m_lines, timeS);
-}
-
-void TwinServer::startFault(const TwinFault& f, double now) {
-    const double until = f.durationS > 0 ? now + f.durationS : -1.0;
-    switch (f.kind) {
-    case TwinFault::Kind::DropConnection:
-        dropConnections();
-        break;
-    case TwinFault::Kind::Stall:
-        m_stalled = true;
-        m_stallUntilS = until;
-        break;
-    case TwinFault::Kind::Truncate:
-        m_truncate = true;
-        break;
-    case TwinFault::Kind::Corrupt:
-        m_corrupt = true;
-        break;
-    case TwinFault::Kind::ProtectiveStop:
-        m_arm.advance(now);
-        m_arm.setSafetyMode(static_cast<int>(UrSafetyMode::ProtectiveStop));
-        m_safetyUntilS = until;
-        break;
-    case TwinFault::Kind::EmergencyStop:
-        m_arm.advance(now);
-        m_arm.setSafetyMode(static_cast<int>(UrSafetyMode::RobotEmergencyStop));
-        m_safetyUntilS = until;
-        break;
-    case TwinFault::Kind::Occlusion:
-        m_occluded = true;
-        m_occludedUntilS = until;
-        break;
-    }
-    {
-        QMutexLocker lock(&m_mutex);
-        m_faultStarted[static_cast<std::size_t>(f.kind)] = now;
-    }
-    emit faultStarted(twinFaultName(f.kind), now);
-}
-
-void TwinServer::dropConnections() {
-    for (QTcpSocket* s : m_stateClients) {
-        s->disconnect(this);
-        s->abort();
-        s->deleteLater();
-    }
-    for (QTcpSocket* s : m_scriptClients) {
-        s->disconnect(this);
-        s->abort();
-        s->deleteLater();
-    }
-    m_stateClients.clear();
-    m_scriptClients.clear();
 }
 
 void TwinServer::onTick() {
@@ -520,113 +376,6 @@ void TwinServer::stepWorld(double t) {
     }
 }
 
-void TwinServer::sendFrame(double t) {
-    const MocapTrayCalibration& mc = m_s.calibration.mocap;
-    const TrayTilt tilt{m_world->tiltXRad(), m_world->tiltYRad()};
-    const sim::Vec2 p = m_world->ballPosition();
-    std::normal_distribution<double> noise(0.0, m_s.markerNoiseM);
-    const double mx = p.x + (m_s.markerNoiseM > 0 ? noise(m_noiseRng) : 0.0);
-    const double my = p.y + (m_s.markerNoiseM > 0 ? noise(m_noiseRng) : 0.0);
-
-    Mat3 axes = identity3();
-    mc.trayAxes(axes);
-    // world = origin + axes · R(tilt) · p: the inverse of pointInTray().
-    const Vec3 inTray{mx, my, m_s.layout.ballRadiusM};
-    const Vec3 level = multiply(rotationFromTilt(tilt), inTray);
-    const Vec3 d = multiply(axes, level);
-    const Vec3 ballWorld{mc.trayOriginM[0] + d[0], mc.trayOriginM[1] + d[1],
-                         mc.trayOriginM[2] + d[2]};
-    // Hand: world delta = axes · R(hand) · axesᵀ, applied to the level pose.
-    const Mat3 handDelta =
-        multiply(axes, multiply(rotationFromTilt({0.0, m_handTiltY}), transpose(axes)));
-    const auto handQuat =
-        quaternionFromRotation(multiply(handDelta, rotationFromQuaternion(mc.handTrayLevelQuat)));
-
-    NatNetFrame f;
-    f.frameNumber = ++m_frame;
-    f.timestampS = t;
-    const bool tracked = !m_occluded;
-    if (mc.ballRigidBodyId >= 0) {
-        NatNetRigidBody ball;
-        ball.id = mc.ballRigidBodyId;
-        ball.position = {static_cast<float>(ballWorld[0]), static_cast<float>(ballWorld[1]),
-                         static_cast<float>(ballWorld[2])};
-        ball.params = tracked ? 1 : 0;
-        f.rigidBodies.push_back(ball);
-    } else {
-        NatNetLabeledMarker m;
-        m.id = mc.ballMarkerId;
-        m.position = {static_cast<float>(ballWorld[0]), static_cast<float>(ballWorld[1]),
-                      static_cast<float>(ballWorld[2])};
-        m.sizeM = 0.04f;
-        m.params = tracked ? 0 : 1;
-        f.labeledMarkers.push_back(m);
-    }
-    NatNetRigidBody hand;
-    hand.id = mc.handTrayRigidBodyId;
-    hand.position = {static_cast<float>(mc.trayOriginM[0]), static_cast<float>(mc.trayOriginM[1]),
-                     static_cast<float>(mc.trayOriginM[2] + 0.5)};
-    hand.orientation = {static_cast<float>(handQuat[0]), static_cast<float>(handQuat[1]),
-                        static_cast<float>(handQuat[2]), static_cast<float>(handQuat[3])};
-    hand.params = 1;
-    f.rigidBodies.push_back(hand);
-
-    // A unicast client sends KEEPALIVE every second; one silent for longer
-    // than kMocapClientTimeoutS has gone without a DISCONNECT: forget it.
-    for (std::size_t i = m_mocapClients.size(); i-- > 0;) {
-        if (t - m_mocapLastHeardS[i] > kMocapClientTimeoutS) {
-            m_mocapClients.erase(m_mocapClients.begin() + static_cast<std::ptrdiff_t>(i));
-            m_mocapLastHeardS.erase(m_mocapLastHeardS.begin() + static_cast<std::ptrdiff_t>(i));
-        }
-    }
-    const NatNetVersion v{m_s.natnetMajor, 1, 0, 0};
-    const auto packet = encodeNatNetPacket(natnet_message::frameOfData, encodeNatNetFrame(f, v));
-    for (const auto& [address, port] : m_mocapClients) {
-        m_natnet->writeDatagram(reinterpret_cast<const char*>(packet.data()),
-                                static_cast<qint64>(packet.size()), address, port);
-    }
-
-    const auto& speed = m_arm.toolSpeed();
-    double s2 = 0.0;
-    for (double v2 : speed) {
-        s2 += v2 * v2;
-    }
-    TwinTruth truth{f.frameNumber, t,         p.x,         p.y,           mx,     my,
-                    tilt.xRad,     tilt.yRad, m_handTiltY, std::sqrt(s2), tracked};
-    if (m_trace.isOpen()) {
-        m_trace.write(QStringLiteral("%1,%2,%3,%4,%5,%6,%7,%8,%9,%10,%11\n")
-                          .arg(truth.frame)
-                          .arg(truth.timeS, 0, 'f', 6)
-                          .arg(truth.ballX, 0, 'g', 9)
-                          .arg(truth.ballY, 0, 'g', 9)
-                          .arg(truth.markerX, 0, 'g', 9)
-                          .arg(truth.markerY, 0, 'g', 9)
-                          .arg(truth.tiltX, 0, 'g', 9)
-                          .arg(truth.tiltY, 0, 'g', 9)
-                          .arg(truth.handTiltY, 0, 'g', 9)
-                          .arg(truth.armSpeed, 0, 'g', 6)
-                          .arg(truth.ballTracked ? 1 : 0)
-                          .toUtf8());
-    }
-    QMutexLocker lock(&m_mutex);
-    m_status.timeS = t;
-    m_status.ballX = p.x;
-    m_status.ballY = p.y;
-    m_status.tiltX = tilt.xRad;
-    m_status.tiltY = tilt.yRad;
-    m_status.handTiltY = m_handTiltY;
-    m_status.handTargetY = m_keyboard ? m_keyboard->targetRad() : 0.0;
-    m_status.handStepRad = m_keyboard ? m_keyboard->stepRad() : 0.0;
-    m_status.stateClients = static_cast<int>(m_stateClients.size());
-    m_status.scriptClients = static_cast<int>(m_scriptClients.size());
-    m_status.mocapClients = static_cast<int>(m_mocapClients.size());
-    m_status.ballTracked = tracked;
-    m_truth.push_back(truth);
-    if (m_truth.size() > kTruthKept) {
-        m_truth.pop_front();
-    }
-}
-
 void TwinServer::onScriptReadable(QTcpSocket* socket) {
     while (socket->canReadLine()) {
         const QByteArray line = socket->readLine(4096);
@@ -653,47 +402,6 @@ void TwinServer::onScriptReadable(QTcpSocket* socket) {
     }
     if (socket->bytesAvailable() > 4096) {
         socket->readAll(); // not a URScript line; the controller would reject it too
-    }
-}
-
-void TwinServer::onNatNetReadable() {
-    while (m_natnet->hasPendingDatagrams()) {
-        const QNetworkDatagram d = m_natnet->receiveDatagram();
-        const QByteArray data = d.data();
-        const auto packet = parseNatNetPacket(
-            std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(data.constData()),
-                                          static_cast<std::size_t>(data.size())));
-        if (!packet) {
-            continue;
-        }
-        const std::pair<QHostAddress, quint16> peer{d.senderAddress(),
-                                                    static_cast<quint16>(d.senderPort())};
-        const std::uint16_t id = packet.value->messageId;
-        if (id == natnet_message::connect || id == natnet_message::keepAlive) {
-            const auto it = std::find(m_mocapClients.begin(), m_mocapClients.end(), peer);
-            if (it == m_mocapClients.end()) {
-                m_mocapClients.push_back(peer);
-                m_mocapLastHeardS.push_back(nowS());
-            } else {
-                m_mocapLastHeardS[static_cast<std::size_t>(it - m_mocapClients.begin())] = nowS();
-            }
-        }
-        if (id == natnet_message::connect) {
-            NatNetServerInfo info;
-            info.appName = "cotilt-twin (Motive stand-in)";
-            info.appVersion = {3, 1, 0, 0};
-            info.natnetVersion = {m_s.natnetMajor, 1, 0, 0};
-            const auto reply =
-                encodeNatNetPacket(natnet_message::serverInfo, encodeNatNetServerInfo(info));
-            m_natnet->writeDatagram(reinterpret_cast<const char*>(reply.data()),
-                                    static_cast<qint64>(reply.size()), peer.first, peer.second);
-        } else if (id == natnet_message::disconnect) {
-            const auto it = std::find(m_mocapClients.begin(), m_mocapClients.end(), peer);
-            if (it != m_mocapClients.end()) {
-                m_mocapLastHeardS.erase(m_mocapLastHeardS.begin() + (it - m_mocapClients.begin()));
-                m_mocapClients.erase(it);
-            }
-        }
     }
 }
 

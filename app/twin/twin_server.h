@@ -48,6 +48,9 @@ class QUdpSocket;
 
 namespace cotilt::twin {
 
+// The number of TwinFault kinds.
+inline constexpr int kTwinFaultKinds = 7;
+
 struct TwinFault {
     enum class Kind {
         DropConnection, // close the state and script connections (the servers keep listening)
