@@ -23,6 +23,30 @@ void MocapTracker::reset() {
     m_havePrevBall = false;
 }
 
+bool MocapTracker::readHandTray(const NatNetFrame& frame, std::int32_t id,
+                                const std::array<double, 4>& levelQuat, const char* what,
+                                TrayTilt& tilt, std::string& problem) const {
+    const auto* rb = frame.rigidBody(id);
+    if (!rb) {
+        problem = std::string(what) + " rigid body " + std::to_string(id) + " is not in the frame";
+        return false;
+    }
+    if (!rb->trackingValid()) {
+        problem = std::string(what) + " rigid body " + std::to_string(rb->id) + " is not tracked";
+        return false;
+    }
+    const std::array<double, 4> q{rb->orientation[0], rb->orientation[1], rb->orientation[2],
+                                  rb->orientation[3]};
+    const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (!(std::isfinite(n) && n > 0.5 && n < 1.5)) {
+        problem = std::string(what) + " orientation is not a unit quaternion (norm " +
+                  std::to_string(n) + ")";
+        return false;
+    }
+    tilt = m_calibration.tiltFromLevel(q, levelQuat);
+    return true;
+}
+
 MocapSample MocapTracker::update(const NatNetFrame& frame, double receivedAtS,
                                  const TrayTilt& trayTilt) {
     MocapSample s = m_last;
@@ -34,6 +58,7 @@ MocapSample MocapTracker::update(const NatNetFrame& frame, double receivedAtS,
     Vec3 ballWorld{0, 0, 0};
     s.ballProblem.clear();
     s.handProblem.clear();
+    s.expertProblem.clear();
     if (m_calibration.ballRigidBodyId >= 0) {
         const auto* rb = frame.rigidBody(m_calibration.ballRigidBodyId);
         if (!rb) {
@@ -85,27 +110,16 @@ MocapSample MocapTracker::update(const NatNetFrame& frame, double receivedAtS,
     }
     s.ballTracked = ballOk;
 
-    bool handOk = false;
-    const auto* rb = frame.rigidBody(m_calibration.handTrayRigidBodyId);
-    if (!rb) {
-        s.handProblem = "hand tray rigid body " +
-                        std::to_string(m_calibration.handTrayRigidBodyId) + " is not in the frame";
-    } else if (!rb->trackingValid()) {
-        s.handProblem = "hand tray rigid body " + std::to_string(rb->id) + " is not tracked";
-    } else {
-        const std::array<double, 4> q{rb->orientation[0], rb->orientation[1], rb->orientation[2],
-                                      rb->orientation[3]};
-        const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-        if (std::isfinite(n) && n > 0.5 && n < 1.5) {
-            s.handTilt = m_calibration.handTilt(q);
-            s.haveHand = true;
-            handOk = true;
-        } else {
-            s.handProblem =
-                "hand tray orientation is not a unit quaternion (norm " + std::to_string(n) + ")";
-        }
+    s.handTracked =
+        readHandTray(frame, m_calibration.handTrayRigidBodyId, m_calibration.handTrayLevelQuat,
+                     "hand tray", s.handTilt, s.handProblem);
+    s.haveHand = s.haveHand || s.handTracked;
+    if (m_calibration.expertHandTrayRigidBodyId >= 0) {
+        s.expertTracked = readHandTray(frame, m_calibration.expertHandTrayRigidBodyId,
+                                       m_calibration.expertHandTrayLevelQuat, "expert's hand tray",
+                                       s.expertTilt, s.expertProblem);
+        s.haveExpert = s.haveExpert || s.expertTracked;
     }
-    s.handTracked = handOk;
     m_last = s;
     return s;
 }

@@ -31,10 +31,19 @@ Vec3 MocapTrayCalibration::pointInTray(const Vec3& worldM, const TrayTilt& trayT
 }
 
 TrayTilt MocapTrayCalibration::handTilt(const std::array<double, 4>& handQuat) const {
+    return tiltFromLevel(handQuat, handTrayLevelQuat);
+}
+
+TrayTilt MocapTrayCalibration::expertHandTilt(const std::array<double, 4>& handQuat) const {
+    return tiltFromLevel(handQuat, expertHandTrayLevelQuat);
+}
+
+TrayTilt MocapTrayCalibration::tiltFromLevel(const std::array<double, 4>& handQuat,
+                                             const std::array<double, 4>& levelQuat) const {
     Mat3 axes = identity3();
     trayAxes(axes);
     const Mat3 now = rotationFromQuaternion(handQuat);
-    const Mat3 level = rotationFromQuaternion(handTrayLevelQuat);
+    const Mat3 level = rotationFromQuaternion(levelQuat);
     // World-frame rotation from the level pose to now, seen in the tray's axes.
     const Mat3 worldDelta = multiply(now, transpose(level));
     return tiltFromRotation(multiply(transpose(axes), multiply(worldDelta, axes)));

@@ -62,6 +62,46 @@ bool readId(const QJsonObject& o, const char* key, std::int32_t& out, QString* e
     return true;
 }
 
+bool isZeroQuat(const std::array<double, 4>& q) {
+    return q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] < 1e-6;
+}
+
+// The expert's hand tray is optional: both keys or neither, its own rigid
+// body, a level pose that is not zero.
+bool readExpertHandTray(const QJsonObject& m, MocapTrayCalibration& c, QString* err) {
+    const bool hasId = m.contains("expertHandTrayRigidBodyId");
+    if (hasId != m.contains("expertHandTrayLevelQuat")) {
+        *err = QStringLiteral("calibration: \"mocap.expertHandTrayRigidBodyId\" and "
+                              "\"mocap.expertHandTrayLevelQuat\" go together: give both or "
+                              "neither");
+        return false;
+    }
+    if (!hasId) {
+        c.expertHandTrayRigidBodyId = -1;
+        return true;
+    }
+    if (!readId(m, "expertHandTrayRigidBodyId", c.expertHandTrayRigidBodyId, err) ||
+        !readArray(m, "mocap", "expertHandTrayLevelQuat", c.expertHandTrayLevelQuat, err)) {
+        return false;
+    }
+    if (c.expertHandTrayRigidBodyId < 0 || c.expertHandTrayRigidBodyId == c.handTrayRigidBodyId ||
+        c.expertHandTrayRigidBodyId == c.ballRigidBodyId) {
+        *err = QStringLiteral("calibration: \"mocap.expertHandTrayRigidBodyId\" %1 must be a "
+                              "rigid body id >= 0 of its own (the subject's hand tray is %2, the "
+                              "ball %3)")
+                   .arg(c.expertHandTrayRigidBodyId)
+                   .arg(c.handTrayRigidBodyId)
+                   .arg(c.ballRigidBodyId);
+        return false;
+    }
+    if (isZeroQuat(c.expertHandTrayLevelQuat)) {
+        *err = QStringLiteral("calibration: \"mocap.expertHandTrayLevelQuat\" is zero; capture "
+                              "the expert's hand tray's level pose again");
+        return false;
+    }
+    return true;
+}
+
 } // namespace
 
 QJsonObject RigCalibration::toJson() const {
@@ -77,6 +117,10 @@ QJsonObject RigCalibration::toJson() const {
     m["ballMarkerId"] = mocap.ballMarkerId;
     m["handTrayRigidBodyId"] = mocap.handTrayRigidBodyId;
     m["handTrayLevelQuat"] = toArray(mocap.handTrayLevelQuat);
+    if (mocap.expertHandTrayRigidBodyId >= 0) {
+        m["expertHandTrayRigidBodyId"] = mocap.expertHandTrayRigidBodyId;
+        m["expertHandTrayLevelQuat"] = toArray(mocap.expertHandTrayLevelQuat);
+    }
     QJsonObject o;
     o["format"] = kFormat;
     o["version"] = kVersion;
@@ -122,14 +166,16 @@ std::optional<RigCalibration> RigCalibration::fromJson(const QJsonObject& o, QSt
         !readId(m, "handTrayRigidBodyId", c.mocap.handTrayRigidBodyId, err)) {
         return std::nullopt;
     }
+    if (!readExpertHandTray(m, c.mocap, err)) {
+        return std::nullopt;
+    }
     Mat3 axes;
     if (!c.mocap.trayAxes(axes)) {
         *err = QStringLiteral("calibration: \"mocap.trayXAxis\" and \"mocap.trayYAxis\" must be "
                               "non-zero and not parallel");
         return std::nullopt;
     }
-    const auto& q = c.mocap.handTrayLevelQuat;
-    if (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] < 1e-6) {
+    if (isZeroQuat(c.mocap.handTrayLevelQuat)) {
         *err = QStringLiteral("calibration: \"mocap.handTrayLevelQuat\" is zero; capture the hand "
                               "tray's level pose again");
         return std::nullopt;

@@ -319,6 +319,86 @@ private slots:
                  qPrintable(error));
     }
 
+    // The expert's hand tray (the human-human trials' second person): optional
+    // in the calibration file, read like the subject's, its dropouts named.
+    void expertHandTrayIsOptionalAndTrackedLikeTheSubjects() {
+        QTemporaryDir dir;
+        RigCalibration c;
+        QString error;
+        QVERIFY(!c.toJson()["mocap"].toObject().contains("expertHandTrayRigidBodyId"));
+        c.mocap.expertHandTrayRigidBodyId = 3;
+        c.mocap.expertHandTrayLevelQuat = {0.1, 0, 0, 0.995};
+        const QString path = dir.filePath("two-trays.json");
+        QVERIFY2(c.save(path, &error), qPrintable(error));
+        const auto back = RigCalibration::load(path, &error);
+        QVERIFY2(back.has_value(), qPrintable(error));
+        QCOMPARE(back->mocap.expertHandTrayRigidBodyId, 3);
+        QCOMPARE(back->mocap.expertHandTrayLevelQuat, c.mocap.expertHandTrayLevelQuat);
+        const auto none = RigCalibration::fromJson(RigCalibration{}.toJson(), &error);
+        QVERIFY(none.has_value());
+        QCOMPARE(none->mocap.expertHandTrayRigidBodyId, -1);
+
+        const QJsonObject good = c.toJson();
+        struct Case {
+            const char* key;
+            QJsonValue value; // undefined: the key removed
+            const char* expect;
+        };
+        const Case cases[] = {
+            {"expertHandTrayLevelQuat", QJsonValue::Undefined, "give both or neither"},
+            {"expertHandTrayRigidBodyId", 2, "of its own (the subject's hand tray is 2"},
+            {"expertHandTrayRigidBodyId", -1, "expertHandTrayRigidBodyId\" -1 must be"},
+            {"expertHandTrayRigidBodyId", 2.5, "mocap.expertHandTrayRigidBodyId"},
+            {"expertHandTrayLevelQuat", QJsonArray{0, 0, 0, 0},
+             "expertHandTrayLevelQuat\" is zero"},
+            {"expertHandTrayLevelQuat", QJsonArray{0, 1}, "mocap.expertHandTrayLevelQuat"},
+        };
+        for (const Case& k : cases) {
+            QJsonObject o = good;
+            QJsonObject m = o["mocap"].toObject();
+            if (k.value.isUndefined())
+                m.remove(k.key);
+            else
+                m[k.key] = k.value;
+            o["mocap"] = m;
+            QVERIFY2(!RigCalibration::fromJson(o, &error).has_value(), k.expect);
+            QVERIFY2(error.contains(k.expect), qPrintable(error));
+        }
+
+        // Tracked: the expert tilts about tray x; the subject's tray stays level.
+        MocapTrayCalibration cal;
+        cal.trayXAxis = {1, 0, 0};
+        cal.trayYAxis = {0, 0, -1};
+        MocapTracker plain(cal);
+        NatNetFrame f = frameWithBall(0, 0.f, 0.f, 0.f);
+        MocapSample s = plain.update(f, 0.0);
+        QVERIFY(!s.expertTracked && !s.haveExpert && s.expertProblem.empty());
+
+        cal.expertHandTrayRigidBodyId = 3;
+        MocapTracker tracker(cal);
+        s = tracker.update(f, 0.0); // no body 3 in the frame
+        QVERIFY(s.handTracked && !s.expertTracked && !s.haveExpert);
+        QCOMPARE(s.expertProblem,
+                 std::string("expert's hand tray rigid body 3 is not in the frame"));
+        NatNetRigidBody expert;
+        expert.id = 3;
+        expert.params = 1;
+        expert.orientation = {static_cast<float>(std::sin(0.04)), 0.f, 0.f,
+                              static_cast<float>(std::cos(0.04))}; // 0.08 about world x = tray x
+        f.rigidBodies.push_back(expert);
+        s = tracker.update(f, 0.01);
+        QVERIFY(s.expertTracked && s.haveExpert && s.expertProblem.empty());
+        QVERIFY2(std::abs(s.expertTilt.xRad - 0.08) < 1e-6,
+                 qPrintable(QString::number(s.expertTilt.xRad)));
+        QVERIFY(std::abs(s.expertTilt.yRad) < 1e-6);
+        QVERIFY(std::abs(s.handTilt.xRad) < 1e-6 && std::abs(s.handTilt.yRad) < 1e-6);
+        f.rigidBodies.back().params = 0; // occluded: flagged, last good tilt held
+        s = tracker.update(f, 0.02);
+        QVERIFY(!s.expertTracked && s.handTracked);
+        QCOMPARE(s.expertProblem, std::string("expert's hand tray rigid body 3 is not tracked"));
+        QVERIFY(std::abs(s.expertTilt.xRad - 0.08) < 1e-6);
+    }
+
     void teleoperationIsTheLabPController() {
         TeleoperationController tele;           // Kp 5, clip ±0.99, no delay
         QVERIFY(!tele.command(0.0, 0.0).valid); // no hand yet

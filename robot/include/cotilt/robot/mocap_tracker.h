@@ -25,6 +25,12 @@ struct MocapSample {
     bool haveHand = false;
     std::string ballProblem; // why the ball is not tracked in this frame (empty when it is)
     std::string handProblem; // likewise for the hand tray
+    // The expert's hand tray, when the calibration names one
+    // (expertHandTrayRigidBodyId >= 0); otherwise never tracked and no problem.
+    bool expertTracked = false; // false: expertTilt is the last good one
+    TrayTilt expertTilt;        // rad, about the robot tray's axes
+    bool haveExpert = false;
+    std::string expertProblem;
 };
 
 class MocapTracker {
@@ -42,6 +48,12 @@ public:
     void reset();
 
 private:
+    // One hand tray's tilt into `tilt`; false with `problem` set when the
+    // frame lacks it, it is not tracked or its orientation is not a rotation.
+    bool readHandTray(const NatNetFrame& frame, std::int32_t id,
+                      const std::array<double, 4>& levelQuat, const char* what, TrayTilt& tilt,
+                      std::string& problem) const;
+
     MocapTrayCalibration m_calibration;
     double m_smoothing = 0.0;
     MocapSample m_last;

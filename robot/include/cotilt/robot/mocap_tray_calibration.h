@@ -21,6 +21,10 @@ struct MocapTrayCalibration {
     std::int32_t handTrayRigidBodyId = 2;
     // The hand tray's orientation (qx qy qz qw, Motive world) when held level.
     std::array<double, 4> handTrayLevelQuat{0, 0, 0, 1};
+    // A second hand tray, the expert's, who holds the agent's axis in the
+    // human-human trials (< 0: the rig has none), and its level orientation.
+    std::int32_t expertHandTrayRigidBodyId = -1;
+    std::array<double, 4> expertHandTrayLevelQuat{0, 0, 0, 1};
 
     // Columns: the tray's x, y, z axes in Motive world, orthonormalised
     // (x kept, y made perpendicular, z = x × y). False if the axes are
@@ -32,6 +36,11 @@ struct MocapTrayCalibration {
     Vec3 pointInTray(const Vec3& worldM, const TrayTilt& trayTilt = {}) const;
     // The hand tray's tilt about the (robot) tray's x and y axes.
     TrayTilt handTilt(const std::array<double, 4>& handQuat) const;
+    // The same for the expert's hand tray (its own level orientation).
+    TrayTilt expertHandTilt(const std::array<double, 4>& handQuat) const;
+    // A hand tray's tilt given the orientation it has when held level.
+    TrayTilt tiltFromLevel(const std::array<double, 4>& handQuat,
+                           const std::array<double, 4>& levelQuat) const;
 };
 
 } // namespace cotilt::robot
