@@ -25,6 +25,7 @@ constexpr FaultName kFaultNames[] = {
     {TwinFault::Kind::ProtectiveStop, "protective-stop"},
     {TwinFault::Kind::EmergencyStop, "estop"},
     {TwinFault::Kind::Occlusion, "occlusion"},
+    {TwinFault::Kind::ExpertOcclusion, "expert-occlusion"},
 };
 
 static_assert(std::size(kFaultNames) == kTwinFaultKinds);
@@ -79,10 +80,11 @@ std::optional<TwinFault> parseTwinFault(const QString& spec, QString* error) {
         known << QString::fromLatin1(n.name);
         if (name == QLatin1String(n.name)) {
             f.kind = n.kind;
-            if (f.kind == TwinFault::Kind::Occlusion && f.durationS < 0) {
-                *error =
-                    QStringLiteral("--fault %1: occlusion needs a duration, e.g. occlusion@2+0.4")
-                        .arg(spec);
+            if ((f.kind == TwinFault::Kind::Occlusion ||
+                 f.kind == TwinFault::Kind::ExpertOcclusion) &&
+                f.durationS < 0) {
+                *error = QStringLiteral("--fault %1: %2 needs a duration, e.g. %2@2+0.4")
+                             .arg(spec, name);
                 return std::nullopt;
             }
             return f;
@@ -99,7 +101,7 @@ void TwinServer::inject(TwinFault fault) {
 
 void TwinServer::clearFaults() {
     QMetaObject::invokeMethod(this, [this] {
-        m_stalled = m_occluded = m_truncate = m_corrupt = false;
+        m_stalled = m_occluded = m_truncate = m_corrupt = m_expertOccluded = false;
         m_arm.setSafetyMode(static_cast<int>(UrSafetyMode::Normal));
         m_safetyUntilS = -1;
     });
@@ -134,6 +136,10 @@ void TwinServer::startFault(const TwinFault& f, double now) {
     case TwinFault::Kind::Occlusion:
         m_occluded = true;
         m_occludedUntilS = until;
+        break;
+    case TwinFault::Kind::ExpertOcclusion:
+        m_expertOccluded = true;
+        m_expertOccludedUntilS = until;
         break;
     }
     {

@@ -48,10 +48,13 @@ const char* kUsage =
     "  --partner WHO          who moves the hand tray: a simulated person (novice,\n"
     "                         intermediate, expert, level-X, or key=value parameters), keyboard\n"
     "                         (below) or none (held level) [intermediate]\n"
+    "  --expert-partner WHO   a second simulated person (as --partner, or none) on the\n"
+    "                         expert's hand tray, tilting about x; the calibration must name\n"
+    "                         mocap.expertHandTrayRigidBodyId [none]\n"
     "  --calibration FILE     a rig calibration JSON (as cotilt-run's) [defaults]\n"
     "  --fault SPEC           scheduled fault, repeatable: drop-connection@T, stall@T[+D],\n"
     "                         truncate[@T], corrupt[@T], protective-stop@T[+D], estop@T[+D],\n"
-    "                         occlusion@T+D (T, D in seconds from start)\n"
+    "                         occlusion@T+D, expert-occlusion@T+D (T, D in seconds from start)\n"
     "  --trace FILE           the true state of every mocap frame as CSV\n"
     "  --version              the version and git revision\n"
     "  --help                 this text\n"
@@ -75,9 +78,9 @@ const char* kUsage =
 
 // Options that take a value.
 const std::set<QString> kValueOptions{
-    "--layout",  "--seed",       "--host",        "--ur-port",     "--script-port",
-    "--ur-rate", "--ur-version", "--natnet",      "--natnet-port", "--mocap-rate",
-    "--noise",   "--partner",    "--calibration", "--fault",       "--trace",
+    "--layout",      "--seed",   "--host",        "--ur-port",        "--script-port", "--ur-rate",
+    "--ur-version",  "--natnet", "--natnet-port", "--mocap-rate",     "--noise",       "--partner",
+    "--calibration", "--fault",  "--trace",       "--expert-partner",
 };
 
 // The shipped layouts and protocols (base/resources.h); throws, listing where it looked.
@@ -294,6 +297,8 @@ std::optional<int> parseArguments(const QStringList& args, twin::TwinSettings& s
             ok = ok && s.markerNoiseM >= 0.0;
         } else if (a == "--partner") {
             s.partner = v;
+        } else if (a == "--expert-partner") {
+            s.expertPartner = v;
         } else if (a == "--calibration") {
             QString why;
             const auto c = robot::RigCalibration::load(v, &why);

@@ -72,6 +72,21 @@ void TwinServer::sendFrame(double t) {
                         static_cast<float>(handQuat[2]), static_cast<float>(handQuat[3])};
     hand.params = 1;
     f.rigidBodies.push_back(hand);
+    const bool expertTracked = !m_expertOccluded;
+    if (m_expert.person) {
+        // The expert stands beside the subject; the tray's pose is what counts.
+        const Mat3 expertDelta =
+            multiply(axes, multiply(rotationFromTilt({m_expert.tiltRad, 0.0}), transpose(axes)));
+        const auto q = quaternionFromRotation(
+            multiply(expertDelta, rotationFromQuaternion(mc.expertHandTrayLevelQuat)));
+        NatNetRigidBody expert = hand;
+        expert.id = mc.expertHandTrayRigidBodyId;
+        expert.position.x += 0.6f;
+        expert.orientation = {static_cast<float>(q[0]), static_cast<float>(q[1]),
+                              static_cast<float>(q[2]), static_cast<float>(q[3])};
+        expert.params = expertTracked ? 1 : 0;
+        f.rigidBodies.push_back(expert);
+    }
 
     // A unicast client sends KEEPALIVE every second; one silent for longer
     // than kMocapClientTimeoutS has gone without a DISCONNECT: forget it.
@@ -93,23 +108,10 @@ void TwinServer::sendFrame(double t) {
     for (double v2 : speed) {
         s2 += v2 * v2;
     }
-    TwinTruth truth{f.frameNumber, t,         p.x,         p.y,           mx,     my,
-                    tilt.xRad,     tilt.yRad, m_handTiltY, std::sqrt(s2), tracked};
-    if (m_trace.isOpen()) {
-        m_trace.write(QStringLiteral("%1,%2,%3,%4,%5,%6,%7,%8,%9,%10,%11\n")
-                          .arg(truth.frame)
-                          .arg(truth.timeS, 0, 'f', 6)
-                          .arg(truth.ballX, 0, 'g', 9)
-                          .arg(truth.ballY, 0, 'g', 9)
-                          .arg(truth.markerX, 0, 'g', 9)
-                          .arg(truth.markerY, 0, 'g', 9)
-                          .arg(truth.tiltX, 0, 'g', 9)
-                          .arg(truth.tiltY, 0, 'g', 9)
-                          .arg(truth.handTiltY, 0, 'g', 9)
-                          .arg(truth.armSpeed, 0, 'g', 6)
-                          .arg(truth.ballTracked ? 1 : 0)
-                          .toUtf8());
-    }
+    TwinTruth truth{f.frameNumber, t,         p.x,         p.y,           mx,      my,
+                    tilt.xRad,     tilt.yRad, m_handTiltY, std::sqrt(s2), tracked, m_expert.tiltRad,
+                    expertTracked};
+    writeTrace(truth);
     QMutexLocker lock(&m_mutex);
     m_status.timeS = t;
     m_status.ballX = p.x;
@@ -127,6 +129,27 @@ void TwinServer::sendFrame(double t) {
     if (m_truth.size() > kTruthKept) {
         m_truth.pop_front();
     }
+}
+
+void TwinServer::writeTrace(const TwinTruth& truth) {
+    if (!m_trace.isOpen()) {
+        return;
+    }
+    m_trace.write(QStringLiteral("%1,%2,%3,%4,%5,%6,%7,%8,%9,%10,%11,%12,%13\n")
+                      .arg(truth.frame)
+                      .arg(truth.timeS, 0, 'f', 6)
+                      .arg(truth.ballX, 0, 'g', 9)
+                      .arg(truth.ballY, 0, 'g', 9)
+                      .arg(truth.markerX, 0, 'g', 9)
+                      .arg(truth.markerY, 0, 'g', 9)
+                      .arg(truth.tiltX, 0, 'g', 9)
+                      .arg(truth.tiltY, 0, 'g', 9)
+                      .arg(truth.handTiltY, 0, 'g', 9)
+                      .arg(truth.armSpeed, 0, 'g', 6)
+                      .arg(truth.ballTracked ? 1 : 0)
+                      .arg(truth.expertTiltX, 0, 'g', 9)
+                      .arg(truth.expertTracked ? 1 : 0)
+                      .toUtf8());
 }
 
 void TwinServer::onNatNetReadable() {

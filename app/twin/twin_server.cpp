@@ -92,20 +92,8 @@ bool TwinServer::start(const TwinSettings& settings, QString* error) {
         return false;
     }
     m_world->reset();
-    m_person.reset();
-    m_keyboard.reset();
-    m_handTiltY = 0.0;
-    if (m_s.partner == "keyboard") {
-        m_keyboard.emplace(m_s.layout.tiltLimitRad, m_s.layout.maxTiltRateRadPerS);
-    } else if (m_s.partner != "none") {
-        QString why;
-        const auto profile = app::PersonProfile::parse(m_s.partner, &why);
-        if (!profile) {
-            *error = QStringLiteral("--partner %1: %2; or keyboard, or none").arg(m_s.partner, why);
-            return false;
-        }
-        m_person = std::make_unique<app::SimulatedPerson>(*profile, m_s.layout, app::TrayAxis::Y,
-                                                          m_s.seed + 7);
+    if (!startPeople(error)) {
+        return false;
     }
     m_noiseRng.seed(m_s.seed * 0x9E3779B97F4A7C15ull + 1);
     m_arm = UrControllerSimulator(levelToolVector(m_s.calibration.robot));
@@ -155,14 +143,13 @@ bool TwinServer::start(const TwinSettings& settings, QString* error) {
             return false;
         }
         m_trace.write("frame,time_s,ball_x,ball_y,marker_x,marker_y,tilt_x,tilt_y,hand_tilt_y,"
-                      "arm_speed,ball_tracked\n");
+                      "arm_speed,ball_tracked,expert_tilt_x,expert_tracked\n");
     }
     m_pending = m_s.faults;
-    m_stalled = m_occluded = m_truncate = m_corrupt = false;
+    m_stalled = m_occluded = m_truncate = m_corrupt = m_expertOccluded = false;
     m_clock.start();
     m_arm.advance(0.0);
-    m_nextStateS = m_nextFrameS = m_nextPersonS = 0.0;
-    m_inEpisode = false;
+    m_nextStateS = m_nextFrameS = 0.0;
     m_timer.start(1);
     return true;
 }
@@ -254,6 +241,9 @@ void TwinServer::onTick() {
     if (m_occluded && m_occludedUntilS >= 0 && now >= m_occludedUntilS) {
         m_occluded = false;
     }
+    if (m_expertOccluded && m_expertOccludedUntilS >= 0 && now >= m_expertOccludedUntilS) {
+        m_expertOccluded = false;
+    }
     if (m_safetyUntilS >= 0 && now >= m_safetyUntilS) {
         m_arm.setSafetyMode(static_cast<int>(UrSafetyMode::Normal));
         m_safetyUntilS = -1;
@@ -320,6 +310,84 @@ void TwinServer::sendState(double t) {
     }
 }
 
+bool TwinServer::startPeople(QString* error) {
+    m_subject = HandDriver{};
+    m_expert = HandDriver{};
+    m_keyboard.reset();
+    m_handTiltY = 0.0;
+    const auto person = [&](const QString& spec, const char* option, const char* others,
+                            app::TrayAxis axis, quint64 seed, HandDriver& into) -> bool {
+        QString why;
+        const auto profile = app::PersonProfile::parse(spec, &why);
+        if (!profile) {
+            *error = QStringLiteral("%1 %2: %3; or %4")
+                         .arg(QLatin1String(option), spec, why, QLatin1String(others));
+            return false;
+        }
+        into.person = std::make_unique<app::SimulatedPerson>(*profile, m_s.layout, axis, seed);
+        return true;
+    };
+    if (m_s.partner == "keyboard") {
+        m_keyboard.emplace(m_s.layout.tiltLimitRad, m_s.layout.maxTiltRateRadPerS);
+    } else if (m_s.partner != "none" && !person(m_s.partner, "--partner", "keyboard, or none",
+                                                app::TrayAxis::Y, m_s.seed + 7, m_subject)) {
+        return false;
+    }
+    if (m_s.expertPartner == "none") {
+        return true;
+    }
+    if (m_s.calibration.mocap.expertHandTrayRigidBodyId < 0) {
+        *error = QStringLiteral("--expert-partner %1: the calibration names no expert's hand tray "
+                                "(mocap.expertHandTrayRigidBodyId)")
+                     .arg(m_s.expertPartner);
+        return false;
+    }
+    return person(m_s.expertPartner, "--expert-partner", "none", app::TrayAxis::X, m_s.seed + 11,
+                  m_expert);
+}
+
+void TwinServer::drive(HandDriver& d, double t) {
+    if (t < d.nextS) {
+        return;
+    }
+    const sim::Layout& L = m_s.layout;
+    const sim::Vec2 p = m_world->ballPosition();
+    sim::Observation o;
+    o.ballX = p.x;
+    o.ballY = p.y;
+    o.ballVx = (p.x - d.prevBall.x) / L.periodS;
+    o.ballVy = (p.y - d.prevBall.y) / L.periodS;
+    o.tiltX = m_world->tiltXRad();
+    o.tiltY = m_world->tiltYRad();
+    d.prevBall = p;
+    const bool inStart = std::abs(p.x - L.start.centre.x) <= L.start.halfExtents.x + 0.01 &&
+                         std::abs(p.y - L.start.centre.y) <= L.start.halfExtents.y + 0.01;
+    const bool slow = std::hypot(o.ballVx, o.ballVy) < 0.02;
+    const bool inGoal = std::hypot(p.x - L.goal.centre.x, p.y - L.goal.centre.y) <= L.goal.radius;
+    if (!inStart) {
+        d.leftStart = true;
+    }
+    if (d.inEpisode && inGoal) {
+        d.person->endEpisode(true);
+        d.inEpisode = false;
+    }
+    if (inStart && slow && (!d.inEpisode || d.leftStart)) {
+        if (d.inEpisode) {
+            d.person->endEpisode(false);
+        }
+        d.person->beginEpisode(o);
+        d.inEpisode = true;
+        d.leftStart = false;
+        d.step = 0;
+    }
+    d.person->command(o, d.step++);
+    d.tiltRad = d.person->lastHandAngleRad();
+    d.nextS += L.periodS;
+    if (d.nextS < t) {
+        d.nextS = t + L.periodS;
+    }
+}
+
 void TwinServer::stepWorld(double t) {
     m_arm.advance(t);
     const TrayTilt arm = m_s.calibration.robot.tiltFromToolVector(m_arm.toolVector());
@@ -332,47 +400,12 @@ void TwinServer::stepWorld(double t) {
     if (m_keyboard) {
         m_handTiltY = m_keyboard->follow(m_handTiltY, dt);
     }
-    // The simulated person looks and moves the hand once per control period.
-    if (m_person && t >= m_nextPersonS) {
-        const sim::Layout& L = m_s.layout;
-        const sim::Vec2 p = m_world->ballPosition();
-        sim::Observation o;
-        o.ballX = p.x;
-        o.ballY = p.y;
-        o.ballVx = (p.x - m_personPrevBall.x) / L.periodS;
-        o.ballVy = (p.y - m_personPrevBall.y) / L.periodS;
-        o.tiltX = m_world->tiltXRad();
-        o.tiltY = m_world->tiltYRad();
-        m_personPrevBall = p;
-        // Episodes as the person sees them: one ends at the goal, a new one
-        // begins when the ball rests in the start region again after leaving it.
-        const bool inStart = std::abs(p.x - L.start.centre.x) <= L.start.halfExtents.x + 0.01 &&
-                             std::abs(p.y - L.start.centre.y) <= L.start.halfExtents.y + 0.01;
-        const bool slow = std::hypot(o.ballVx, o.ballVy) < 0.02;
-        const bool inGoal =
-            std::hypot(p.x - L.goal.centre.x, p.y - L.goal.centre.y) <= L.goal.radius;
-        if (!inStart) {
-            m_leftStart = true;
-        }
-        if (m_inEpisode && inGoal) {
-            m_person->endEpisode(true);
-            m_inEpisode = false;
-        }
-        if (inStart && slow && (!m_inEpisode || m_leftStart)) {
-            if (m_inEpisode) {
-                m_person->endEpisode(false);
-            }
-            m_person->beginEpisode(o);
-            m_inEpisode = true;
-            m_leftStart = false;
-            m_personStep = 0;
-        }
-        m_person->command(o, m_personStep++);
-        m_handTiltY = m_person->lastHandAngleRad();
-        m_nextPersonS += L.periodS;
-        if (m_nextPersonS < t) {
-            m_nextPersonS = t + L.periodS;
-        }
+    if (m_subject.person) {
+        drive(m_subject, t);
+        m_handTiltY = m_subject.tiltRad;
+    }
+    if (m_expert.person) {
+        drive(m_expert, t);
     }
 }
 

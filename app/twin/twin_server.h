@@ -49,17 +49,18 @@ class QUdpSocket;
 namespace cotilt::twin {
 
 // The number of TwinFault kinds.
-inline constexpr int kTwinFaultKinds = 7;
+inline constexpr int kTwinFaultKinds = 8;
 
 struct TwinFault {
     enum class Kind {
-        DropConnection, // close the state and script connections (the servers keep listening)
-        Stall,          // stop sending robot state (for durationS, or until cleared)
-        Truncate,       // one state message in 25 is cut to half (its length field too)
-        Corrupt,        // one state message in 25 (another one) gets a garbage length field
-        ProtectiveStop, // safety mode PROTECTIVE_STOP (back to NORMAL after durationS)
-        EmergencyStop,  // safety mode ROBOT_EMERGENCY_STOP (the pendant's button)
-        Occlusion,      // the ball is not tracked for durationS
+        DropConnection,  // close the state and script connections (the servers keep listening)
+        Stall,           // stop sending robot state (for durationS, or until cleared)
+        Truncate,        // one state message in 25 is cut to half (its length field too)
+        Corrupt,         // one state message in 25 (another one) gets a garbage length field
+        ProtectiveStop,  // safety mode PROTECTIVE_STOP (back to NORMAL after durationS)
+        EmergencyStop,   // safety mode ROBOT_EMERGENCY_STOP (the pendant's button)
+        Occlusion,       // the ball is not tracked for durationS
+        ExpertOcclusion, // the expert's hand tray is not tracked for durationS
     };
     Kind kind = Kind::Stall;
     double atS = 0.0;      // twin time it starts
@@ -86,6 +87,10 @@ struct TwinSettings {
     // A PersonProfile spec, "keyboard" (pressKey() moves the hand) or "none"
     // (hand held level).
     QString partner = "intermediate";
+    // The second person, on the agent's axis (x), for human-human trials with
+    // the expert's hand tray: a PersonProfile spec, or "none" (no such tray in
+    // the frames). Needs calibration.mocap.expertHandTrayRigidBodyId >= 0.
+    QString expertPartner = "none";
     double markerNoiseM = 0.0005;  // std of the ball marker's noise per axis
     std::vector<TwinFault> faults; // scheduled
     QString tracePath;             // CSV of truth() per frame; empty = none
@@ -101,6 +106,8 @@ struct TwinTruth {
     double handTiltY = 0.0;              // rad, the hand tray
     double armSpeed = 0.0;               // |tool twist| (m/s and rad/s together)
     bool ballTracked = true;
+    double expertTiltX = 0.0;  // rad, the expert's hand tray (0 without an expert)
+    bool expertTracked = true; // false while an expert-occlusion fault lasts
 };
 
 // What the twin is doing, for a status line: as of the last mocap frame.
@@ -162,9 +169,25 @@ private:
     void sendState(double t);
     void stepWorld(double t);
     void sendFrame(double t);
+    void writeTrace(const TwinTruth& truth); // one line of --trace, if open
     void onScriptReadable(QTcpSocket* socket);
     void onNatNetReadable();
     void dropConnections();
+
+    // A simulated person at a hand tray: looks and moves once per control
+    // period; its episodes are the ball's (one ends at the goal, the next
+    // begins when the ball rests in the start region after leaving it).
+    struct HandDriver {
+        std::unique_ptr<app::SimulatedPerson> person;
+        double tiltRad = 0.0; // the hand tray's tilt about its axis
+        double nextS = 0.0;   // twin time of its next look
+        int step = 0;
+        bool inEpisode = false;
+        bool leftStart = false;
+        sim::Vec2 prevBall;
+    };
+    void drive(HandDriver& d, double t);
+    bool startPeople(QString* error);
 
     // A state client more than this behind (bytes queued, ~2 s of the stream)
     // is disconnected; a NatNet client silent this long (s) is forgotten.
@@ -185,23 +208,22 @@ private:
 
     robot::UrControllerSimulator m_arm;
     std::unique_ptr<sim::TrayWorld> m_world;
-    std::unique_ptr<app::SimulatedPerson> m_person;
+    HandDriver m_subject; // the subject's hand tray (axis y), unless keyboard/none
+    HandDriver m_expert;  // the expert's (axis x), when expertPartner is set
     std::optional<KeyboardHand> m_keyboard;
     std::mt19937_64 m_noiseRng;
     double m_worldMaxRate = 20.0;
-    double m_nextStateS = 0.0, m_nextFrameS = 0.0, m_nextPersonS = 0.0;
+    double m_nextStateS = 0.0, m_nextFrameS = 0.0;
     std::int32_t m_frame = 0;
     quint64 m_stateMessages = 0;
     double m_handTiltY = 0.0;
-    int m_personStep = 0;
-    bool m_inEpisode = false;
-    bool m_leftStart = false;
-    sim::Vec2 m_personPrevBall;
     QFile m_trace;
 
     // Active fault state (server thread).
     double m_stallUntilS = -1, m_occludedUntilS = -1, m_safetyUntilS = -1;
+    double m_expertOccludedUntilS = -1;
     bool m_stalled = false, m_occluded = false, m_truncate = false, m_corrupt = false;
+    bool m_expertOccluded = false;
     std::vector<TwinFault> m_pending; // scheduled, not yet started
 
     mutable QMutex m_mutex; // guards the logs below

@@ -34,6 +34,11 @@ public:
         QMetaObject::invokeMethod(
             m_server, [&] { ok = m_server->start(s, &error); }, Qt::BlockingQueuedConnection);
         if (!ok) {
+            // No destructor runs for a constructor that throws: stop here.
+            QMetaObject::invokeMethod(
+                m_server, [this] { delete m_server; }, Qt::BlockingQueuedConnection);
+            m_thread.quit();
+            m_thread.wait();
             throw std::runtime_error(error.toStdString());
         }
         m_settings = s;
