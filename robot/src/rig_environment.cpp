@@ -72,6 +72,7 @@ public:
 
     bool open(const RigSettings& requested, QString* error) {
         m_teleop = TeleoperationController(requested.teleoperation);
+        m_expertTeleop = TeleoperationController(requested.teleoperation);
         m_rig = new RigController(this);
         m_rig->setClock(m_clock);
         RigSettings s = requested;
@@ -101,13 +102,16 @@ public:
 
     RigController* rig() const { return m_rig; }
     std::atomic<bool> teleopActive{false};
+    std::atomic<bool> expertActive{false}; // the expert's hand tray drives x
 
 private:
     void tick() {
-        if (teleopActive.load()) {
-            // The newest hand sample (from the previous tick's frame) → command.
+        const bool person = teleopActive.load();
+        const bool expert = expertActive.load();
+        if (person || expert) {
+            // The newest hand samples (from the previous tick's frame) → commands.
             const RigSnapshot snap = m_rig->snapshot();
-            if (snap.mocap.handTracked && snap.mocap.timeS != m_lastHandTimeS) {
+            if (person && snap.mocap.handTracked && snap.mocap.timeS != m_lastHandTimeS) {
                 m_lastHandTimeS = snap.mocap.timeS;
                 m_teleop.addHandSample(snap.mocap.timeS, snap.mocap.handTilt.yRad);
                 const TeleoperationCommand c = m_teleop.command(m_clock(), snap.tilt.yRad);
@@ -115,8 +119,20 @@ private:
                     m_rig->setPersonCommand(c.command);
                 }
             }
-        } else {
+            if (expert && snap.mocap.expertTracked && snap.mocap.timeS != m_lastExpertTimeS) {
+                m_lastExpertTimeS = snap.mocap.timeS;
+                m_expertTeleop.addHandSample(snap.mocap.timeS, snap.mocap.expertTilt.xRad);
+                const TeleoperationCommand c = m_expertTeleop.command(m_clock(), snap.tilt.xRad);
+                if (c.valid) {
+                    m_rig->setAgentAction(c.command);
+                }
+            }
+        }
+        if (!person) {
             m_lastHandTimeS = -1.0;
+        }
+        if (!expert) {
+            m_lastExpertTimeS = -1.0;
         }
         m_rig->tick();
     }
@@ -126,6 +142,8 @@ private:
     QTimer* m_timer = nullptr;
     TeleoperationController m_teleop;
     double m_lastHandTimeS = -1.0;
+    TeleoperationController m_expertTeleop;
+    double m_lastExpertTimeS = -1.0;
 };
 
 QString rigDescription(const RigEnvironmentSettings& settings, const QString& calibrationPath) {
@@ -136,6 +154,9 @@ QString rigDescription(const RigEnvironmentSettings& settings, const QString& ca
         r.useMocap ? QStringLiteral("%1:%2").arg(r.mocap.server.toString()).arg(r.mocap.commandPort)
                    : QStringLiteral("none");
     o["personFromMocap"] = r.personFromMocap;
+    if (r.agentFromExpertMocap) {
+        o["agentFromExpertMocap"] = true; // only when set: earlier descriptions stay as they were
+    }
     if (calibrationPath.isEmpty()) {
         o["calibration"] = QString();
         o["calibrationSha256"] = QStringLiteral("defaults");
@@ -168,6 +189,15 @@ RigEnvironment::RigEnvironment(const RigEnvironmentSettings& settings, std::uint
     if (!(m_settings.resetTiltRad > 0) ||
         m_settings.resetTiltRad > safety.tiltLimitRad - safety.tiltMarginRad + 1e-12) {
         throw std::runtime_error("rig: resetTiltRad must be in (0, tilt limit − margin]");
+    }
+    if (m_settings.rig.agentFromExpertMocap &&
+        (!m_settings.rig.useMocap ||
+         m_settings.rig.calibration.mocap.expertHandTrayRigidBodyId < 0)) {
+        throw std::runtime_error("rig: the expert's hand tray is to drive the x axis, but " +
+                                 std::string(m_settings.rig.useMocap
+                                                 ? "the calibration names no expert's hand tray "
+                                                   "(mocap.expertHandTrayRigidBodyId)"
+                                                 : "mocap is off"));
     }
 
     auto timer = std::make_shared<QElapsedTimer>();
@@ -223,7 +253,8 @@ bool RigEnvironment::waitForLinks(std::string* why) {
     while (wait.elapsed() < static_cast<qint64>(m_settings.connectTimeoutS * 1000.0)) {
         snap = m_rig->snapshot();
         const bool mocapOk =
-            !r.useMocap || (snap.mocap.haveBall && (!r.personFromMocap || snap.mocap.haveHand));
+            !r.useMocap || (snap.mocap.haveBall && (!r.personFromMocap || snap.mocap.haveHand) &&
+                            (!r.agentFromExpertMocap || snap.mocap.haveExpert));
         if (snap.robotConnected && snap.motionConnected && snap.haveRobotState && mocapOk) {
             m_last = observationFrom(snap, 0.0);
             m_lastBallTimeS = snap.mocap.timeS;
@@ -249,6 +280,10 @@ bool RigEnvironment::waitForLinks(std::string* why) {
     if (r.useMocap && r.personFromMocap && !snap.mocap.haveHand) {
         missing += " no tracked hand tray;";
     }
+    if (r.useMocap && r.agentFromExpertMocap && !snap.mocap.haveExpert) {
+        missing += " no tracked expert's hand tray (rigid body " +
+                   std::to_string(r.calibration.mocap.expertHandTrayRigidBodyId) + ");";
+    }
     *why = "rig: not ready after " + std::to_string(m_settings.connectTimeoutS) + " s:" + missing +
            " check that the controller and Motive are running and reachable";
     return false;
@@ -271,7 +306,7 @@ bool RigEnvironment::hold(bool held, std::string* faultReasonOut) {
     if (held && !m_held) {
         m_held = true;
         m_activeSinceTake = true;
-        m_io->teleopActive.store(false);
+        stopTeleoperation();
         // What came before the hold counts as in a step.
         if (const std::string why = recordEvents(m_rig->setHold(true), isIdleEvent); !why.empty()) {
             setFault(why);
@@ -282,8 +317,8 @@ bool RigEnvironment::hold(bool held, std::string* faultReasonOut) {
         m_held = false;
         m_activeSinceTake = true;
         collectWhileHeld(m_rig->setHold(false));
-        m_scheduled = false;     // a new step schedule after the reset
-        m_handLostSinceS = -1.0; // the hand tray's grace counts from now
+        m_scheduled = false; // a new step schedule after the reset
+        stopTeleoperation(); // the hand trays' grace counts from now
     }
     if (faulted()) {
         if (faultReasonOut) {
@@ -346,7 +381,7 @@ void RigEnvironment::setFault(const std::string& why) {
         }
         m_fault = why;
     }
-    m_io->teleopActive.store(false);
+    stopTeleoperation();
     // Whatever the rule did (ramp or stop), the episode is over: stop now.
     m_rig->emergencyStop(QStringLiteral("rig environment stopped the arm after a fault: %1")
                              .arg(QString::fromStdString(why)));
@@ -390,17 +425,31 @@ bool RigEnvironment::checkFault(const RigSnapshot& snap, std::string* why) {
     } else if (const std::string f = faultReason(); !f.empty()) {
         *why = f;
     }
-    if (m_settings.rig.useMocap && m_settings.rig.personFromMocap && why->empty()) {
-        if (!snap.mocap.handTracked) {
-            if (m_handLostSinceS < 0) {
-                m_handLostSinceS = snap.timeS;
-            } else if (snap.timeS - m_handLostSinceS > m_settings.rig.safety.mocapDropoutGraceS) {
-                *why = "mocap_dropout_stop: the hand tray is not tracked (" +
-                       snap.mocap.handProblem + ")";
-            }
-        } else {
-            m_handLostSinceS = -1.0;
-        }
+    if (m_settings.rig.useMocap && m_settings.rig.personFromMocap) {
+        checkHandTray(snap, false, why);
+    }
+    if (m_settings.rig.useMocap && m_settings.rig.agentFromExpertMocap) {
+        checkHandTray(snap, true, why);
+    }
+    return !why->empty();
+}
+
+// A hand tray not tracked for longer than the dropout grace is a fault, the
+// subject's and the expert's alike.
+bool RigEnvironment::checkHandTray(const RigSnapshot& snap, bool expert, std::string* why) {
+    if (!why->empty()) {
+        return true;
+    }
+    double& lostSinceS = expert ? m_expertLostSinceS : m_handLostSinceS;
+    if (expert ? snap.mocap.expertTracked : snap.mocap.handTracked) {
+        lostSinceS = -1.0;
+    } else if (lostSinceS < 0) {
+        lostSinceS = snap.timeS;
+    } else if (snap.timeS - lostSinceS > m_settings.rig.safety.mocapDropoutGraceS) {
+        *why = expert ? "mocap_dropout_stop: the expert's hand tray is not tracked (" +
+                            snap.mocap.expertProblem + ")"
+                      : "mocap_dropout_stop: the hand tray is not tracked (" +
+                            snap.mocap.handProblem + ")";
     }
     return !why->empty();
 }
@@ -445,7 +494,11 @@ sim::StepResult RigEnvironment::step(double rateCommandX, double rateCommandY) {
     }
     m_deadlineS += period;
 
-    m_rig->setAgentAction(std::isfinite(rateCommandX) ? rateCommandX : 0.0);
+    if (m_settings.rig.useMocap && m_settings.rig.agentFromExpertMocap) {
+        m_io->expertActive.store(true); // the agent's action is not used
+    } else {
+        m_rig->setAgentAction(std::isfinite(rateCommandX) ? rateCommandX : 0.0);
+    }
     const bool personFromMocap = m_settings.rig.useMocap && m_settings.rig.personFromMocap;
     if (personFromMocap) {
         m_io->teleopActive.store(true);
@@ -501,7 +554,7 @@ sim::Observation RigEnvironment::reset(const sim::ResetOptions& options) {
         hold(false, nullptr); // a fault is reported by the next step
     }
     m_activeSinceTake = true;
-    m_io->teleopActive.store(false);
+    stopTeleoperation();
     m_scheduled = false;
     // Idle stale commands are expected; anything else is a fault.
     if (const std::string why = recordEvents(m_rig->takeEvents(), isIdleEvent); !why.empty()) {
@@ -541,8 +594,14 @@ sim::Observation RigEnvironment::reset(const sim::ResetOptions& options) {
     m_last = procedure.observation();
     m_lastBallTimeS = snap.mocap.timeS;
     m_lastFrame = snap.mocap.frameNumber;
-    m_handLostSinceS = -1.0;
+    m_handLostSinceS = m_expertLostSinceS = -1.0;
     return m_last;
+}
+
+void RigEnvironment::stopTeleoperation() {
+    m_io->teleopActive.store(false);
+    m_io->expertActive.store(false);
+    m_handLostSinceS = m_expertLostSinceS = -1.0;
 }
 
 } // namespace cotilt::robot

@@ -31,6 +31,11 @@ struct RigSettings {
     // true: the person's command is the tele-operated hand tray (mocap);
     // false: the engine supplies it with setPersonCommand (keyboard, gamepad).
     bool personFromMocap = true;
+    // true: the agent's axis (x) is the expert's hand tray, tele-operated like
+    // the person's, for human-human trials with a real expert; the agent's
+    // action is ignored. Needs mocap and calibration.mocap.
+    // expertHandTrayRigidBodyId >= 0. Honoured by RigEnvironment.
+    bool agentFromExpertMocap = false;
     RigCalibration calibration;
     SafetyConfig safety;
     TeleoperationConfig teleoperation;

@@ -213,6 +213,11 @@ private:
     double m_lastBallTimeS = 0.0;
     std::int32_t m_lastFrame = 0;
     double m_handLostSinceS = -1.0;
+    double m_expertLostSinceS = -1.0;
+    // Both hand trays' tele-operation off (a reset, a hold, a fault) and
+    // their dropout grace counted afresh.
+    void stopTeleoperation();
+    bool checkHandTray(const RigSnapshot& snap, bool expert, std::string* why);
 };
 
 } // namespace cotilt::robot
