@@ -18,6 +18,7 @@ set(COTILT_APP_SOURCES
   src/sac_spec.cpp
   src/group_statistics.cpp
   src/study_analysis.cpp
+  src/study_design.cpp
 )
 set(COTILT_APP_HEADERS
   include/cotilt/app/records.h
@@ -33,6 +34,7 @@ set(COTILT_APP_HEADERS
   include/cotilt/app/duration.h
   include/cotilt/app/group_statistics.h
   include/cotilt/app/study_analysis.h
+  include/cotilt/app/study_design.h
 )
 
 # The engine: partners, control loop, learner, experiment controller.

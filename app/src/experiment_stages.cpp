@@ -42,6 +42,16 @@ void ExperimentController::buildStages(int fromBlock) {
     const int n = static_cast<int>(p.blocks.size());
     for (int b = std::max(fromBlock, 0); b < n; ++b) {
         const ProtocolBlock& blk = p.blocks[static_cast<std::size_t>(b)];
+        if (b == 0 && p.humanHumanBefore()) {
+            // Before any learning: recorded in block 0, so that a resume
+            // redoes an interrupted pre-test like the rest of block 0.
+            Stage s;
+            s.block = 0;
+            s.phase = Phase::HumanHuman;
+            s.mode = AgentMode::Partner;
+            s.episodes = p.humanHumanTrials;
+            m_stages.push_back(s);
+        }
         if (blk.interactionSteps > 0) {
             Stage s;
             s.block = b;
@@ -84,7 +94,7 @@ void ExperimentController::buildStages(int fromBlock) {
         ck.block = b;
         m_stages.push_back(ck);
     }
-    if (p.humanHumanTrials > 0 && n > 0) {
+    if (p.humanHumanAfter() && n > 0) {
         // Numbered as a block after the last, so that a resume marks an
         // interrupted human–human phase like any unfinished block.
         Stage s;

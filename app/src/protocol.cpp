@@ -29,6 +29,7 @@ const std::set<QString> kTopKeys = {
     QStringLiteral("episodeStepCap"),
     QStringLiteral("blocks"),
     QStringLiteral("humanHumanTrials"),
+    QStringLiteral("humanHumanPlacement"),
     QStringLiteral("probePartner"),
 };
 const std::set<QString> kBlockKeys = {
@@ -42,6 +43,26 @@ QString scheduleName(Schedule schedule) {
 }
 
 } // namespace
+
+QString humanHumanPlacementName(HumanHumanPlacement placement) {
+    switch (placement) {
+    case HumanHumanPlacement::Before:
+        return QStringLiteral("before");
+    case HumanHumanPlacement::Both:
+        return QStringLiteral("both");
+    case HumanHumanPlacement::After:
+        break;
+    }
+    return QStringLiteral("after");
+}
+
+bool Protocol::humanHumanBefore() const {
+    return humanHumanTrials > 0 && humanHumanPlacement != HumanHumanPlacement::After;
+}
+
+bool Protocol::humanHumanAfter() const {
+    return humanHumanTrials > 0 && humanHumanPlacement != HumanHumanPlacement::Before;
+}
 
 int Protocol::totalInteractionSteps() const {
     int total = 0;
@@ -127,6 +148,10 @@ QByteArray Protocol::toJson() const {
     }
     root.insert(QStringLiteral("blocks"), array);
     root.insert(QStringLiteral("humanHumanTrials"), humanHumanTrials);
+    // Written only when not the default, so that older protocols read back unchanged.
+    if (humanHumanPlacement != HumanHumanPlacement::After)
+        root.insert(QStringLiteral("humanHumanPlacement"),
+                    humanHumanPlacementName(humanHumanPlacement));
     root.insert(QStringLiteral("probePartner"), probePartner);
     return QJsonDocument(root).toJson(QJsonDocument::Indented);
 }
@@ -255,6 +280,25 @@ Protocol parseProtocol(const QByteArray& json, const QString& sourceName) {
         p.humanHumanTrials =
             static_cast<int>(r.integer(root.value(QStringLiteral("humanHumanTrials")),
                                        QStringLiteral("humanHumanTrials"), 0, INT_MAX));
+    }
+    if (root.contains(QStringLiteral("humanHumanPlacement"))) {
+        const QString placement = r.string(root.value(QStringLiteral("humanHumanPlacement")),
+                                           QStringLiteral("humanHumanPlacement"));
+        if (placement == QLatin1String("after"))
+            p.humanHumanPlacement = HumanHumanPlacement::After;
+        else if (placement == QLatin1String("before"))
+            p.humanHumanPlacement = HumanHumanPlacement::Before;
+        else if (placement == QLatin1String("both"))
+            p.humanHumanPlacement = HumanHumanPlacement::Both;
+        else
+            r.fail(QStringLiteral("humanHumanPlacement"),
+                   QStringLiteral("unknown placement \"%1\" (use \"after\", \"before\" or "
+                                  "\"both\")")
+                       .arg(placement));
+        if (p.humanHumanTrials == 0 && p.humanHumanPlacement != HumanHumanPlacement::After)
+            r.fail(QStringLiteral("humanHumanPlacement"),
+                   QStringLiteral("\"%1\" places human–human trials, but humanHumanTrials is 0")
+                       .arg(placement));
     }
     if (root.contains(QStringLiteral("probePartner"))) {
         p.probePartner =

@@ -7,6 +7,8 @@ cotilt_add_test(NAME test_recorder SOURCES test_recorder.cpp LIBS cotilt_app TIM
 cotilt_add_test(NAME test_csv SOURCES test_csv.cpp LIBS cotilt_app TIMEOUT 30)
 cotilt_add_test(NAME test_statistics SOURCES test_statistics.cpp LIBS cotilt_app TIMEOUT 30)
 cotilt_add_test(NAME test_group_statistics SOURCES test_group_statistics.cpp LIBS cotilt_app TIMEOUT 30)
+# Issue 11: study designs (Latin squares, orders, refusals).
+cotilt_add_test(NAME test_study_design SOURCES test_study_design.cpp LIBS cotilt_app TIMEOUT 30)
 
 # The engine: partners, control loop, experiment runner, resume, cotilt-run.
 cotilt_add_test(NAME test_partners SOURCES test_partners.cpp LIBS cotilt_app TIMEOUT 60)

@@ -193,7 +193,8 @@ void TestProtocol::invalidFilesNameTheFieldAndTheProblem_data() {
     QTest::newRow("unknown top-level key (typo)")
         << replaced(R"("name": "t",)", R"("name": "t", "humanHumanTrails": 10,)")
         << "p.json: humanHumanTrails: unknown key (known keys: blocks, description, "
-           "episodeStepCap, humanHumanTrials, name, probePartner, schedule, updatesPerStep)";
+           "episodeStepCap, humanHumanPlacement, humanHumanTrials, name, probePartner, schedule, "
+           "updatesPerStep)";
     QTest::newRow("unknown block key (typo)")
         << replaced(R"("testTrials": 2})", R"("testTrials": 2, "offlineUpdate": 5})")
         << "p.json: blocks[2].offlineUpdate: unknown key (known keys: interactionSteps, "
@@ -229,6 +230,7 @@ void TestProtocol::toJsonRoundTrips() {
         QCOMPARE(q.schedule, p.schedule);
         QCOMPARE(q.updatesPerStep, p.updatesPerStep);
         QCOMPARE(q.humanHumanTrials, p.humanHumanTrials);
+        QCOMPARE(q.humanHumanPlacement, p.humanHumanPlacement);
         QCOMPARE(q.probePartner, p.probePartner);
         QCOMPARE(q.blocks.size(), p.blocks.size());
         for (size_t i = 0; i < p.blocks.size(); ++i) {

@@ -20,6 +20,12 @@ enum class Schedule {
     Concurrent, // updates run in the background during interaction
 };
 
+// When the human–human trials run: after the last block (the paper's), before
+// any learning (before block 0's tests, recorded in block 0), or both (a
+// pre/post design: humanHumanTrials before and as many after).
+enum class HumanHumanPlacement { After, Before, Both };
+QString humanHumanPlacementName(HumanHumanPlacement placement);
+
 struct ProtocolBlock {
     int interactionSteps = 0; // training steps with the partner (0 for block 0)
     int offlineUpdates = 0;   // gradient updates after the interaction (Offline schedule)
@@ -40,7 +46,8 @@ struct Protocol {
     int episodeStepCap = 200;    // training and test episodes
     // blocks[0] is block 0: test trials before any learning, agent random.
     std::vector<ProtocolBlock> blocks;
-    int humanHumanTrials = 0;              // after the last block, expert on the agent's axis
+    int humanHumanTrials = 0; // expert on the agent's axis, placed by humanHumanPlacement
+    HumanHumanPlacement humanHumanPlacement = HumanHumanPlacement::After;
     QString probePartner = "intermediate"; // simulated profile used for probe trials
 
     int totalInteractionSteps() const;
@@ -57,6 +64,8 @@ struct Protocol {
     int firstTrainingBlock() const;
     // The last block with test trials, or -1 if none.
     int lastTestBlock() const;
+    bool humanHumanBefore() const; // trials before learning (Before or Both)
+    bool humanHumanAfter() const;  // trials after the last block (After or Both)
 
     QByteArray toJson() const;
 };
