@@ -75,7 +75,7 @@ target_link_libraries(cotilt_app PUBLIC cotilt_sim cotilt_agent)
 
 # cotilt-run: the headless study runner.
 add_executable(cotilt-run run/cotilt_run_main.cpp run/run_options.cpp run/run_plan.cpp
-  run/run_session.cpp run/run_report.cpp run/run_common.h)
+  run/run_session.cpp run/run_report.cpp run/run_design.cpp run/run_common.h)
 target_link_libraries(cotilt-run PRIVATE cotilt_app)
 target_link_libraries(cotilt-run PRIVATE cotilt_robot) # --backend rig
 cotilt_install_program(cotilt-run)

@@ -6,6 +6,7 @@
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/study_database.h"
+#include "cotilt/app/study_design.h"
 #include "cotilt/robot/rig_environment.h"
 #include "cotilt/sim/layout.h"
 
@@ -64,6 +65,8 @@ struct Options {
     QString calibration;
     bool acceptCalibrationChange = false;
     int commitIntervalMs = 1000;
+    QString design; // --design FILE: the study's design (protocol, layout, preset, subjects, order)
+    QStringList given;    // the options given, for refusing those a design settles
     bool help = false;    // --help: print kUsage and exit
     bool version = false; // --version: print the version line and exit
 };
@@ -77,8 +80,16 @@ Options parseArguments(const QStringList& args);
 struct Inputs {
     app::Protocol protocol;
     sim::Layout layout;
+    std::optional<app::StudyDesign> design; // --design
 };
 Inputs checkInputs(Options& o);
+// --design: reads the design into o (protocol, layout, preset, subjects, seed)
+// and refuses the options it settles; checkInputs calls it first. Throws Failure.
+std::optional<app::StudyDesign> readDesign(Options& o, const QString& resourcesDir);
+// --design: every subject's order checked against the protocol, before anything is written.
+void checkDesignOrders(const Inputs& in, const Options& o);
+// The comparison per order group (subjects of one order of conditions) on stdout.
+void printOrderGroups(const std::vector<app::SubjectComparison>& comparisons);
 
 QString fmt(double v, int decimals = 1);
 QString subjectPartner(const Options& o, int k);
@@ -101,6 +112,7 @@ struct SubjectPlan {
     QString preset;
     quint64 seed = 1;
     QString backend = "sim";
+    QString order; // --design: the subject's order of conditions ("HH-HA"); empty: none
 };
 
 // One session to run: the subject, the session to resume (0: a new one) and,

@@ -36,6 +36,8 @@ const char* const kUsage =
     "                        randomUntilFirstReward variant=twinq|value activation=tanh|relu\n"
     "                        hidden=64x64); recorded as the session's preset \"paper+F=V,...\"\n"
     "  --subjects N          a simulated study of N subjects [1]\n"
+    "  --design FILE         a study design (docs/study-design.md): its protocol, layout,\n"
+    "                        preset, subjects, seed and each subject's order of conditions\n"
     "  --seed S              seed of everything random; subject k (0-based) uses S + k [1]\n"
     "  --db FILE             the study database [<data dir>/cotilt/study.sqlite]\n"
     "  --csv-dir DIR         export every table as CSV there at the end\n"
@@ -127,11 +129,14 @@ Options parseArguments(const QStringList& args) {
                    a == "--sac" || a == "--db" || a == "--csv-dir" || a == "--subjects" ||
                    a == "--seed" || a == "--commit-interval-ms" || a == "--backend" ||
                    a == "--robot" || a == "--mocap" || a == "--calibration" ||
-                   a == "--salvage-csv") {
+                   a == "--salvage-csv" || a == "--design") {
             if (!value(&v))
                 throw Failure(kExitBadArguments,
                               QStringLiteral("%1 needs a value (see --help)").arg(a));
-            if (a == "--protocol")
+            o.given << a;
+            if (a == "--design")
+                o.design = v;
+            else if (a == "--protocol")
                 o.protocol = v;
             else if (a == "--layout")
                 o.layout = v;
@@ -210,10 +215,11 @@ Inputs checkInputs(Options& o) {
         return v.contains('/') || v.endsWith(".json") || QFileInfo::exists(v);
     };
     const base::ResourceLocation located = base::locateResources();
+    Inputs in;
+    in.design = readDesign(o, located.dir);
     if (!located.found() && (!isFile(o.protocol) || !isFile(o.layout)))
         throw Failure(kExitBadFiles, located.error());
     const QString resources = located.dir;
-    Inputs in;
     try {
         in.protocol = loadProtocol(o.protocol, resources);
     } catch (const std::exception& e) {
@@ -229,6 +235,7 @@ Inputs checkInputs(Options& o) {
     } catch (const std::exception& e) {
         throw Failure(kExitBadFiles, QStringLiteral("layout: %1").arg(e.what()));
     }
+    checkDesignOrders(in, o);
     if (o.dbGiven && o.db.trimmed().isEmpty())
         throw Failure(kExitBadArguments, QStringLiteral("--db '': give the study database's file"));
     if (o.db.isEmpty()) {

@@ -35,6 +35,8 @@ QString planToJson(const SubjectPlan& p) {
     o["preset"] = p.preset;
     o["seed"] = QString::number(p.seed);
     o["backend"] = p.backend;
+    if (!p.order.isEmpty())
+        o["order"] = p.order;
     return QString::fromUtf8(QJsonDocument(o).toJson(QJsonDocument::Compact));
 }
 
@@ -57,6 +59,7 @@ SubjectPlan planFromJson(const QString& code, const QString& text) {
     bool ok = false;
     p.seed = o.value("seed").toString().toULongLong(&ok);
     p.backend = o.value("backend").toString();
+    p.order = o.value("order").toString();
     if (!ok || p.partner.isEmpty() || p.preset.isEmpty() ||
         (p.backend != "sim" && p.backend != "rig"))
         throw std::runtime_error(
@@ -131,7 +134,19 @@ RunPlan planRun(const Options& o, StudyDatabase& db, const Inputs& in) {
         p.preset = presetSpec(o.preset, o.sac);
         p.seed = o.seed + static_cast<quint64>(k);
         p.backend = o.backend;
+        if (in.design) {
+            // checkDesignOrders found every subject's order valid.
+            const SubjectDesign sd = subjectDesign(*in.design, in.protocol, k, o.design);
+            p.protocol = sd.protocol;
+            p.order = orderLabel(sd.order);
+        }
         return p;
+    };
+    // The plan, and the order it gives, written with the subject before any session.
+    auto recordPlan = [&](const QString& code, const SubjectPlan& plan) {
+        db.setMetaValue(planKey(code), planToJson(plan));
+        if (!plan.order.isEmpty())
+            db.setMetaValue(subjectOrderKey(code), plan.order);
     };
 
     // Which sessions to run: (subject, resume session id or 0 for a new one, its plan).
@@ -189,7 +204,7 @@ RunPlan planRun(const Options& o, StudyDatabase& db, const Inputs& in) {
                 const SubjectPlan plan = commandLinePlan(k);
                 db.transaction([&] {
                     r = db.addSubject(r);
-                    db.setMetaValue(planKey(r.code), planToJson(plan));
+                    recordPlan(r.code, plan);
                 });
                 jobs.push_back({r.id, r.code, 0, plan});
             }
@@ -211,7 +226,7 @@ RunPlan planRun(const Options& o, StudyDatabase& db, const Inputs& in) {
                     }
                     // Written with the subject, before any session: a run killed
                     // at any point leaves what --resume needs to finish it.
-                    db.setMetaValue(planKey(code), planToJson(plan));
+                    recordPlan(code, plan);
                 });
                 jobs.push_back({subject->id, code, 0, plan});
                 ++k;

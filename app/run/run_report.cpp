@@ -49,6 +49,7 @@ int printSummary(const Options& o, const std::vector<qint64>& reportSessions, QS
                                 "last block's is %s)\n",
                                 qPrintable(fmt(last)));
             }
+            std::vector<SubjectComparison> comparisons;
             int comparable = 0;
             int compared = 0;
             int untestable = 0; // fewer than 2 trials in a condition: no test, not counted
@@ -58,8 +59,9 @@ int printSummary(const Options& o, const std::vector<qint64>& reportSessions, QS
                 if (c.humanHuman.n == 0)
                     continue;
                 if (!header) {
-                    std::printf("\n%-8s %-12s %18s %18s %8s %7s %9s %6s\n", "subject", "partner",
-                                "human-agent", "human-human", "t", "df", "p", "goals1");
+                    std::printf("\n%-8s %-12s %-8s %18s %18s %8s %7s %9s %6s\n", "subject",
+                                "partner", "order", "human-agent", "human-human", "t", "df", "p",
+                                "goals1");
                     header = true;
                 }
                 const auto s = db->session(id);
@@ -70,8 +72,9 @@ int printSummary(const Options& o, const std::vector<qint64>& reportSessions, QS
                 } else {
                     ++untestable;
                 }
-                std::printf("%-8s %-12s %9s ± %6s %9s ± %6s %8s %7s %9s %6d %s\n",
-                            qPrintable(c.subjectCode), qPrintable(s->partner),
+                comparisons.push_back(c);
+                std::printf("%-8s %-12s %-8s %9s ± %6s %9s ± %6s %8s %7s %9s %6d %s\n",
+                            qPrintable(c.subjectCode), qPrintable(s->partner), qPrintable(c.order),
                             qPrintable(fmt(c.humanAgent.mean)), qPrintable(fmt(c.humanAgent.sem)),
                             qPrintable(fmt(c.humanHuman.mean)), qPrintable(fmt(c.humanHuman.sem)),
                             qPrintable(fmt(c.test.t, 2)), qPrintable(fmt(c.test.df, 1)),
@@ -86,6 +89,7 @@ int printSummary(const Options& o, const std::vector<qint64>& reportSessions, QS
             if (untestable > 0)
                 std::printf("not tested: %d subject(s) with fewer than 2 trials in a condition\n",
                             untestable);
+            printOrderGroups(comparisons);
         }
     } catch (const std::exception& e) {
         std::fprintf(stderr, "cotilt-run: summary: %s\n", e.what());

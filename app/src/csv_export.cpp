@@ -337,7 +337,7 @@ void CsvExport::exportLearningCurve(const QString& path, const CsvExportOptions&
 void CsvExport::exportComparison(const QString& path, const CsvExportOptions& options) const {
     CsvFile out(path);
     out.row({"subject", "session", "condition", "n", "mean", "sem", "t", "df", "p",
-             "first_block_goals"});
+             "first_block_goals", "order"});
     for (const SessionRecord& s : selectedSessions(m_db, options)) {
         const SubjectComparison c = compareSession(m_db, s.id);
         if (c.humanAgent.n == 0 && c.humanHuman.n == 0)
@@ -349,7 +349,7 @@ void CsvExport::exportComparison(const QString& path, const CsvExportOptions& op
             out.row(QStringList{c.subjectCode, QString::number(s.id), condition,
                                 QString::number(summary.n), number(summary.mean),
                                 number(summary.sem)} +
-                    test + QStringList{QString::number(c.firstBlockGoals)});
+                    test + QStringList{QString::number(c.firstBlockGoals), c.order});
         }
     }
     out.commit();

@@ -1,5 +1,7 @@
 #include "cotilt/app/statistics.h"
 
+#include "cotilt/app/study_design.h"
+
 #include <boost/math/distributions/students_t.hpp>
 
 #include <algorithm>
@@ -135,8 +137,11 @@ SubjectComparison compareConditions(const QVector<BlockScores>& testScores,
     if (const BlockScores* last = findBlock(testScores, c.lastBlock))
         humanAgent = last->scores;
     QVector<int> humanHuman;
+    // A pre/post design compares the last test with the trials after learning.
+    const bool postOnly = protocol.humanHumanPlacement == HumanHumanPlacement::Both;
     for (const BlockScores& b : humanHumanScores)
-        humanHuman += b.scores;
+        if (!postOnly || b.block > 0)
+            humanHuman += b.scores;
     c.humanAgent = summarize(humanAgent);
     c.humanHuman = summarize(humanHuman);
     c.test = welchTTest(humanAgent, humanHuman);
@@ -163,6 +168,9 @@ SubjectComparison compareSession(const StudyDatabase& db, qint64 sessionId) {
     c.subjectId = session->subjectId;
     if (const auto subject = db.subject(session->subjectId))
         c.subjectCode = subject->code;
+    const auto designed =
+        c.subjectCode.isEmpty() ? std::nullopt : db.metaValue(subjectOrderKey(c.subjectCode));
+    c.order = designed ? *designed : orderLabel(protocolConditions(protocol));
     return c;
 }
 

@@ -56,3 +56,7 @@ target_compile_definitions(test_data_integrity PRIVATE COTILT_RUN_BINARY="$<TARG
 add_dependencies(test_data_integrity cotilt-run cotilt-bench)
 # Issue 15, case 8: the twin's memory stays bounded (stalled state clients, vanished NatNet clients).
 cotilt_add_test(NAME test_twin_memory SOURCES test_twin_memory.cpp test_twin_support.h LIBS cotilt_twin TIMEOUT 90)
+# Issue 11: cotilt-run --design (counterbalanced orders, per-order summary, resume keeps the orders).
+cotilt_add_test(NAME test_design_run SOURCES test_design_run.cpp LIBS cotilt_app TIMEOUT 240)
+target_compile_definitions(test_design_run PRIVATE COTILT_RUN_BINARY="$<TARGET_FILE:cotilt-run>")
+add_dependencies(test_design_run cotilt-run)

@@ -205,7 +205,7 @@ void TestCsv::everyFileHasItsDocumentedColumns() {
           "test_sem"}},
         {"comparison.csv",
          {"subject", "session", "condition", "n", "mean", "sem", "t", "df", "p",
-          "first_block_goals"}},
+          "first_block_goals", "order"}},
         {"group_curve.csv",
          {"protocol", "series", "block", "interaction_steps", "subjects", "mean", "sd", "sem",
           "ci_low", "ci_high"}},
@@ -282,9 +282,11 @@ void TestCsv::statisticsFiles() {
     const double t = row.takeAt(6).toDouble();
     QVERIFY2(std::fabs(t + 5.0 / std::sqrt(50.0)) < 1e-12, qPrintable(comparison[1][6]));
     QVERIFY2(std::fabs(p - (1.0 - 1.0 / std::sqrt(5.0))) < 1e-12, qPrintable(comparison[1][8]));
+    // The last field: the subject's order, here the smoke protocol's own (no design).
     QCOMPARE(row, QStringList({"S01", QString::number(m_session), "human-agent", "2", "185", "5",
-                               "2", "1"}));
+                               "2", "1", "HA-HH"}));
     QCOMPARE(comparison[2].mid(2, 4), QStringList({"human-human", "2", "190", "5"}));
+    QCOMPARE(comparison[2].back(), QString("HA-HH"));
 }
 
 void TestCsv::onlySelectedSessionsAreExported() {

@@ -162,6 +162,7 @@ void TestClickThrough::studySubjectsSessionExport() {
     QCOMPARE(results->table()->item(0, 0)->text(), QString("S01"));
     QVERIFY(results->table()->item(0, 2)->text().contains("n = 2"));
     QVERIFY(results->table()->item(0, 3)->text().contains("n = 2"));
+    QCOMPARE(results->table()->item(0, 8)->text(), QString("HA-HH")); // the protocol's order
 
     // 5. Export: CSV tables and the chart.
     const QString csvDir = m_dir.filePath("export");

@@ -41,10 +41,10 @@ QString number(double v, int decimals) {
 ResultsView::ResultsView(QWidget* parent)
     : QWidget(parent) {
     m_chart = new ComparisonChart;
-    m_table = new QTableWidget(0, 8);
+    m_table = new QTableWidget(0, 9);
     m_table->setHorizontalHeaderLabels({tr("Subject"), tr("Session"), tr("Human–agent"),
                                         tr("Human–human"), tr("t"), tr("df"), tr("p"),
-                                        tr("Goals, first block")});
+                                        tr("Goals, first block"), tr("Order")});
     m_table->verticalHeader()->hide();
     m_table->setEditTriggers(QAbstractItemView::NoEditTriggers);
     m_table->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
@@ -121,7 +121,8 @@ void ResultsView::reload() {
                                    number(c.test.t, 2),
                                    number(c.test.df, 1),
                                    c.test.valid ? ComparisonChart::formatP(c.test.p).mid(2) : "—",
-                                   QString::number(c.firstBlockGoals)};
+                                   QString::number(c.firstBlockGoals),
+                                   c.order};
         for (int col = 0; col < cells.size(); ++col)
             m_table->setItem(r, col, new QTableWidgetItem(cells[col]));
     }

@@ -69,6 +69,10 @@ struct SubjectComparison {
     Summary humanHuman;      // the human–human trials
     WelchResult test;        // human–agent vs human–human
     int firstBlockGoals = 0; // goals reached in the first training block
+    // The subject's order of conditions ("HA-HH": human–human trials after
+    // learning; "HH-HA": before): the study design's (meta subject_order:<code>),
+    // else the session's protocol's. compareSession fills it.
+    QString order;
 };
 SubjectComparison compareConditions(const QVector<BlockScores>& testScores,
                                     const QVector<BlockScores>& humanHumanScores,
