@@ -23,6 +23,9 @@ add_library(cotilt_ui STATIC
   src/gamepad_input.cpp
   src/session_panel.h
   src/session_panel.cpp
+  src/session_panel_design.cpp
+  src/study_design_dialog.h
+  src/study_design_dialog.cpp
   src/plots_panel.h
   src/plots_panel.cpp
   src/comparison_chart.h

@@ -65,3 +65,8 @@ cotilt_add_test(NAME test_ui_first_use
 cotilt_add_test(NAME test_ui_scaling_200 GL
   SOURCES test_scaling_200.cpp gui_test_support.h
   LIBS cotilt_ui TIMEOUT 120)
+
+# Issue 11: the study design dialog and the Session panel's proposal from a design (offscreen).
+cotilt_add_test(NAME test_ui_study_design
+  SOURCES test_study_design_gui.cpp gui_test_support.h
+  LIBS cotilt_ui TIMEOUT 120)

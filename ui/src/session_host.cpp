@@ -108,6 +108,12 @@ bool SessionHost::start(const SessionRequest& request, QString* error) {
     app::SessionSetup setup;
     try {
         setup.protocol = app::loadProtocol(request.protocol, m_resourcesDir);
+        if (!request.humanHumanPlacement.isEmpty()) {
+            app::Protocol placed = setup.protocol;
+            QJsonObject json = QJsonDocument::fromJson(placed.toJson()).object();
+            json.insert(QStringLiteral("humanHumanPlacement"), request.humanHumanPlacement);
+            setup.protocol = app::parseProtocol(QJsonDocument(json).toJson(), placed.name);
+        }
     } catch (const std::exception& e) {
         return fail(tr("The protocol could not be read: %1").arg(e.what()));
     }

@@ -47,6 +47,9 @@ struct SessionRequest {
     QString preset = "paper";
     quint64 seed = 1;
     robot::RigConnection rig; // backend "rig": the links and the calibration
+    // A study design's subject: "after", "before" or "both" places the protocol's
+    // human–human trials for the subject's order; empty: the protocol's own.
+    QString humanHumanPlacement;
 };
 
 class SessionHost : public QObject {

@@ -196,6 +196,7 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     m_interruptedGroup->hide();
 
     auto* layout = new QVBoxLayout(this);
+    layout->addWidget(buildDesignGroup());
     layout->addWidget(m_setupGroup);
     layout->addWidget(run);
     layout->addWidget(m_interruptedGroup);
@@ -353,6 +354,10 @@ SessionRequest SessionPanel::request() const {
     r.seed = static_cast<quint64>(m_seed->value());
     r.rig = m_rigForm->connection();
     r.rig.personFromMocap = r.partner == QLatin1String("mocap");
+    // The design's subject as proposed: its order's placement of the human–human trials.
+    if (m_designSubjectId != 0 && r.subjectId == m_designSubjectId &&
+        r.protocol == m_designProtocol)
+        r.humanHumanPlacement = m_designPlacement;
     return r;
 }
 
@@ -364,6 +369,7 @@ void SessionPanel::reloadSubjects() {
     try {
         for (const app::SubjectRecord& s : m_db->subjects(false))
             m_subject->addItem(s.code, s.id);
+        updateDesignLabel();
     } catch (const std::exception& e) {
         showMessage(tr("Could not read the subjects: %1").arg(e.what()), true);
     }
@@ -422,6 +428,9 @@ void SessionPanel::setHostState(SessionHost::State state) {
     const bool idle = state == SessionHost::State::Idle;
     m_setupGroup->setEnabled(idle && m_db);
     m_start->setEnabled(idle && m_db);
+    m_newDesign->setEnabled(idle);
+    m_loadDesign->setEnabled(idle);
+    updateDesignLabel(); // the next subject, once a session has begun or ended
     m_pause->setEnabled(state == SessionHost::State::Running);
     m_resume->setEnabled(state == SessionHost::State::Paused);
     m_abort->setEnabled(state == SessionHost::State::Running ||

@@ -8,6 +8,7 @@
 #include "session_host.h"
 
 #include "cotilt/app/protocol.h"
+#include "cotilt/app/study_design.h"
 
 #include <QElapsedTimer>
 #include <QWidget>
@@ -57,6 +58,19 @@ public:
     bool hasInterruptedSessions() const;
     QComboBox* interruptedBox() const { return m_interrupted; }
     QPushButton* resumeSessionButton() const { return m_resumeSession; }
+    // The study design (docs/study-design.md): loaded from a file (false: refused,
+    // the message naming the file and the field), the next subject proposed
+    // from it (the first of S01…Sn without a session), and that proposal set
+    // up: the subject added if new, its protocol, layout, preset and seed chosen,
+    // and its order's placement of the human–human trials used by request().
+    bool loadDesign(const QString& path);
+    bool setUpNextDesignSubject();
+    const std::optional<app::StudyDesign>& design() const { return m_design; }
+    QGroupBox* designGroup() const { return m_designGroup; }
+    QLabel* designLabel() const { return m_designLabel; }
+    QPushButton* newDesignButton() const { return m_newDesign; }
+    QPushButton* loadDesignButton() const { return m_loadDesign; }
+    QPushButton* nextSubjectButton() const { return m_nextSubject; }
     // Selects the subject with this code in the subject box; false if absent.
     bool selectSubjectCode(const QString& code);
     // Selects the subject with this id (one just added); false if absent.
@@ -90,6 +104,10 @@ private:
     // Before resuming a rig session: the rig's fields filled from its record
     // (false: the experimenter checks them first) or checked (false if bad).
     bool prepareRigResume(qint64 sessionId);
+    QGroupBox* buildDesignGroup(); // session_panel_design.cpp
+    // The design's next subject (0-based; -1 when all have sessions), and the label saying so.
+    int nextDesignSubject() const;
+    void updateDesignLabel();
 
     QString m_resourcesDir;
     app::StudyDatabase* m_db = nullptr;
@@ -122,6 +140,18 @@ private:
     QGroupBox* m_interruptedGroup;
     QComboBox* m_interrupted;
     QPushButton* m_resumeSession;
+
+    std::optional<app::StudyDesign> m_design;
+    QString m_designPath;
+    QGroupBox* m_designGroup;
+    QLabel* m_designLabel;
+    QPushButton* m_newDesign;
+    QPushButton* m_loadDesign;
+    QPushButton* m_nextSubject;
+    // The proposal set up: its subject and protocol, and the placement its order gives.
+    qint64 m_designSubjectId = 0;
+    QString m_designProtocol;
+    QString m_designPlacement;
 
     // The update burst in flight: where it started, to time what is left.
     int m_burstBlock = -1;
