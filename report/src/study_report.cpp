@@ -195,10 +195,19 @@ QString scheduleDescription(const app::Protocol& p) {
         text += QStringLiteral("; gradient updates ran in the background during interaction, %1 "
                                "per step")
                     .arg(number(p.updatesPerStep));
-    if (p.humanHumanTrials > 0)
-        text += QStringLiteral("; then %1 human–human trials with the expert simulated partner "
-                               "on the agent's axis")
-                    .arg(p.humanHumanTrials);
+    if (p.humanHumanTrials > 0) {
+        // Where the protocol puts them (a study design may place them first for some subjects).
+        const QString when = p.humanHumanPlacement == app::HumanHumanPlacement::Before
+                                 ? QStringLiteral("before block 0's tests")
+                             : p.humanHumanPlacement == app::HumanHumanPlacement::Both
+                                 ? QStringLiteral("before block 0's tests and again after the "
+                                                  "last block")
+                                 : QStringLiteral("after the last block");
+        text += QStringLiteral("; %1 human–human trials with the expert simulated partner "
+                               "on the agent's axis, %2")
+                    .arg(p.humanHumanTrials)
+                    .arg(when);
+    }
     return text;
 }
 
