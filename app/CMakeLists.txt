@@ -18,6 +18,7 @@ set(COTILT_APP_SOURCES
   src/sac_spec.cpp
   src/group_statistics.cpp
   src/study_analysis.cpp
+  src/study_design.cpp
 )
 set(COTILT_APP_HEADERS
   include/cotilt/app/records.h
@@ -33,6 +34,7 @@ set(COTILT_APP_HEADERS
   include/cotilt/app/duration.h
   include/cotilt/app/group_statistics.h
   include/cotilt/app/study_analysis.h
+  include/cotilt/app/study_design.h
 )
 
 # The engine: partners, control loop, learner, experiment controller.
@@ -73,7 +75,7 @@ target_link_libraries(cotilt_app PUBLIC cotilt_sim cotilt_agent)
 
 # cotilt-run: the headless study runner.
 add_executable(cotilt-run run/cotilt_run_main.cpp run/run_options.cpp run/run_plan.cpp
-  run/run_session.cpp run/run_report.cpp run/run_common.h)
+  run/run_session.cpp run/run_report.cpp run/run_design.cpp run/run_common.h)
 target_link_libraries(cotilt-run PRIVATE cotilt_app)
 target_link_libraries(cotilt-run PRIVATE cotilt_robot) # --backend rig
 cotilt_install_program(cotilt-run)

@@ -7,6 +7,8 @@ cotilt_add_test(NAME test_recorder SOURCES test_recorder.cpp LIBS cotilt_app TIM
 cotilt_add_test(NAME test_csv SOURCES test_csv.cpp LIBS cotilt_app TIMEOUT 30)
 cotilt_add_test(NAME test_statistics SOURCES test_statistics.cpp LIBS cotilt_app TIMEOUT 30)
 cotilt_add_test(NAME test_group_statistics SOURCES test_group_statistics.cpp LIBS cotilt_app TIMEOUT 30)
+# Issue 11: study designs (Latin squares, orders, refusals).
+cotilt_add_test(NAME test_study_design SOURCES test_study_design.cpp LIBS cotilt_app TIMEOUT 30)
 
 # The engine: partners, control loop, experiment runner, resume, cotilt-run.
 cotilt_add_test(NAME test_partners SOURCES test_partners.cpp LIBS cotilt_app TIMEOUT 60)
@@ -56,3 +58,7 @@ target_compile_definitions(test_data_integrity PRIVATE COTILT_RUN_BINARY="$<TARG
 add_dependencies(test_data_integrity cotilt-run cotilt-bench)
 # Issue 15, case 8: the twin's memory stays bounded (stalled state clients, vanished NatNet clients).
 cotilt_add_test(NAME test_twin_memory SOURCES test_twin_memory.cpp test_twin_support.h LIBS cotilt_twin TIMEOUT 90)
+# Issue 11: cotilt-run --design (counterbalanced orders, per-order summary, resume keeps the orders).
+cotilt_add_test(NAME test_design_run SOURCES test_design_run.cpp LIBS cotilt_app TIMEOUT 240)
+target_compile_definitions(test_design_run PRIVATE COTILT_RUN_BINARY="$<TARGET_FILE:cotilt-run>")
+add_dependencies(test_design_run cotilt-run)
