@@ -2,12 +2,7 @@
 
 #include "cotilt/robot/rig_reset.h"
 
-#include <QCryptographicHash>
 #include <QElapsedTimer>
-#include <QFile>
-#include <QFileInfo>
-#include <QJsonDocument>
-#include <QJsonObject>
 #include <QThread>
 #include <QTimer>
 
@@ -145,32 +140,6 @@ private:
     TeleoperationController m_expertTeleop;
     double m_lastExpertTimeS = -1.0;
 };
-
-QString rigDescription(const RigEnvironmentSettings& settings, const QString& calibrationPath) {
-    const RigSettings& r = settings.rig;
-    QJsonObject o;
-    o["robot"] = QStringLiteral("%1:%2/%3").arg(r.robotHost).arg(r.statePort).arg(r.motionPort);
-    o["mocap"] =
-        r.useMocap ? QStringLiteral("%1:%2").arg(r.mocap.server.toString()).arg(r.mocap.commandPort)
-                   : QStringLiteral("none");
-    o["personFromMocap"] = r.personFromMocap;
-    if (r.agentFromExpertMocap) {
-        o["agentFromExpertMocap"] = true; // only when set: earlier descriptions stay as they were
-    }
-    if (calibrationPath.isEmpty()) {
-        o["calibration"] = QString();
-        o["calibrationSha256"] = QStringLiteral("defaults");
-    } else {
-        o["calibration"] = QFileInfo(calibrationPath).absoluteFilePath();
-        QFile f(calibrationPath);
-        o["calibrationSha256"] =
-            f.open(QIODevice::ReadOnly)
-                ? QString::fromLatin1(
-                      QCryptographicHash::hash(f.readAll(), QCryptographicHash::Sha256).toHex())
-                : QStringLiteral("unreadable");
-    }
-    return QString::fromUtf8(QJsonDocument(o).toJson(QJsonDocument::Compact));
-}
 
 std::function<std::unique_ptr<sim::Environment>(quint64)>
 rigEnvironmentFactory(const RigEnvironmentSettings& settings) {
