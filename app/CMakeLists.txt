@@ -48,6 +48,8 @@ list(APPEND COTILT_APP_SOURCES
   src/experiment_internal.h
   src/experiment_prepare.cpp
   src/experiment_stages.cpp
+  src/session_choice.cpp
+  src/session_factory.cpp
 )
 list(APPEND COTILT_APP_HEADERS
   include/cotilt/app/partner.h
@@ -59,6 +61,8 @@ list(APPEND COTILT_APP_HEADERS
   include/cotilt/app/period_clock.h
   include/cotilt/app/learner_worker.h
   include/cotilt/app/experiment_controller.h
+  include/cotilt/app/session_choice.h
+  include/cotilt/app/session_factory.h
 )
 
 add_library(cotilt_app STATIC ${COTILT_APP_SOURCES} ${COTILT_APP_HEADERS})
@@ -68,8 +72,8 @@ target_link_libraries(cotilt_app
   PUBLIC cotilt_base Qt6::Core Qt6::Sql Qt6::Concurrent Boost::headers
 )
 
-# The engine drives the tray and the learner.
-target_link_libraries(cotilt_app PUBLIC cotilt_sim cotilt_agent)
+# The engine drives the tray and the learner; the session factory builds the rig's world.
+target_link_libraries(cotilt_app PUBLIC cotilt_sim cotilt_agent cotilt_robot)
 
 # cotilt-run: the headless study runner.
 add_executable(cotilt-run run/cotilt_run_main.cpp run/run_options.cpp run/run_plan.cpp

@@ -311,7 +311,8 @@ int runRobustness(const Args& args) {
             SessionSetup s;
             s.protocol = protocol;
             s.layout = layouts.at(job.layout);
-            s.partnerSpec = QString::fromStdString(partnerSpecs().at(job.partner));
+            s.partner =
+                PartnerChoice::parse(QString::fromStdString(partnerSpecs().at(job.partner)));
             // The session records the spec ("paper+nStep=3,..."), as cotilt-run does.
             s.preset =
                 presetSpec(QString::fromStdString(preset), QString::fromStdString(opt.str("sac")));

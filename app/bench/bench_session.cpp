@@ -24,7 +24,7 @@ RunResult runSession(const QString& dbPath, const QString& code, const SessionSe
                      bool threaded, std::mutex& dbMutex) {
     RunResult r;
     r.seed = setup.seed;
-    r.partner = setup.partnerSpec;
+    r.partner = setup.partner.spec;
     qint64 subject = 0;
     {
         // Two jobs adding their subjects at the same moment made SQLite report
@@ -77,7 +77,7 @@ Difficulty randomAgentDifficulty(const sim::Layout& layout, int seeds, const QSt
         SessionSetup s;
         s.protocol = p;
         s.layout = layout;
-        s.partnerSpec = partner;
+        s.partner = PartnerChoice::parse(partner);
         s.seed = static_cast<quint64>(k + 1);
         const RunResult r =
             runSession(db, QStringLiteral("D%1").arg(k + 1), s, /*threaded=*/false, m);

@@ -206,9 +206,10 @@ int runStudy(const Args& args) {
         SessionSetup s;
         s.protocol = protocol;
         s.layout = layout;
-        s.partnerSpec = opt.given("partner") ? QString::fromStdString(opt.str("partner"))
+        s.partner = PartnerChoice::parse(opt.given("partner")
+                                             ? QString::fromStdString(opt.str("partner"))
                                              : (compare ? PersonProfile::studySubjectSpec(k, runs)
-                                                        : QStringLiteral("intermediate"));
+                                                        : QStringLiteral("intermediate")));
         s.preset = QString::fromStdString(opt.str("preset"));
         if (opt.given("sac"))
             s.sacConfig = sacOverrides(opt.str("preset"), opt.str("sac"));
@@ -241,7 +242,7 @@ int runStudy(const Args& args) {
     if (mode == "wall")
         printWall(results.front(), protocol, opt.str("preset"), layout, threaded);
     if (mode == "curve" || mode == "wall")
-        printCurves(results, mode, layout, setupFor(0).partnerSpec, opt.str("sac"), total);
+        printCurves(results, mode, layout, setupFor(0).partner.spec, opt.str("sac"), total);
     if (compare)
         printComparison(results, dbPath, total);
     return allCompleted ? 0 : 1;

@@ -5,6 +5,7 @@
 
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/protocol.h"
+#include "cotilt/app/session_factory.h"
 #include "cotilt/app/study_database.h"
 #include "cotilt/robot/rig_environment.h"
 #include "cotilt/sim/layout.h"
@@ -58,7 +59,8 @@ struct Options {
     QString csvDir;
     QString salvageDir; // --salvage-csv: export what a damaged study still holds, read only
     bool resume = false;
-    QString backend = "sim";
+    QString backendGiven = "sim";             // --backend as typed
+    app::Backend backend = app::Backend::Sim; // checkInputs: backendGiven parsed
     QString robotHost = "127.0.0.1";
     QString mocapHost = "127.0.0.1";
     QString calibration;
@@ -82,10 +84,14 @@ Inputs checkInputs(Options& o);
 
 QString fmt(double v, int decimals = 1);
 QString subjectPartner(const Options& o, int k);
-// The rig's settings from the command line, checked by the same function as
-// the GUI's rig form (robot/rig_setup.h); a refusal names the option.
-std::optional<robot::RigEnvironmentSettings> rigSettings(const Options& o,
-                                                         const sim::Layout& layout, QString* why);
+// The flag that sets a SettingError's field ("partner": "--partner",
+// "rig.robotHost": "--robot"...; a rig field cotilt-run leaves at its default: "rig").
+QString flagOf(const QString& field);
+// A SettingError in cotilt-run's words: "--partner: <message>".
+QString inFlags(const app::SettingError& e);
+// The rig for `partner` on `layout` from the command line's links, built by the
+// session factory (the GUI's too). Throws Failure naming the option.
+app::RigSession rigFor(const Options& o, const QString& partner, const sim::Layout& layout);
 
 // --salvage-csv: the run's exit code.
 int salvage(const Options& o);
@@ -100,7 +106,7 @@ struct SubjectPlan {
     QString partner;
     QString preset;
     quint64 seed = 1;
-    QString backend = "sim";
+    app::Backend backend = app::Backend::Sim;
 };
 
 // One session to run: the subject, the session to resume (0: a new one) and,

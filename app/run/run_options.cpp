@@ -71,35 +71,39 @@ QString subjectPartner(const Options& o, int k) {
     return PersonProfile::studySubjectSpec(k, o.subjects);
 }
 
-std::optional<robot::RigEnvironmentSettings> rigSettings(const Options& o,
-                                                         const sim::Layout& layout, QString* why) {
+QString flagOf(const QString& field) {
+    static const std::pair<const char*, const char*> flags[] = {
+        {"partner", "--partner"},
+        {"preset", "--preset"},
+        {"layout", "--layout"},
+        {"backend", "--backend"},
+        {"agent", "--sac"},
+        {"rig.robotHost", "--robot"},
+        {"rig.mocapServer", "--mocap"},
+        {"rig.calibration", "--calibration"},
+    };
+    for (const auto& [f, flag] : flags)
+        if (field == QLatin1String(f))
+            return QString::fromLatin1(flag);
+    // Ports and the mocap network: cotilt-run uses their defaults.
+    return field.startsWith(QLatin1String("rig.")) ? QStringLiteral("rig") : field;
+}
+
+QString inFlags(const SettingError& e) {
+    return QStringLiteral("%1: %2").arg(flagOf(e.field()), e.message());
+}
+
+RigSession rigFor(const Options& o, const QString& partner, const sim::Layout& layout) {
     robot::RigConnection c;
     c.robotHost = o.robotHost;
     c.mocapServer = o.mocapHost;
     c.calibrationPath = o.calibration;
     c.defaultCalibration = o.calibration.isEmpty();
-    c.personFromMocap = o.partner == "mocap";
-    robot::RigSetupError error;
-    auto s = robot::rigEnvironmentSettings(c, layout, &error);
-    if (!s) {
-        QString option;
-        switch (error.field) {
-        case robot::RigField::RobotHost:
-            option = QStringLiteral("--robot");
-            break;
-        case robot::RigField::MocapServer:
-            option = QStringLiteral("--mocap");
-            break;
-        case robot::RigField::Calibration:
-            option = QStringLiteral("--calibration");
-            break;
-        default: // ports and the mocap network: cotilt-run uses their defaults
-            option = QStringLiteral("rig");
-            break;
-        }
-        *why = QStringLiteral("%1: %2").arg(option, error.message);
+    try {
+        return makeRig(c, PartnerChoice::parse(partner), layout);
+    } catch (const SettingError& e) {
+        throw Failure(kExitBadArguments, inFlags(e));
     }
-    return s;
 }
 
 Options parseArguments(const QStringList& args) {
@@ -146,7 +150,7 @@ Options parseArguments(const QStringList& args) {
                 o.db = v;
                 o.dbGiven = true;
             } else if (a == "--backend")
-                o.backend = v;
+                o.backendGiven = v;
             else if (a == "--robot")
                 o.robotHost = v;
             else if (a == "--mocap")
@@ -191,9 +195,17 @@ Options parseArguments(const QStringList& args) {
 }
 
 Inputs checkInputs(Options& o) {
-    QString why;
-    if (o.partner != "random" && o.partner != "mocap" && !PersonProfile::parse(o.partner, &why))
-        throw Failure(kExitBadArguments, QStringLiteral("--partner: %1").arg(why));
+    PartnerChoice partner;
+    try {
+        partner = PartnerChoice::parse(o.partner);
+        if (partner.isPersonHere())
+            throw SettingError(QStringLiteral("partner"),
+                               QStringLiteral("'%1' is a person at the GUI; cotilt-run takes a "
+                                              "simulated person, random or (on the rig) mocap")
+                                   .arg(o.partner));
+    } catch (const SettingError& e) {
+        throw Failure(kExitBadArguments, inFlags(e));
+    }
     try {
         (void)agent::SacConfig::preset(o.preset.section('+', 0, 0).toStdString());
     } catch (const std::exception& e) {
@@ -219,10 +231,12 @@ Inputs checkInputs(Options& o) {
     } catch (const std::exception& e) {
         throw Failure(kExitBadFiles, QStringLiteral("protocol: %1").arg(e.what()));
     }
-    if (o.backend != "sim" && o.backend != "rig")
+    const auto backend = backendFromName(o.backendGiven);
+    if (!backend)
         throw Failure(kExitBadArguments,
-                      QStringLiteral("--backend '%1': give sim or rig").arg(o.backend));
-    if (o.partner == "mocap" && o.backend != "rig")
+                      QStringLiteral("--backend '%1': give sim or rig").arg(o.backendGiven));
+    o.backend = *backend;
+    if (partner.needsRig() && o.backend != Backend::Rig)
         throw Failure(kExitBadArguments, QStringLiteral("--partner mocap needs --backend rig"));
     try {
         in.layout = sim::resolveLayout(o.layout.toStdString(), resources.toStdString());

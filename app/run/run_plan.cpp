@@ -34,7 +34,7 @@ QString planToJson(const SubjectPlan& p) {
     o["partner"] = p.partner;
     o["preset"] = p.preset;
     o["seed"] = QString::number(p.seed);
-    o["backend"] = p.backend;
+    o["backend"] = backendName(p.backend);
     return QString::fromUtf8(QJsonDocument(o).toJson(QJsonDocument::Compact));
 }
 
@@ -56,9 +56,9 @@ SubjectPlan planFromJson(const QString& code, const QString& text) {
     p.preset = o.value("preset").toString();
     bool ok = false;
     p.seed = o.value("seed").toString().toULongLong(&ok);
-    p.backend = o.value("backend").toString();
-    if (!ok || p.partner.isEmpty() || p.preset.isEmpty() ||
-        (p.backend != "sim" && p.backend != "rig"))
+    const auto backend = backendFromName(o.value("backend").toString());
+    p.backend = backend.value_or(Backend::Sim);
+    if (!ok || p.partner.isEmpty() || p.preset.isEmpty() || !backend)
         throw std::runtime_error(
             QStringLiteral("%1 lacks a partner, preset, seed or backend").arg(where).toStdString());
     return p;

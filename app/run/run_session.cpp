@@ -4,8 +4,6 @@
 #include "run_common.h"
 
 #include "cotilt/app/duration.h"
-#include "cotilt/app/mocap_hand_partner.h"
-#include "cotilt/robot/rig_setup.h"
 
 #include <QEventLoop>
 #include <QJsonObject>
@@ -28,7 +26,8 @@ void prepareJob(ExperimentController& controller, const Job& job, const Options&
                                                  .arg(job.resumeSessionId)
                                                  .arg(o.db));
             ControlLoop::EnvironmentFactory factory;
-            if (rec->backend == "rig" && o.backend != "rig") {
+            const auto recorded = backendFromName(rec->backend);
+            if (recorded == Backend::Rig && o.backend != Backend::Rig) {
                 // Say exactly what to pass: the links the session last ran with.
                 const QJsonObject was =
                     ExperimentController::recordedBackendConfig(db, job.resumeSessionId);
@@ -48,7 +47,7 @@ void prepareJob(ExperimentController& controller, const Job& job, const Options&
                                  ? QStringLiteral(" [--calibration FILE]")
                                  : QStringLiteral(" --calibration ") + calibration));
             }
-            if (rec->backend != "rig" && o.backend == "rig")
+            if (recorded != Backend::Rig && o.backend == Backend::Rig)
                 throw Failure(kExitBadArguments,
                               QStringLiteral("%1: session %2 ran on the simulated tray "
                                              "(backend '%3'); it cannot continue on the rig: "
@@ -56,7 +55,7 @@ void prepareJob(ExperimentController& controller, const Job& job, const Options&
                                   .arg(job.code)
                                   .arg(job.resumeSessionId)
                                   .arg(rec->backend));
-            if (rec->backend == "rig") {
+            if (recorded == Backend::Rig) {
                 sim::Layout sessionLayout;
                 try {
                     sessionLayout =
@@ -66,15 +65,10 @@ void prepareJob(ExperimentController& controller, const Job& job, const Options&
                                                          .arg(job.resumeSessionId)
                                                          .arg(e.what()));
                 }
-                Options ro = o;
-                ro.partner = rec->partner; // the session's person, not --partner
-                QString why;
-                const auto rig = rigSettings(ro, sessionLayout, &why);
-                if (!rig)
-                    throw Failure(kExitBadArguments, why);
-                factory = robot::rigEnvironmentFactory(*rig);
-                controller.setResumeBackendConfig(robot::rigDescription(*rig, o.calibration),
-                                                  o.acceptCalibrationChange);
+                // The session's person, not --partner.
+                const RigSession rig = rigFor(o, rec->partner, sessionLayout);
+                factory = rig.environmentFactory;
+                controller.setResumeBackendConfig(rig.description, o.acceptCalibrationChange);
             }
             controller.prepareResume(job.resumeSessionId, nullptr, factory);
             try {
@@ -90,37 +84,28 @@ void prepareJob(ExperimentController& controller, const Job& job, const Options&
             SessionSetup setup;
             setup.protocol = plan.protocol;
             setup.layout = plan.layout;
-            setup.partnerSpec = plan.partner;
+            setup.partner = PartnerChoice::parse(plan.partner);
             setup.preset = plan.preset;
             setup.seed = plan.seed;
-            if (plan.backend == "rig" && o.backend != "rig")
+            if (plan.backend == Backend::Rig && o.backend != Backend::Rig)
                 throw Failure(kExitBadArguments,
                               QStringLiteral("%1: the study runs it on the rig: give --backend "
                                              "rig --robot HOST --mocap HOST [--calibration "
                                              "FILE]")
                                   .arg(job.code));
-            if (plan.backend != "rig" && o.backend == "rig")
+            if (plan.backend != Backend::Rig && o.backend == Backend::Rig)
                 throw Failure(kExitBadArguments,
                               QStringLiteral("%1: the study runs it on the simulated tray: "
                                              "resume without --backend rig")
                                   .arg(job.code));
-            if (plan.backend == "rig") {
-                Options ro = o;
-                ro.partner = plan.partner;
-                QString why;
-                const auto rig = rigSettings(ro, plan.layout, &why);
-                if (!rig)
-                    throw Failure(kExitBadArguments, why);
-                setup.backend = "rig";
-                setup.environmentFactory = robot::rigEnvironmentFactory(*rig);
-                setup.backendConfig = robot::rigDescription(*rig, o.calibration);
-                if (plan.partner == "mocap")
-                    setup.person = std::make_shared<MocapHandPartner>();
-            }
+            if (plan.backend == Backend::Rig)
+                useRig(setup, rigFor(o, plan.partner, plan.layout));
             controller.prepareSession(job.subjectId, setup);
         }
     } catch (const StorageError& e) {
         throw Failure(kExitDatabase, QString::fromUtf8(e.what()));
+    } catch (const SettingError& e) {
+        throw Failure(kExitNotCompleted, inFlags(e));
     } catch (const std::exception& e) {
         throw Failure(kExitNotCompleted, QString::fromUtf8(e.what()));
     }
@@ -177,7 +162,7 @@ SessionOutcome runJob(QCoreApplication& app, ExperimentController& controller, c
             return;
         stopRequested = true;
         // On the arm a signal is an emergency stop: stopl now, not after the step.
-        if (o.backend == "rig") {
+        if (o.backend == Backend::Rig) {
             std::fprintf(stderr, "%scotilt-run: %s: signal %d: emergency stop\n",
                          printedLine ? "\n" : "", qPrintable(job.code), g_signal.load());
             printedLine = false;
@@ -186,7 +171,7 @@ SessionOutcome runJob(QCoreApplication& app, ExperimentController& controller, c
             controller.abort();
         }
     });
-    signalPoll.start(o.backend == "rig" ? 10 : 20); // on the arm a signal is an e-stop
+    signalPoll.start(o.backend == Backend::Rig ? 10 : 20); // on the arm a signal is an e-stop
     QTimer::singleShot(0, &controller, &ExperimentController::start);
     loop.exec();
     signalPoll.stop();

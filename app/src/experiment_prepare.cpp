@@ -4,12 +4,10 @@
 #include "experiment_internal.h"
 
 #include "cotilt/agent/sac_agent.h"
-#include "cotilt/app/keyboard_partner.h"
 #include "cotilt/app/learner_worker.h"
-#include "cotilt/app/mocap_hand_partner.h"
-#include "cotilt/app/random_partner.h"
 #include "cotilt/app/recorder.h"
 #include "cotilt/app/sac_spec.h"
+#include "cotilt/app/session_factory.h"
 #include "cotilt/app/study_analysis.h"
 #include "cotilt/app/study_database.h"
 #include "cotilt/sim/tray_world.h"
@@ -44,36 +42,10 @@ void ExperimentController::buildObjects(const SessionSetup& setup, const Session
     m_attempt = session.attempt;
     const quint64 seed = session.seed;
 
-    agent::SacConfig sac;
-    if (setup.sacConfig) {
-        sac = *setup.sacConfig;
-    } else {
-        try {
-            sac = sacConfigFromPresetSpec(setup.preset);
-        } catch (const std::exception& e) {
-            throw SessionError(QStringLiteral("--preset '%1': %2 (known: paper, sb3)")
-                                   .arg(setup.preset, e.what())
-                                   .toStdString());
-        }
-    }
+    agent::SacConfig sac = sacConfigOf(setup);
     sac.seed = mixSeed(seed, kTagAgent);
 
-    if (setup.person) {
-        m_person = setup.person;
-    } else if (setup.partnerSpec == "random") {
-        m_person = std::make_shared<RandomPartner>(TrayAxis::Y, mixSeed(seed, kTagPerson));
-    } else if (setup.partnerSpec == "keyboard") {
-        m_person = std::make_shared<KeyboardPartner>(TrayAxis::Y);
-    } else if (setup.partnerSpec == "mocap" && setup.environmentFactory) {
-        m_person = std::make_shared<MocapHandPartner>();
-    } else {
-        QString why;
-        const auto profile = PersonProfile::parse(setup.partnerSpec, &why);
-        if (!profile)
-            throw SessionError(QStringLiteral("--partner: %1").arg(why).toStdString());
-        m_person = std::make_shared<SimulatedPerson>(*profile, setup.layout, TrayAxis::Y,
-                                                     mixSeed(seed, kTagPerson));
-    }
+    m_person = makePerson(setup, mixSeed(seed, kTagPerson));
     m_expert = std::make_shared<ExpertPartner>(setup.layout, mixSeed(seed, kTagExpert));
 
     m_slot = std::make_shared<PolicySlot>();
@@ -83,7 +55,7 @@ void ExperimentController::buildObjects(const SessionSetup& setup, const Session
     try {
         m_learner = new LearnerWorker(sac, m_slot, lc);
     } catch (const std::exception& e) {
-        throw SessionError(QStringLiteral("agent settings: %1").arg(e.what()).toStdString());
+        throw SettingError(QStringLiteral("agent"), QString::fromUtf8(e.what()));
     }
 
     ControlLoopConfig cc;
@@ -118,41 +90,14 @@ qint64 ExperimentController::prepareSession(qint64 subjectId, const SessionSetup
                                .toStdString());
 
     // Check everything that can be wrong before the session row exists.
-    // The row's backend decides how the session may be resumed: it must say the truth.
-    if (setup.environmentFactory && setup.backend == QLatin1String("sim"))
-        throw SessionError("an environment factory (the rig) was given for a session whose "
-                           "backend is 'sim': set SessionSetup::backend to \"rig\"");
-    if (!setup.environmentFactory && setup.backend == QLatin1String("rig"))
-        throw SessionError("a 'rig' session needs the rig's environment factory "
-                           "(robot::rigEnvironmentFactory)");
-    if (setup.partnerSpec == "mocap" && !setup.person && !setup.environmentFactory)
-        throw SessionError("--partner mocap: the hand tray needs the rig (--backend rig)");
-    if (!setup.person && setup.partnerSpec != "random" && setup.partnerSpec != "keyboard" &&
-        setup.partnerSpec != "mocap") {
-        QString why;
-        if (!PersonProfile::parse(setup.partnerSpec, &why))
-            throw SessionError(QStringLiteral("--partner: %1").arg(why).toStdString());
-    }
-    if (!setup.sacConfig) {
-        try {
-            (void)sacConfigFromPresetSpec(setup.preset);
-        } catch (const std::exception& e) {
-            throw SessionError(
-                QStringLiteral("--preset '%1': %2").arg(setup.preset, e.what()).toStdString());
-        }
-    }
-    try {
-        sim::validateLayout(setup.layout, setup.layout.name);
-    } catch (const std::exception& e) {
-        throw SessionError(QStringLiteral("layout: %1").arg(e.what()).toStdString());
-    }
+    checkSetup(setup);
 
     SessionRecord s;
     s.subjectId = subjectId;
     s.protocolJson = QString::fromUtf8(setup.protocol.toJson());
     s.layoutJson = QString::fromStdString(sim::layoutToJson(setup.layout));
-    s.partner = setup.person ? setup.person->name() : setup.partnerSpec;
-    s.backend = setup.backend;
+    s.partner = setup.person ? setup.person->name() : setup.partner.spec;
+    s.backend = backendName(setup.backend);
     s.preset = setup.sacConfig ? QStringLiteral("custom") : setup.preset;
     s.seed = setup.seed;
     s.started = QDateTime::currentDateTimeUtc();
@@ -219,10 +164,10 @@ void ExperimentController::recordStartEvents() {
 
 QVector<EventRecord> ExperimentController::resumeCalibrationEvents(qint64 sessionId) const {
     QVector<EventRecord> startEvents;
-    const QJsonObject before = recordedBackendConfig(*m_db, sessionId);
-    const QJsonObject now = parseObject(m_resumeBackendConfig);
-    const QString hashBefore = before.value("calibrationSha256").toString();
-    const QString hashNow = now.value("calibrationSha256").toString();
+    const CalibrationComparison calibration =
+        compareCalibration(recordedBackendConfig(*m_db, sessionId), m_resumeBackendConfig);
+    const QJsonObject& before = calibration.before;
+    const QJsonObject& now = calibration.now;
     auto event = [&](const QString& type, const QString& detail) {
         EventRecord e;
         e.sessionId = sessionId;
@@ -237,14 +182,15 @@ QVector<EventRecord> ExperimentController::resumeCalibrationEvents(qint64 sessio
         event(QStringLiteral("backend-config"),
               QString::fromUtf8(QJsonDocument(o).toJson(QJsonDocument::Compact)));
     } else {
-        if (!before.isEmpty() && hashBefore != hashNow) {
+        if (calibration.changed) {
             const QString what =
                 QStringLiteral("session %1 ran with the calibration %2 (sha256 %3); the rig "
                                "now has %4 (sha256 %5)")
                     .arg(sessionId)
                     .arg(before.value("calibration").toString(QStringLiteral("(defaults)")),
-                         hashBefore,
-                         now.value("calibration").toString(QStringLiteral("(defaults)")), hashNow);
+                         calibration.shaBefore,
+                         now.value("calibration").toString(QStringLiteral("(defaults)")),
+                         calibration.shaNow);
             if (!m_acceptCalibrationChange)
                 throw SessionError(
                     (what +
@@ -288,39 +234,23 @@ qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Par
                                .arg(e.what())
                                .toStdString());
     }
-    setup.partnerSpec = rec->partner;
+    // The world the session ran in, and only that one.
+    checkResumeWorld(sessionId, rec->backend, static_cast<bool>(environmentFactory));
+    try {
+        setup.partner = PartnerChoice::parse(rec->partner);
+    } catch (const SettingError&) {
+        if (!person) // the partner is built from its spec: it must be one
+            throw;
+        setup.partner.spec = rec->partner; // the given person plays it
+    }
     setup.person = std::move(person);
     setup.preset = rec->preset;
     setup.seed = rec->seed;
-    setup.backend = rec->backend;
-    // The world the session ran in, and only that one.
-    if (setup.backend == QLatin1String("rig")) {
-        if (!environmentFactory)
-            throw SessionError(
-                QStringLiteral(
-                    "session %1 ran on the rig: resume it with the rig's links, e.g. cotilt-run "
-                    "--resume --backend rig --robot HOST --mocap HOST [--calibration FILE] (the "
-                    "GUI: choose the rig backend and its settings)")
-                    .arg(sessionId)
-                    .toStdString());
-        setup.environmentFactory = std::move(environmentFactory);
-    } else if (setup.backend == QLatin1String("sim")) {
-        if (environmentFactory)
-            throw SessionError(
-                QStringLiteral("session %1 ran on the simulated tray (backend 'sim'): it cannot "
-                               "continue on the rig; resume it without the rig (no --backend rig)")
-                    .arg(sessionId)
-                    .toStdString());
-    } else {
-        throw SessionError(QStringLiteral("session %1 ran on the unknown backend '%2'; this "
-                                          "build resumes 'sim' and 'rig' sessions")
-                               .arg(sessionId)
-                               .arg(setup.backend)
-                               .toStdString());
-    }
+    setup.backend = parseBackend(rec->backend);
+    setup.environmentFactory = std::move(environmentFactory);
     // A rig session: its calibration then and now (a change refused unless accepted).
     QVector<EventRecord> startEvents;
-    if (setup.backend == QLatin1String("rig"))
+    if (setup.backend == Backend::Rig)
         startEvents = resumeCalibrationEvents(sessionId);
 
     const int last = rec->lastCompletedBlock;

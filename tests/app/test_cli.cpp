@@ -223,8 +223,8 @@ private slots:
             SessionSetup setup;
             setup.protocol = loadProtocol("smoke", COTILT_RESOURCES_DIR);
             setup.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
-            setup.partnerSpec = "mocap";
-            setup.backend = "rig";
+            setup.partner = PartnerChoice::parse("mocap");
+            setup.backend = Backend::Rig;
             setup.environmentFactory = [](quint64) -> std::unique_ptr<sim::Environment> {
                 throw std::runtime_error("rig: not ready (no robot in this test)");
             };

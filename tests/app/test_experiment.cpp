@@ -21,7 +21,7 @@ SessionSetup setupFor(const Protocol& protocol, quint64 seed = 1) {
     SessionSetup s;
     s.protocol = protocol;
     s.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
-    s.partnerSpec = "intermediate";
+    s.partner = PartnerChoice::parse("intermediate");
     s.preset = "paper";
     s.seed = seed;
     return s;

@@ -82,7 +82,7 @@ inline SessionSetup rigSetup(const InProcessTwin& twin, const Protocol& protocol
     setup.layout = paperLayout();
     setup.seed = 7;
     setup.person = std::move(person);
-    setup.backend = "rig";
+    setup.backend = Backend::Rig;
     const auto rig = twin.rigSettings(false);
     setup.environmentFactory = robot::rigEnvironmentFactory(rig);
     setup.backendConfig = robot::rigDescription(rig, {});

@@ -263,7 +263,7 @@ void MainWindow::wire() {
                 QString why;
                 if (!host->start(r, &why))
                     panel->showMessage(why, true);
-                else if (r.partner == QLatin1String("keyboard"))
+                else if (r.partner.kind == app::PartnerKind::Keyboard)
                     panel->showMessage(
                         tr("Keyboard partner: hold ← or → to tilt the tray about y. Space "
                            "stops at once."),

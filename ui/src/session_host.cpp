@@ -3,7 +3,6 @@
 #include "gamepad_input.h"
 
 #include "cotilt/app/keyboard_partner.h"
-#include "cotilt/app/mocap_hand_partner.h"
 #include "cotilt/app/study_database.h"
 
 #include <QCoreApplication>
@@ -59,15 +58,67 @@ QString endpoints(const robot::RigEnvironmentSettings& s) {
                  : QString());
 }
 
+// A setting's name (app::SettingError::field) as the Setup box labels it.
+QString settingLabel(const QString& field) {
+    if (const auto rig = app::rigFieldFromName(field)) {
+        switch (*rig) {
+        case robot::RigField::RobotHost:
+            return QObject::tr("Robot host");
+        case robot::RigField::StatePort:
+        case robot::RigField::ScriptPort:
+            return QObject::tr("Robot ports");
+        case robot::RigField::MocapServer:
+        case robot::RigField::MocapCommandPort:
+            return QObject::tr("Motive server");
+        case robot::RigField::MocapLocalAddress:
+        case robot::RigField::MocapDataPort:
+            return QObject::tr("Mocap interface");
+        case robot::RigField::MocapMulticastGroup:
+            return QObject::tr("Streaming");
+        case robot::RigField::Calibration:
+            return QObject::tr("Calibration");
+        }
+    }
+    if (field == QLatin1String("partner"))
+        return QObject::tr("Partner input");
+    if (field == QLatin1String("preset") || field == QLatin1String("agent"))
+        return QObject::tr("Agent preset");
+    if (field == QLatin1String("layout"))
+        return QObject::tr("Layout");
+    if (field == QLatin1String("backend"))
+        return QObject::tr("Backend");
+    return field;
+}
+
+// What went wrong, in the Setup box's words: "Partner input: ...".
+QString inLabels(const std::exception& e) {
+    if (const auto* s = dynamic_cast<const app::SettingError*>(&e))
+        return QObject::tr("%1: %2").arg(settingLabel(s->field()), s->message());
+    return QString::fromUtf8(e.what());
+}
+
 } // namespace
 
-bool SessionHost::openPersonInput(const QString& partner, QString* error) {
+app::RigSession SessionHost::makeRig(const robot::RigConnection& connection,
+                                     const app::PartnerChoice& partner,
+                                     const sim::Layout& layout) const {
+    const double timeoutS = m_rigConnectTimeoutS;
+    const RigSettingsAdjuster adjust = m_adjustRig;
+    return app::makeRig(connection, partner, layout,
+                        [timeoutS, adjust](robot::RigEnvironmentSettings& s) {
+                            s.connectTimeoutS = timeoutS;
+                            if (adjust)
+                                adjust(s);
+                        });
+}
+
+bool SessionHost::openPersonInput(const app::PartnerChoice& partner, QString* error) {
     m_keyboard.reset();
     m_gamepad.reset();
-    if (partner != QLatin1String("keyboard") && partner != QLatin1String("gamepad"))
+    if (!partner.isPersonHere())
         return true;
-    m_keyboard = std::make_shared<app::KeyboardPartner>(app::TrayAxis::Y, partner);
-    if (partner == QLatin1String("gamepad")) {
+    m_keyboard = std::make_shared<app::KeyboardPartner>(app::TrayAxis::Y, partner.spec);
+    if (partner.kind == app::PartnerKind::Gamepad) {
         m_gamepad = std::make_unique<GamepadInput>(m_keyboard);
         QString why;
         if (!m_gamepad->open(&why)) {
@@ -97,11 +148,8 @@ bool SessionHost::start(const SessionRequest& request, QString* error) {
         return fail(tr("No study is open: create or open one from the File menu."));
     if (request.subjectId <= 0)
         return fail(tr("Pick a subject for the session (add one under Subjects first)."));
-    const bool rig = request.backend == QLatin1String("rig");
-    if (!rig && request.backend != QLatin1String("sim"))
-        return fail(
-            tr("Unknown backend '%1': choose the simulated tray or the rig.").arg(request.backend));
-    if (!rig && request.partner == QLatin1String("mocap"))
+    const bool rig = request.backend == app::Backend::Rig;
+    if (!rig && request.partner.needsRig())
         return fail(tr("The hand tray partner needs the rig: choose the Rig backend, or another "
                        "partner for the simulated tray."));
 
@@ -119,24 +167,17 @@ bool SessionHost::start(const SessionRequest& request, QString* error) {
     }
     setup.preset = request.preset;
     setup.seed = request.seed;
-    setup.backend = request.backend;
-    setup.partnerSpec = request.partner;
+    setup.partner = request.partner;
 
     std::optional<robot::RigEnvironmentSettings> rigSettings;
     if (rig) {
-        robot::RigConnection connection = request.rig;
-        connection.personFromMocap = request.partner == QLatin1String("mocap");
-        robot::RigSetupError e;
-        rigSettings = robot::rigEnvironmentSettings(connection, setup.layout, &e);
-        if (!rigSettings)
-            return fail(tr("Rig: %1").arg(e.message));
-        rigSettings->connectTimeoutS = m_rigConnectTimeoutS;
-        if (m_adjustRig)
-            m_adjustRig(*rigSettings);
-        setup.environmentFactory = robot::rigEnvironmentFactory(*rigSettings);
-        // Recorded as the attempt's "backend-config" event (hosts, calibration and its sha256).
-        setup.backendConfig = robot::rigDescription(
-            *rigSettings, connection.defaultCalibration ? QString() : connection.calibrationPath);
+        try {
+            const app::RigSession r = makeRig(request.rig, request.partner, setup.layout);
+            app::useRig(setup, r); // the world, its description, the hand tray
+            rigSettings = r.settings;
+        } catch (const app::SettingError& e) {
+            return fail(tr("Rig: %1").arg(inLabels(e)));
+        }
     }
 
     QString why;
@@ -145,8 +186,6 @@ bool SessionHost::start(const SessionRequest& request, QString* error) {
     if (m_keyboard) {
         setup.person = m_keyboard;
         setup.realTime = true; // a person in the loop: 200 ms periods (the rig keeps its own)
-    } else if (request.partner == QLatin1String("mocap")) {
-        setup.person = std::make_shared<app::MocapHandPartner>();
     }
 
     m_backend = request.backend;
@@ -169,7 +208,7 @@ bool SessionHost::createSession(qint64 subjectId, const app::SessionSetup& setup
         m_keyboard.reset();
         m_gamepad.reset();
         if (error)
-            *error = tr("The session could not be prepared: %1").arg(e.what());
+            *error = tr("The session could not be prepared: %1").arg(inLabels(e));
         return false;
     }
     m_layout = setup.layout;
@@ -245,49 +284,47 @@ bool SessionHost::resumeSession(qint64 sessionId, QString* error,
     } catch (const std::exception& e) {
         return fail(QString::fromUtf8(e.what()));
     }
-    const bool rig = rec->backend == QLatin1String("rig");
+    const bool rig = app::backendFromName(rec->backend) == app::Backend::Rig;
     app::ControlLoop::EnvironmentFactory factory;
     QString rigConfig;
     std::optional<robot::RigEnvironmentSettings> rigSettings;
+    app::PartnerChoice partner;
+    try {
+        partner = app::PartnerChoice::parse(rec->partner);
+    } catch (const app::SettingError& e) {
+        return fail(inLabels(e));
+    }
     if (rig) {
-        robot::RigConnection connection = rigConnection;
-        connection.personFromMocap = rec->partner == QLatin1String("mocap");
-        robot::RigSetupError e;
-        rigSettings = robot::rigEnvironmentSettings(connection, m_layout, &e);
-        if (!rigSettings)
-            return fail(
-                tr("it ran on the rig: %1 (set the rig's fields in the Setup box)").arg(e.message));
-        rigSettings->connectTimeoutS = m_rigConnectTimeoutS;
-        if (m_adjustRig)
-            m_adjustRig(*rigSettings);
-        factory = robot::rigEnvironmentFactory(*rigSettings);
-        rigConfig = robot::rigDescription(
-            *rigSettings, connection.defaultCalibration ? QString() : connection.calibrationPath);
+        try {
+            const app::RigSession r = makeRig(rigConnection, partner, m_layout);
+            factory = r.environmentFactory;
+            rigConfig = r.description;
+            rigSettings = r.settings;
+        } catch (const app::SettingError& e) {
+            return fail(tr("it ran on the rig: %1 (set the rig's fields in the Setup box)")
+                            .arg(inLabels(e)));
+        }
         // The tray frame must not change mid-session unless the experimenter says so
         // (the engine checks it too; asked here before any link is opened).
-        const QJsonObject now = QJsonDocument::fromJson(rigConfig.toUtf8()).object();
-        const QString before = recordedRig.value("calibrationSha256").toString();
-        if (!recordedRig.isEmpty() && before != now.value("calibrationSha256").toString() &&
-            !acceptCalibrationChange) {
+        const app::CalibrationComparison c = app::compareCalibration(recordedRig, rigConfig);
+        if (c.changed && !acceptCalibrationChange) {
             if (calibrationChanged)
                 *calibrationChanged = true;
             return fail(tr("it ran with the calibration %1 (sha256 %2…), the rig's fields now "
                            "give %3 (sha256 %4…): every tilt and ball position would change "
                            "frame mid-session. Choose the session's calibration file, or accept "
                            "the change (it is recorded).")
-                            .arg(recordedRig.value("calibration").toString(tr("(defaults)")),
-                                 before.left(12),
-                                 now.value("calibration").toString(tr("(defaults)")),
-                                 now.value("calibrationSha256").toString().left(12)));
+                            .arg(c.before.value("calibration").toString(tr("(defaults)")),
+                                 c.shaBefore.left(12),
+                                 c.now.value("calibration").toString(tr("(defaults)")),
+                                 c.shaNow.left(12)));
         }
     }
     // A person at this computer takes the same input again.
     QString why;
-    if (!openPersonInput(rec->partner, &why))
+    if (!openPersonInput(partner, &why))
         return fail(why);
-    std::shared_ptr<app::Partner> person = m_keyboard;
-    if (rec->partner == QLatin1String("mocap"))
-        person = std::make_shared<app::MocapHandPartner>();
+    std::shared_ptr<app::Partner> person = m_keyboard; // else the engine builds it (the hand tray)
 
     auto prepare = [this, sessionId, person, factory, rigConfig,
                     acceptCalibrationChange](QString* err) {
@@ -300,14 +337,14 @@ bool SessionHost::resumeSession(qint64 sessionId, QString* error,
             m_gamepad.reset();
             m_keyboard.reset();
             if (err)
-                *err = tr("Session %1 cannot be resumed: %2").arg(sessionId).arg(e.what());
+                *err = tr("Session %1 cannot be resumed: %2").arg(sessionId).arg(inLabels(e));
             return false;
         }
         // A person here, or the rig (which keeps its own time): real time.
         m_realTime = m_keyboard != nullptr || factory != nullptr;
         return launch(std::move(controller), true, err);
     };
-    m_backend = rec->backend;
+    m_backend = rig ? app::Backend::Rig : app::Backend::Sim;
     m_rigFault.clear();
     if (!rig)
         return prepare(error);
@@ -340,7 +377,7 @@ bool SessionHost::launch(std::unique_ptr<app::ExperimentController> controller, 
 }
 
 void SessionHost::onEvent(const app::EventRecord& event) {
-    if (m_backend == QLatin1String("rig")) {
+    if (m_backend == app::Backend::Rig) {
         if (event.type == QLatin1String("fault"))
             m_rigFault = event.detail;
         else if (event.type == QLatin1String("e-stop") && m_rigFault.isEmpty())
@@ -357,7 +394,7 @@ void SessionHost::onLoopTiming(const app::LoopTimingReport& report) {
 }
 
 void SessionHost::updateBackendStatus() {
-    const bool rig = m_backend == QLatin1String("rig");
+    const bool rig = m_backend == app::Backend::Rig;
     const QString name = rig ? tr("Rig") : tr("Simulated tray");
     QString what;
     switch (m_state) {

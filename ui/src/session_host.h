@@ -16,6 +16,7 @@
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/records.h"
+#include "cotilt/app/session_factory.h"
 #include "cotilt/robot/rig_setup.h"
 #include "cotilt/sim/layout.h"
 
@@ -40,10 +41,10 @@ struct SessionRequest {
     qint64 subjectId = 0;
     QString protocol = "exp2"; // shipped name or a file
     QString layout = "paper";  // shipped name or a file
-    QString backend = "sim";   // "sim" or "rig"
+    app::Backend backend = app::Backend::Sim;
     // "novice", "intermediate", "expert" (simulated), "keyboard" or "gamepad" (a person
     // here), "mocap" (the rig only: the person's hand tray seen by Motive)
-    QString partner = "intermediate";
+    app::PartnerChoice partner;
     QString preset = "paper";
     quint64 seed = 1;
     robot::RigConnection rig; // backend "rig": the links and the calibration
@@ -68,7 +69,7 @@ public:
     const sim::Layout& layout() const { return m_layout; }
     const app::Protocol& protocol() const { return m_protocol; }
     bool realTime() const { return m_realTime; }
-    QString backend() const { return m_backend; } // of the session in flight (or the last)
+    app::Backend backend() const { return m_backend; } // of the session in flight (or the last)
     // The status bar's words for the backend ("Rig: running session 3", ...).
     QString backendStatus() const { return m_backendStatus; }
     bool backendFaulted() const { return !m_rigFault.isEmpty(); }
@@ -76,7 +77,7 @@ public:
     void setRigConnectTimeoutS(double seconds) { m_rigConnectTimeoutS = seconds; }
     // Tests and tools: a last change to the rig's settings before they are used
     // (e.g. looser stale-input timeouts on a loaded machine running the twin).
-    using RigSettingsAdjuster = std::function<void(robot::RigEnvironmentSettings&)>;
+    using RigSettingsAdjuster = app::RigSettingsAdjuster;
     void setRigSettingsAdjuster(RigSettingsAdjuster adjust) { m_adjustRig = std::move(adjust); }
     // The person's partner when one sits at this computer (keyboard or gamepad).
     std::shared_ptr<app::KeyboardPartner> personInput() const { return m_keyboard; }
@@ -139,7 +140,10 @@ private:
     // `next` (which creates and launches the session), else reports the reason.
     void checkRigThen(const robot::RigEnvironmentSettings& settings,
                       std::function<bool(QString*)> next);
-    bool openPersonInput(const QString& partner, QString* error);
+    bool openPersonInput(const app::PartnerChoice& partner, QString* error);
+    // The session factory's rig, with this host's connect timeout and adjuster.
+    app::RigSession makeRig(const robot::RigConnection& connection,
+                            const app::PartnerChoice& partner, const sim::Layout& layout) const;
     void onFinished(const app::SessionOutcome& outcome);
     void onEvent(const app::EventRecord& event);
     void onLoopTiming(const app::LoopTimingReport& report);
@@ -157,7 +161,7 @@ private:
     app::Protocol m_protocol;
     bool m_realTime = false;
     bool m_estopPressed = false;
-    QString m_backend = "sim";
+    app::Backend m_backend = app::Backend::Sim;
     QString m_backendStatus;
     QString m_rigEndpoints; // "robot H:P/P, Motive M:P" of the rig session
     QString m_rigFault;     // the fault that stopped the rig session; empty: none

@@ -27,6 +27,23 @@
 
 namespace cotilt::ui {
 
+namespace {
+
+// The backend box holds backendName()s, the partner box PartnerChoice specs.
+bool rigChosen(const QComboBox* backend) {
+    return app::backendFromName(backend->currentData().toString()) == app::Backend::Rig;
+}
+
+app::PartnerChoice partnerChosen(const QComboBox* partner) {
+    try {
+        return app::PartnerChoice::parse(partner->currentData().toString());
+    } catch (const app::SettingError&) {
+        return {}; // every item is a valid spec
+    }
+}
+
+} // namespace
+
 SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     : QWidget(parent)
     , m_resourcesDir(resourcesDir) {
@@ -52,8 +69,8 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     selectData(m_layout, "paper");
 
     m_backend = new QComboBox;
-    m_backend->addItem(tr("Simulated tray (Box2D)"), "sim");
-    m_backend->addItem(tr("Rig (UR arm + OptiTrack)"), "rig");
+    m_backend->addItem(tr("Simulated tray (Box2D)"), app::backendName(app::Backend::Sim));
+    m_backend->addItem(tr("Rig (UR arm + OptiTrack)"), app::backendName(app::Backend::Rig));
     m_backend->setToolTip(tr("Where the session runs: the Box2D tray on this computer, or the UR "
                              "arm with the ball and the person's hand tray seen by Motive "
                              "(cotilt-twin stands in for both on 127.0.0.1)."));
@@ -204,7 +221,7 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     connect(m_start, &QPushButton::clicked, this, [this] {
         showMessage({}, false);
         const SessionRequest r = request();
-        if (r.backend == QLatin1String("rig")) {
+        if (r.backend == app::Backend::Rig) {
             if (!m_rigForm->check()) {
                 showMessage(tr("Check the rig's fields: what is wrong is written under each."),
                             true);
@@ -212,7 +229,7 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
             }
             m_rigForm->remember();
         }
-        QSettings().setValue("session/backend", r.backend);
+        QSettings().setValue("session/backend", app::backendName(r.backend));
         emit startRequested(r);
     });
     connect(m_backend, &QComboBox::currentIndexChanged, this, &SessionPanel::updateBackend);
@@ -237,7 +254,7 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
 }
 
 void SessionPanel::updateBackend() {
-    const bool rig = m_backend->currentData().toString() == QLatin1String("rig");
+    const bool rig = rigChosen(m_backend);
     m_rigForm->setVisible(rig && m_state == SessionHost::State::Idle);
     m_backendNote->setText(
         rig ? tr("The arm moves: keep the workspace clear and the pendant's stop at hand. The "
@@ -251,7 +268,7 @@ void SessionPanel::updateBackend() {
     const QString partner = m_partner->currentData().toString();
     if (rig && partner == QLatin1String("intermediate") && !m_partnerChosen)
         selectData(m_partner, "mocap"); // the rig's usual person
-    else if (!rig && partner == QLatin1String("mocap"))
+    else if (!rig && partnerChosen(m_partner).needsRig())
         selectData(m_partner, "intermediate");
     updatePartnerNote();
 }
@@ -261,16 +278,16 @@ bool SessionPanel::prepareRigResume(qint64 sessionId) {
     QJsonObject recorded;
     try {
         rec = m_db->session(sessionId);
-        if (!rec || rec->backend != QLatin1String("rig"))
+        if (!rec || app::backendFromName(rec->backend) != app::Backend::Rig)
             return true;
         recorded = app::ExperimentController::recordedBackendConfig(*m_db, sessionId);
     } catch (const std::exception& e) {
         showMessage(tr("Could not read session %1: %2").arg(sessionId).arg(e.what()), true);
         return false;
     }
-    if (m_backend->currentData().toString() != QLatin1String("rig")) {
+    if (!rigChosen(m_backend)) {
         // First click: the links it ran with, from its record, to check.
-        selectData(m_backend, "rig");
+        selectData(m_backend, app::backendName(app::Backend::Rig));
         robot::RigConnection c = m_rigForm->connection();
         static const QRegularExpression robot(QStringLiteral("^(.*):(\\d+)/(\\d+)$"));
         static const QRegularExpression mocap(QStringLiteral("^(.*):(\\d+)$"));
@@ -303,13 +320,13 @@ bool SessionPanel::prepareRigResume(qint64 sessionId) {
 }
 
 void SessionPanel::updatePartnerNote() {
-    const bool rig = m_backend->currentData().toString() == QLatin1String("rig");
-    const QString partner = m_partner->currentData().toString();
+    const bool rig = rigChosen(m_backend);
+    const app::PartnerKind partner = partnerChosen(m_partner).kind;
     QString note;
-    if (rig && partner == QLatin1String("mocap"))
+    if (rig && partner == app::PartnerKind::Mocap)
         note = tr("The subject holds the hand tray (its rigid body in the calibration); the arm "
                   "follows its tilt about y.");
-    else if (rig && (partner == QLatin1String("keyboard") || partner == QLatin1String("gamepad")))
+    else if (rig && partnerChosen(m_partner).isPersonHere())
         note = tr("Piloting: the y axis from this computer's keys or stick, not the hand tray.");
     else if (rig)
         note = tr("Piloting without a subject: a simulated person tilts y from the real ball.");
@@ -347,12 +364,12 @@ SessionRequest SessionPanel::request() const {
     r.subjectId = m_subject->currentData().toLongLong();
     r.protocol = m_protocol->currentData().toString();
     r.layout = m_layout->currentData().toString();
-    r.backend = m_backend->currentData().toString();
-    r.partner = m_partner->currentData().toString();
+    r.backend = rigChosen(m_backend) ? app::Backend::Rig : app::Backend::Sim;
+    r.partner = partnerChosen(m_partner);
     r.preset = m_preset->currentData().toString();
     r.seed = static_cast<quint64>(m_seed->value());
     r.rig = m_rigForm->connection();
-    r.rig.personFromMocap = r.partner == QLatin1String("mocap");
+    r.rig.personFromMocap = r.partner.kind == app::PartnerKind::Mocap;
     return r;
 }
 
@@ -431,7 +448,7 @@ void SessionPanel::setHostState(SessionHost::State state) {
     m_resumeSession->setEnabled(idle && m_interrupted->count() > 0);
     // During a rig session its fields fold into one line, so the Run box (and
     // the emergency stop) stays in view.
-    const bool rig = m_backend->currentData().toString() == QLatin1String("rig");
+    const bool rig = rigChosen(m_backend);
     m_rigForm->setVisible(rig && idle);
     m_rigSummary->setVisible(rig && !idle);
     if (rig && !idle) {

@@ -31,6 +31,7 @@
 #include "cotilt/app/partner.h"
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/records.h"
+#include "cotilt/app/session_choice.h"
 #include "cotilt/app/simulated_person.h"
 #include "cotilt/app/statistics.h"
 #include "cotilt/sim/layout.h"
@@ -57,9 +58,9 @@ class StudyDatabase;
 struct SessionSetup {
     Protocol protocol;
     sim::Layout layout;
-    QString partnerSpec = "intermediate"; // PersonProfile::parse() spec, or "keyboard", "random"
-    // The person's partner; empty: built from partnerSpec (a SimulatedPerson or
-    // RandomPartner). The GUI passes its KeyboardPartner here.
+    PartnerChoice partner; // PartnerChoice::parse("intermediate"), "keyboard", "random"...
+    // The person's partner; empty: built from `partner` (makePerson in
+    // session_factory.h). The GUI passes its KeyboardPartner here.
     std::shared_ptr<Partner> person;
     QString preset = "paper";                  // agent::SacConfig::preset name
     std::optional<agent::SacConfig> sacConfig; // overrides the preset (its seed is replaced)
@@ -68,7 +69,7 @@ struct SessionSetup {
     // Where checkpoints go; empty: "<database>.checkpoints/session-<id>".
     QString checkpointDir;
     bool realTime = false; // forced on when the person is a person at this computer
-    QString backend = "sim";
+    Backend backend = Backend::Sim;
     // Builds each segment's world instead of the Box2D tray (the rig backend:
     // robot::rigEnvironmentFactory). Such a world keeps real time itself, so
     // the loop then runs with realTime off.
@@ -102,13 +103,6 @@ struct SessionOutcome {
     std::vector<LearningCurvePoint> learningCurve;
     double wallSeconds = 0.0;
     qint64 overruns = 0;
-};
-
-// A setup that cannot run (a bad partner spec, a preset that does not exist, a
-// checkpoint that is missing...). The message says what and how to fix it.
-class SessionError : public std::runtime_error {
-public:
-    using std::runtime_error::runtime_error;
 };
 
 class ExperimentController : public QObject {
