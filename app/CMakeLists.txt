@@ -50,6 +50,7 @@ list(APPEND COTILT_APP_SOURCES
   src/experiment_stages.cpp
   src/session_choice.cpp
   src/session_factory.cpp
+  src/session_plan.cpp
 )
 list(APPEND COTILT_APP_HEADERS
   include/cotilt/app/partner.h
@@ -63,6 +64,7 @@ list(APPEND COTILT_APP_HEADERS
   include/cotilt/app/experiment_controller.h
   include/cotilt/app/session_choice.h
   include/cotilt/app/session_factory.h
+  include/cotilt/app/session_plan.h
 )
 
 add_library(cotilt_app STATIC ${COTILT_APP_SOURCES} ${COTILT_APP_HEADERS})

@@ -118,9 +118,7 @@ void ExperimentController::wire(bool threaded) {
     connect(
         m_learner, &LearnerWorker::burstProgress, this,
         [this](int block, qint64 done, qint64 total, double) {
-            const double elapsed = m_stageTimer.nsecsElapsed() * 1e-9;
-            if (done > 0)
-                m_updateSeconds = elapsed / static_cast<double>(done);
+            m_rates.updatesDone(done, m_stageTimer.nsecsElapsed() * 1e-9);
             m_updatesLeft = std::max<qint64>(total - done, 0);
             emitProgress(QStringLiteral("updates"), block, Phase::Train, 0, 0);
         },
@@ -159,26 +157,15 @@ void ExperimentController::onLearnerFailed(const QString& message) {
     emit error(message);
     // A failed checkpoint (a full disk) sends no checkpointSaved: end the
     // stage here, or the session would wait for it forever, deaf to signals.
-    if (m_threaded && m_running && m_stage < m_stages.size() &&
-        m_stages[m_stage].kind == Stage::Checkpoint)
+    if (m_threaded && m_running && m_stage < m_plan.size() &&
+        m_plan[m_stage].kind == Stage::Checkpoint)
         stageDone(false, message);
 }
 
 double ExperimentController::etaSeconds(int stepsLeftInSegment) const {
     // Steps and updates still to come, at the rates measured so far (or a
     // guess before the first measurement).
-    qint64 steps = stepsLeftInSegment;
-    qint64 updates = m_updatesLeft;
-    const int cap = m_setup.protocol.episodeStepCap;
-    for (std::size_t i = m_stage + 1; i < m_stages.size(); ++i) {
-        const Stage& s = m_stages[i];
-        steps += s.steps + static_cast<qint64>(s.episodes) * cap / 2;
-        updates += s.updates + static_cast<qint64>(std::llround(s.updatesPerStep * s.steps));
-    }
-    const double stepS =
-        m_stepSeconds > 0 ? m_stepSeconds : (m_loop && m_loop->config().realTime ? 0.2 : 2e-4);
-    const double updateS = m_updateSeconds > 0 ? m_updateSeconds : 4e-4;
-    return static_cast<double>(steps) * stepS + static_cast<double>(updates) * updateS;
+    return m_plan.etaSeconds(m_stage, stepsLeftInSegment, m_updatesLeft, m_rates);
 }
 
 void ExperimentController::emitProgress(const QString& activity, int block, Phase phase, int step,
@@ -192,12 +179,8 @@ void ExperimentController::emitProgress(const QString& activity, int block, Phas
     p.stepsPlanned = planned;
     p.updates = m_updatesDone;
     p.updatesPlanned = m_setup.protocol.totalUpdates();
-    if (activity != QLatin1String("updates") && step > 0) {
-        const double elapsed = m_stageTimer.nsecsElapsed() * 1e-9;
-        // Blend this segment's rate into the session's.
-        const double rate = elapsed / step;
-        m_stepSeconds = m_stepSeconds > 0 ? 0.8 * m_stepSeconds + 0.2 * rate : rate;
-    }
+    if (activity != QLatin1String("updates")) // blend this segment's rate into the session's
+        m_rates.stepsTaken(step, m_stageTimer.nsecsElapsed() * 1e-9);
     p.etaSeconds = etaSeconds(std::max(planned - step, 0));
     emit progress(p);
 }
@@ -225,7 +208,7 @@ void ExperimentController::segmentDone(const SegmentResult& result) {
     if (m_segmentHook)
         m_segmentHook(m_segmentsDone);
     if (m_threaded) {
-        const Stage& stage = m_stages[m_stage];
+        const Stage& stage = m_plan[m_stage];
         if (stage.kind == Stage::ConcurrentTrain && result.completed) {
             m_stageTimer.restart();
             QMetaObject::invokeMethod(
@@ -272,44 +255,79 @@ void ExperimentController::checkpointWritten(int block, const QString& path) {
     }
 }
 
-bool ExperimentController::runStageSync(const Stage& stage) {
+bool ExperimentController::runStage(const Stage& stage) {
     m_stageTimer.start();
     switch (stage.kind) {
-    case Stage::Segment: {
-        m_segmentInFlight = true;
-        const SegmentResult r = m_loop->runSegment(planFor(stage));
-        segmentDone(r);
-        if (!r.completed && m_failure.isEmpty())
-            m_failure = r.error;
-        return r.completed && m_failure.isEmpty();
-    }
-    case Stage::ConcurrentTrain: {
-        m_learner->beginConcurrent(stage.block, stage.updatesPerStep);
-        m_segmentInFlight = true;
-        const SegmentResult r = m_loop->runSegment(planFor(stage));
-        segmentDone(r);
-        m_learner->endConcurrent();
-        if (!r.completed && m_failure.isEmpty())
-            m_failure = r.error;
-        return r.completed && m_failure.isEmpty();
-    }
-    case Stage::Burst: {
-        m_updatesLeft = stage.updates;
-        const bool ok = m_learner->runBurst(stage.block, stage.updates);
-        m_updatesLeft = 0;
-        m_updatesDone = static_cast<qint64>(m_learner->agent().updateCount());
-        if (!ok && m_failure.isEmpty())
-            m_failure = QStringLiteral("the learner was stopped");
-        return ok && m_failure.isEmpty();
-    }
+    case Stage::Segment:
+    case Stage::ConcurrentTrain:
+        return runSegmentStage(stage);
+    case Stage::Burst:
+        return runBurstStage(stage);
     case Stage::Checkpoint:
-        emitProgress(QStringLiteral("checkpoint"), stage.block, Phase::Train, 0, 0);
-        m_learner->saveCheckpoint(stage.block, checkpointPath(stage.block));
-        // Each block's rows reach the disk with its milestone.
-        m_recorder->flush();
-        return m_failure.isEmpty();
+        return runCheckpointStage(stage);
     }
     return false;
+}
+
+bool ExperimentController::runSegmentStage(const Stage& stage) {
+    const SegmentPlan plan = planFor(stage);
+    const bool concurrent = stage.kind == Stage::ConcurrentTrain;
+    const int block = stage.block;
+    const double ratio = stage.updatesPerStep;
+    if (m_threaded) {
+        if (concurrent)
+            QMetaObject::invokeMethod(
+                m_learner, [l = m_learner, block, ratio] { l->beginConcurrent(block, ratio); },
+                Qt::QueuedConnection);
+        m_segmentInFlight = true;
+        QMetaObject::invokeMethod(
+            m_loop, [l = m_loop, plan] { l->startSegment(plan); }, Qt::QueuedConnection);
+        return true; // segmentDone follows
+    }
+    if (concurrent)
+        m_learner->beginConcurrent(block, ratio);
+    m_segmentInFlight = true;
+    const SegmentResult r = m_loop->runSegment(plan);
+    segmentDone(r);
+    if (concurrent)
+        m_learner->endConcurrent();
+    if (!r.completed && m_failure.isEmpty())
+        m_failure = r.error;
+    return r.completed && m_failure.isEmpty();
+}
+
+bool ExperimentController::runBurstStage(const Stage& stage) {
+    m_updatesLeft = stage.updates;
+    const int block = stage.block;
+    const qint64 n = stage.updates;
+    if (m_threaded) {
+        QMetaObject::invokeMethod(
+            m_learner, [l = m_learner, block, n] { l->startBurst(block, n); },
+            Qt::QueuedConnection);
+        return true; // burstFinished follows
+    }
+    const bool ok = m_learner->runBurst(block, n);
+    m_updatesLeft = 0;
+    m_updatesDone = static_cast<qint64>(m_learner->agent().updateCount());
+    if (!ok && m_failure.isEmpty())
+        m_failure = QStringLiteral("the learner was stopped");
+    return ok && m_failure.isEmpty();
+}
+
+bool ExperimentController::runCheckpointStage(const Stage& stage) {
+    emitProgress(QStringLiteral("checkpoint"), stage.block, Phase::Train, 0, 0);
+    const int block = stage.block;
+    const QString path = checkpointPath(block);
+    if (m_threaded) {
+        QMetaObject::invokeMethod(
+            m_learner, [l = m_learner, block, path] { l->saveCheckpoint(block, path); },
+            Qt::QueuedConnection);
+        return true; // checkpointWritten follows
+    }
+    m_learner->saveCheckpoint(block, path);
+    // Each block's rows reach the disk with its milestone.
+    m_recorder->flush();
+    return m_failure.isEmpty();
 }
 
 SessionOutcome ExperimentController::run() {
@@ -333,8 +351,8 @@ SessionOutcome ExperimentController::run() {
         }
     });
     bool ok = true;
-    for (; m_stage < m_stages.size(); ++m_stage) {
-        if (m_stopRequested || !runStageSync(m_stages[m_stage])) {
+    for (; m_stage < m_plan.size(); ++m_stage) {
+        if (m_stopRequested || !runStage(m_plan[m_stage])) {
             ok = false;
             break;
         }
@@ -394,51 +412,12 @@ void ExperimentController::dispatchStage() {
         finish(false, m_failure.isEmpty() ? QStringLiteral("aborted") : m_failure);
         return;
     }
-    if (m_stage >= m_stages.size()) {
+    if (m_stage >= m_plan.size()) {
         finish(true, {});
         return;
     }
-    const Stage stage = m_stages[m_stage];
-    m_stageTimer.start();
-    switch (stage.kind) {
-    case Stage::Segment: {
-        const SegmentPlan plan = planFor(stage);
-        m_segmentInFlight = true;
-        QMetaObject::invokeMethod(
-            m_loop, [l = m_loop, plan] { l->startSegment(plan); }, Qt::QueuedConnection);
-        break;
-    }
-    case Stage::ConcurrentTrain: {
-        const SegmentPlan plan = planFor(stage);
-        const int block = stage.block;
-        const double ratio = stage.updatesPerStep;
-        QMetaObject::invokeMethod(
-            m_learner, [l = m_learner, block, ratio] { l->beginConcurrent(block, ratio); },
-            Qt::QueuedConnection);
-        m_segmentInFlight = true;
-        QMetaObject::invokeMethod(
-            m_loop, [l = m_loop, plan] { l->startSegment(plan); }, Qt::QueuedConnection);
-        break;
-    }
-    case Stage::Burst: {
-        m_updatesLeft = stage.updates;
-        const int block = stage.block;
-        const qint64 n = stage.updates;
-        QMetaObject::invokeMethod(
-            m_learner, [l = m_learner, block, n] { l->startBurst(block, n); },
-            Qt::QueuedConnection);
-        break;
-    }
-    case Stage::Checkpoint: {
-        emitProgress(QStringLiteral("checkpoint"), stage.block, Phase::Train, 0, 0);
-        const int block = stage.block;
-        const QString path = checkpointPath(block);
-        QMetaObject::invokeMethod(
-            m_learner, [l = m_learner, block, path] { l->saveCheckpoint(block, path); },
-            Qt::QueuedConnection);
-        break;
-    }
-    }
+    const Stage stage = m_plan[m_stage];
+    runStage(stage);
 }
 
 void ExperimentController::stageDone(bool ok, const QString& message) {

@@ -43,10 +43,11 @@ void ExperimentController::buildObjects(const SessionSetup& setup, const Session
     const quint64 seed = session.seed;
 
     agent::SacConfig sac = sacConfigOf(setup);
-    sac.seed = mixSeed(seed, kTagAgent);
+    const SessionSeeds seeds(seed);
+    sac.seed = seeds.agent();
 
-    m_person = makePerson(setup, mixSeed(seed, kTagPerson));
-    m_expert = std::make_shared<ExpertPartner>(setup.layout, mixSeed(seed, kTagExpert));
+    m_person = makePerson(setup, seeds.person());
+    m_expert = std::make_shared<ExpertPartner>(setup.layout, seeds.expert());
 
     m_slot = std::make_shared<PolicySlot>();
     LearnerConfig lc;
@@ -66,6 +67,7 @@ void ExperimentController::buildObjects(const SessionSetup& setup, const Session
     cc.tiltStart = setup.tiltStart;
     cc.startTiltsRad = setup.layout.startTiltsRad;
     m_loop = new ControlLoop(nullptr, m_slot, cc);
+    m_rates = RateEstimate(cc.realTime); // the ETA's guess before a step is measured
     const sim::Layout layout = setup.layout;
     m_loop->setEnvironmentFactory([layout](quint64 s) -> std::unique_ptr<sim::Environment> {
         return std::make_unique<sim::TrayWorld>(layout, s);

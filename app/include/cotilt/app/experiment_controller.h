@@ -32,6 +32,7 @@
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/records.h"
 #include "cotilt/app/session_choice.h"
+#include "cotilt/app/session_plan.h"
 #include "cotilt/app/simulated_person.h"
 #include "cotilt/app/statistics.h"
 #include "cotilt/sim/layout.h"
@@ -184,14 +185,21 @@ signals:
     void error(QString message);
 
 private:
-    struct Stage;
+    using Stage = PlannedStage;
+    // The plan from `fromBlock` on (session_plan.h); the run starts at its first stage.
     void buildStages(int fromBlock);
     // Resuming a rig session: the events that record its calibration now, or
     // a SessionError when it changed and the change was not accepted.
     QVector<EventRecord> resumeCalibrationEvents(qint64 sessionId) const;
     void buildObjects(const SessionSetup& setup, const SessionRecord& session);
     void wire(bool threaded);
-    bool runStageSync(const Stage& stage);
+    // The one stage dispatch of both modes: threaded, starts the stage on its
+    // component's thread (stageDone follows) and returns true; synchronous,
+    // runs it to its end and returns whether it succeeded.
+    bool runStage(const Stage& stage);
+    bool runSegmentStage(const Stage& stage);
+    bool runBurstStage(const Stage& stage);
+    bool runCheckpointStage(const Stage& stage);
     void dispatchStage();
     void stageDone(bool ok, const QString& message);
     void segmentDone(const SegmentResult& result);
@@ -240,8 +248,8 @@ private:
     bool m_segmentInFlight = false; // the loop runs a segment (it records its own e-stop)
     QString m_failure;              // set by a failing component, ends the run
 
-    std::vector<Stage> m_stages;
-    std::size_t m_stage = 0;
+    SessionPlan m_plan;
+    std::size_t m_stage = 0; // in m_plan
     std::vector<LearningCurvePoint> m_curve;
     std::function<void(int)> m_segmentHook;
     int m_segmentsDone = 0;
@@ -249,11 +257,9 @@ private:
 
     // Measured rates for the ETA.
     QElapsedTimer m_wall;
-    double m_stepSeconds = 0.0;   // mean seconds per environment step
-    double m_updateSeconds = 0.0; // mean seconds per update
-    qint64 m_updatesDone = 0;     // agent update count as last reported
-    qint64 m_stepsLeft = 0;       // after the current segment
-    qint64 m_updatesLeft = 0;     // after the current burst
+    RateEstimate m_rates;
+    qint64 m_updatesDone = 0; // agent update count as last reported
+    qint64 m_updatesLeft = 0; // after the current burst
     QElapsedTimer m_stageTimer;
     qint64 m_overruns = 0;
 };

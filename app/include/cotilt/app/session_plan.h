@@ -1,0 +1,105 @@
+#pragma once
+// A session's plan, pure: no threads, no event loop. The protocol's blocks as
+// stages in the order they run, the seeds of every part of the session, and
+// the time the rest of the session will take at the measured rates (the ETA).
+// ExperimentController runs the stages; this class only says what they are.
+//
+// Block b runs, in order: its training interaction (b > 0; Concurrent
+// schedule: with updates during it), its offline burst (Offline schedule),
+// its test trials, its probe trials, and a checkpoint. After the last block
+// the human–human trials, numbered as block blocks.size().
+
+#include "cotilt/app/control_loop.h"
+#include "cotilt/app/protocol.h"
+#include "cotilt/app/records.h"
+
+#include <QtGlobal>
+
+#include <cstddef>
+#include <vector>
+
+namespace cotilt::app {
+
+struct PlannedStage {
+    enum Kind { Segment, Burst, ConcurrentTrain, Checkpoint } kind = Segment;
+    int block = 0;
+    Phase phase = Phase::Train;
+    AgentMode mode = AgentMode::Random;
+    int episodes = 0;            // Segment: test, probe or human–human trials
+    int steps = 0;               // Segment/ConcurrentTrain: the training interaction's steps
+    qint64 updates = 0;          // Burst
+    double updatesPerStep = 0.0; // ConcurrentTrain
+    bool operator==(const PlannedStage&) const = default;
+};
+
+// The seeds of a session's parts, each its own stream of the session's seed
+// (splitmix64 over the seed and a tag), so a block run again starts as it did.
+class SessionSeeds {
+public:
+    explicit SessionSeeds(quint64 seed = 1)
+        : m_seed(seed) {}
+    quint64 session() const { return m_seed; }
+    quint64 agent() const;
+    quint64 person() const;
+    quint64 expert() const;
+    quint64 probePartner() const;
+    // A segment's (block, phase): its action noise and its tray.
+    quint64 actions(int block, Phase phase) const;
+    quint64 tray(int block, Phase phase) const;
+
+private:
+    quint64 m_seed;
+};
+
+// Seconds per environment step and per update, as measured so far; before the
+// first measurement a guess (a real-time step is one 200 ms period).
+class RateEstimate {
+public:
+    explicit RateEstimate(bool realTime = false)
+        : m_realTime(realTime) {}
+    // `steps` taken in `seconds` in the current segment: blended into the
+    // session's rate (0.8 old, 0.2 new).
+    void stepsTaken(int steps, double seconds);
+    // `updates` done in `seconds` in the current burst: its rate.
+    void updatesDone(qint64 updates, double seconds);
+    double stepSeconds() const;
+    double updateSeconds() const;
+    bool measuredSteps() const { return m_stepSeconds > 0; }
+
+private:
+    bool m_realTime = false;
+    double m_stepSeconds = 0.0;
+    double m_updateSeconds = 0.0;
+};
+
+class SessionPlan {
+public:
+    SessionPlan() = default;
+    // The stages of `protocol` from block `fromBlock` (a resume: the
+    // interrupted block) to the end.
+    SessionPlan(const Protocol& protocol, quint64 seed, int fromBlock = 0);
+
+    const std::vector<PlannedStage>& stages() const { return m_stages; }
+    std::size_t size() const { return m_stages.size(); }
+    const PlannedStage& operator[](std::size_t i) const { return m_stages[i]; }
+    const SessionSeeds& seeds() const { return m_seeds; }
+
+    // The work of the stages after `current` (excluded): an episode is
+    // counted at half the step cap; a concurrent stage's updates at its ratio.
+    struct Work {
+        qint64 steps = 0;
+        qint64 updates = 0;
+    };
+    Work workAfter(std::size_t current) const;
+    // Seconds still to go while stage `current` runs, with `stepsLeft` steps
+    // and `updatesLeft` updates left in it.
+    double etaSeconds(std::size_t current, qint64 stepsLeft, qint64 updatesLeft,
+                      const RateEstimate& rates) const;
+
+private:
+    SessionSeeds m_seeds;
+    int m_episodeStepCap = 200;
+    std::vector<PlannedStage> m_stages;
+};
+
+} // namespace cotilt::app
