@@ -131,17 +131,9 @@ qint64 ExperimentController::prepareSession(qint64 subjectId, const SessionSetup
 }
 
 QJsonObject ExperimentController::recordedBackendConfig(const StudyDatabase& db, qint64 sessionId) {
-    QJsonObject found;
-    for (const EventRecord& e : db.events(sessionId)) {
-        if (e.type == QLatin1String("backend-config")) {
-            // By time: the newest description wins ("unchecked" notes of a
-            // resume that had none are not one).
-            const QJsonObject o = parseObject(e.detail);
-            if (o.contains(QLatin1String("calibrationSha256")))
-                found = o;
-        }
-    }
-    return found;
+    // The session's row keeps the newest description (schema step 4).
+    const auto s = db.session(sessionId);
+    return s ? parseObject(s->rigDescription) : QJsonObject();
 }
 
 // An event of the controller's own (not the loop's): to the recorder in its

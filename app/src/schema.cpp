@@ -129,6 +129,18 @@ std::vector<SchemaMigration> buildMigrations() {
                            " merged TEXT,"
                            " UNIQUE (sweep_sha256, job_id, source_session_id))"),
         }});
+    steps.push_back(SchemaMigration{
+        4,
+        QStringLiteral("sessions.rig_description: the rig description (hosts, calibration and "
+                       "its sha256) a rig session last ran with, filled for older files from "
+                       "their newest 'backend-config' event that has one"),
+        {
+            QStringLiteral("ALTER TABLE sessions ADD COLUMN rig_description TEXT"),
+            QStringLiteral("UPDATE sessions SET rig_description = (SELECT e.detail FROM events e"
+                           " WHERE e.session_id = sessions.id AND e.type = 'backend-config'"
+                           " AND e.detail LIKE '%\"calibrationSha256\"%'"
+                           " ORDER BY e.time DESC, e.id DESC LIMIT 1)"),
+        }});
     return steps;
 }
 

@@ -389,10 +389,11 @@ SessionRecord StudyDatabase::createSession(const SessionRecord& session) {
     QSqlQuery q = d->exec(
         QStringLiteral("INSERT INTO sessions (subject_id, protocol_json, layout_json, partner, "
                        "backend, preset, seed, started, ended, status, last_completed_block, "
-                       "attempt) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"),
+                       "attempt, rig_description) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"),
         {s.subjectId, s.protocolJson, s.layoutJson, s.partner, s.backend, s.preset,
          QString::number(s.seed), timeValue(s.started), timeValue(s.ended),
-         sessionStatusName(s.status), s.lastCompletedBlock, s.attempt});
+         sessionStatusName(s.status), s.lastCompletedBlock, s.attempt,
+         s.rigDescription});
     s.id = q.lastInsertId().toLongLong();
     return s;
 }

@@ -65,11 +65,12 @@ inline SessionRecord sessionFrom(const QSqlQuery& q) {
     sessionStatusFromName(q.value(10).toString(), &s.status);
     s.lastCompletedBlock = q.value(11).toInt();
     s.attempt = q.value(12).toInt();
+    s.rigDescription = q.value(13).toString();
     return s;
 }
 const char* const kSessionColumns =
     "id, subject_id, protocol_json, layout_json, partner, backend, preset, seed, started, ended, "
-    "status, last_completed_block, attempt";
+    "status, last_completed_block, attempt, rig_description";
 
 inline EpisodeRecord episodeFrom(const QSqlQuery& q) {
     EpisodeRecord e;

@@ -2,6 +2,9 @@
 
 #include "study_database_impl.h"
 
+#include <QJsonDocument>
+#include <QJsonObject>
+
 namespace cotilt::app {
 
 using namespace dbdetail;
@@ -92,6 +95,14 @@ void StudyDatabase::writeBatch(const RecordBatch& batch) {
             d->exec(QStringLiteral("INSERT OR IGNORE INTO events (session_id, attempt, time, type, "
                                    "detail, episode_seq) VALUES (?, ?, ?, ?, ?, ?)"),
                     {e.sessionId, e.attempt, timeValue(e.time), e.type, e.detail, e.episodeSeq});
+            // The session's rig is the newest description with a calibration
+            // sha256 (a resume's "unchecked" note is none): kept in its row.
+            if (e.type == QLatin1String("backend-config") &&
+                QJsonDocument::fromJson(e.detail.toUtf8())
+                    .object()
+                    .contains(QLatin1String("calibrationSha256")))
+                d->exec(QStringLiteral("UPDATE sessions SET rig_description = ? WHERE id = ?"),
+                        {e.detail, e.sessionId});
         }
         for (const CheckpointRecord& c : batch.checkpoints) {
             d->exec(QStringLiteral("INSERT INTO checkpoints (session_id, attempt, block, path, "

@@ -16,6 +16,8 @@ cotilt_add_test(NAME test_experiment SOURCES test_experiment.cpp LIBS cotilt_app
 cotilt_add_test(NAME test_session_factory SOURCES test_session_factory.cpp LIBS cotilt_app TIMEOUT 60)
 # Issue 14: the session plan (stages, seeds, ETA) without threads.
 cotilt_add_test(NAME test_session_plan SOURCES test_session_plan.cpp LIBS cotilt_app TIMEOUT 30)
+# Issue 14: schema step 4, sessions.rig_description (migrated from events, written at start).
+cotilt_add_test(NAME test_rig_description SOURCES test_rig_description.cpp LIBS cotilt_app TIMEOUT 60)
 cotilt_add_test(NAME test_resume SOURCES test_resume.cpp LIBS cotilt_app TIMEOUT 120)
 target_compile_definitions(test_resume PRIVATE COTILT_RUN_BINARY="$<TARGET_FILE:cotilt-run>")
 add_dependencies(test_resume cotilt-run)

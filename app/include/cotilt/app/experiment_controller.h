@@ -140,8 +140,9 @@ public:
         m_resumeBackendConfig = backendConfig;
         m_acceptCalibrationChange = acceptCalibrationChange;
     }
-    // The newest "backend-config" event of a session that describes the rig
-    // (has "calibrationSha256"), parsed ({} if none).
+    // The rig the session last ran with: its row's rig_description (the
+    // newest "backend-config" event that has a "calibrationSha256"), parsed
+    // ({} if none).
     static QJsonObject recordedBackendConfig(const StudyDatabase& db, qint64 sessionId);
 
     // Synchronous: runs the prepared session to its end in this thread.

@@ -51,6 +51,10 @@ struct SessionRecord {
     SessionStatus status = SessionStatus::Created;
     int lastCompletedBlock = -1; // -1: none; resume starts at lastCompletedBlock + 1
     int attempt = 0;             // 0 for the first run, +1 for each resume
+    // The rig a rig session last ran with (robot::rigDescription, JSON text):
+    // set by each attempt's "backend-config" event that has a calibration
+    // sha256; empty for a simulated session (schema step 4).
+    QString rigDescription;
 };
 
 // One row per episode. Identified within a session by (attempt, seq): the
