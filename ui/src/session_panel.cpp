@@ -248,7 +248,9 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
             return;
         emit resumeSessionRequested(id);
     });
-    selectData(m_backend, QSettings().value("session/backend", "sim").toString());
+    selectData(
+        m_backend,
+        QSettings().value("session/backend", app::backendName(app::Backend::Sim)).toString());
     updateBackend();
     setHostState(SessionHost::State::Idle);
 }
