@@ -392,8 +392,7 @@ SessionRecord StudyDatabase::createSession(const SessionRecord& session) {
                        "attempt, rig_description) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"),
         {s.subjectId, s.protocolJson, s.layoutJson, s.partner, s.backend, s.preset,
          QString::number(s.seed), timeValue(s.started), timeValue(s.ended),
-         sessionStatusName(s.status), s.lastCompletedBlock, s.attempt,
-         s.rigDescription});
+         sessionStatusName(s.status), s.lastCompletedBlock, s.attempt, s.rigDescription});
     s.id = q.lastInsertId().toLongLong();
     return s;
 }
