@@ -10,6 +10,7 @@
 #include "cotilt/robot/rig_calibration.h"
 #include "cotilt/robot/rig_environment.h"
 #include "support/run_program.h"
+#include "support/session_support.h"
 
 #include <QCryptographicHash>
 #include <QFile>
@@ -222,7 +223,7 @@ private slots:
             rig.rig.mocap.server = QHostAddress("10.0.0.6");
             SessionSetup setup;
             setup.protocol = loadProtocol("smoke", COTILT_RESOURCES_DIR);
-            setup.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
+            setup.layout = testing::paperLayout();
             setup.partner = PartnerChoice::parse("mocap");
             setup.backend = Backend::Rig;
             setup.environmentFactory = [](quint64) -> std::unique_ptr<sim::Environment> {
@@ -269,7 +270,7 @@ private slots:
             }
             SessionSetup setup;
             setup.protocol = loadProtocol("smoke", COTILT_RESOURCES_DIR);
-            setup.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
+            setup.layout = testing::paperLayout();
             ExperimentController c(simDb);
             c.prepareSession(StudyDatabase(simDb).subjectByCode("S01")->id, setup);
         }

@@ -7,6 +7,7 @@
 #include "cotilt/app/control_loop.h"
 #include "cotilt/app/partner.h"
 #include "cotilt/app/period_clock.h"
+#include "support/session_support.h"
 
 #include <QSignalSpy>
 #include <QtTest>
@@ -102,24 +103,6 @@ public:
     double periodSeconds() const override { return period; }
 };
 
-class ConstantPartner : public Partner {
-public:
-    explicit ConstantPartner(double v, TrayAxis axis = TrayAxis::Y, QString name = "constant")
-        : m_v(v)
-        , m_axis(axis)
-        , m_name(std::move(name)) {}
-    QString name() const override { return m_name; }
-    TrayAxis axis() const override { return m_axis; }
-    double command(const sim::Observation&, int) override { return m_v; }
-    void endEpisode(bool) override { ++trials; }
-    int trials = 0;
-
-private:
-    double m_v;
-    TrayAxis m_axis;
-    QString m_name;
-};
-
 // A clock that moves only when the test (or the scripted world) says so;
 // sleeping until a deadline jumps to it.
 class ScriptedClock : public LoopClock {
@@ -140,7 +123,7 @@ struct Rig {
     ScriptedWorld* world;
     std::shared_ptr<PolicySlot> slot = std::make_shared<PolicySlot>();
     std::unique_ptr<ControlLoop> loop;
-    std::shared_ptr<ConstantPartner> person = std::make_shared<ConstantPartner>(0.5);
+    std::shared_ptr<testing::ScriptedPartner> person = testing::ScriptedPartner::constant(0.5);
 
     explicit Rig(ControlLoopConfig config = {}) {
         auto w = std::make_unique<ScriptedWorld>();
@@ -290,7 +273,7 @@ private slots:
     void expertHoldsTheAgentsAxisInHumanHumanTrials() {
         Rig rig;
         rig.world->goalAtStep = 4;
-        auto expert = std::make_shared<ConstantPartner>(-0.25, TrayAxis::X, "expert");
+        auto expert = testing::ScriptedPartner::constant(-0.25, TrayAxis::X, "expert");
         SegmentPlan p = rig.plan(Phase::HumanHuman, AgentMode::Partner);
         p.episodes = 2;
         p.agentAxisPartner = expert;

@@ -16,6 +16,7 @@
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/study_database.h"
+#include "support/session_support.h"
 
 #include <QCryptographicHash>
 #include <QDir>
@@ -95,7 +96,7 @@ SessionSetup threeBlockSetup() {
         {"interactionSteps": 60, "offlineUpdates": 100, "testTrials": 1, "probeTrials": 0, "randomAgent": false}],
         "humanHumanTrials": 1, "probePartner": "intermediate"})",
                                    "three");
-    setup.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
+    setup.layout = testing::paperLayout();
     setup.seed = 4;
     return setup;
 }

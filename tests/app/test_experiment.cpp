@@ -7,6 +7,7 @@
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/study_database.h"
 #include "cotilt/sim/layout.h"
+#include "support/session_support.h"
 
 #include <QSignalSpy>
 #include <QTemporaryDir>
@@ -14,13 +15,14 @@
 
 using namespace cotilt;
 using namespace cotilt::app;
+using cotilt::testing::addSubject;
 
 namespace {
 
 SessionSetup setupFor(const Protocol& protocol, quint64 seed = 1) {
     SessionSetup s;
     s.protocol = protocol;
-    s.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
+    s.layout = testing::paperLayout();
     s.partner = PartnerChoice::parse("intermediate");
     s.preset = "paper";
     s.seed = seed;
@@ -29,13 +31,6 @@ SessionSetup setupFor(const Protocol& protocol, quint64 seed = 1) {
 
 Protocol shipped(const QString& name) {
     return loadProtocol(name, COTILT_RESOURCES_DIR);
-}
-
-qint64 addSubject(const QString& dbPath, const QString& code = "S01") {
-    StudyDatabase db(dbPath);
-    SubjectRecord r;
-    r.code = code;
-    return db.addSubject(r).id;
 }
 
 // What every completed smoke session must hold.

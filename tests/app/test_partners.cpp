@@ -6,6 +6,7 @@
 #include "cotilt/app/simulated_person.h"
 #include "cotilt/sim/path.h"
 #include "cotilt/sim/tray_world.h"
+#include "support/session_support.h"
 
 #include <QtTest>
 
@@ -14,12 +15,9 @@
 
 using namespace cotilt;
 using namespace cotilt::app;
+using cotilt::testing::paperLayout;
 
 namespace {
-
-sim::Layout paperLayout() {
-    return sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
-}
 
 PersonProfile noiseless(PersonProfile p) {
     p.motorNoiseRad = 0.0;

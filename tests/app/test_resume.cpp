@@ -8,6 +8,7 @@
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/study_database.h"
+#include "support/session_support.h"
 
 #include <QElapsedTimer>
 #include <QProcess>
@@ -63,7 +64,7 @@ qint64 addSubjectS01(const QString& path) {
 SessionSetup smokeSetup() {
     SessionSetup setup;
     setup.protocol = loadProtocol("smoke", COTILT_RESOURCES_DIR);
-    setup.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
+    setup.layout = testing::paperLayout();
     return setup;
 }
 

@@ -8,6 +8,7 @@
 #include "cotilt/app/schema.h"
 #include "cotilt/app/study_database.h"
 #include "cotilt/sim/layout.h"
+#include "support/session_support.h"
 
 #include <QJsonDocument>
 #include <QJsonObject>
@@ -105,16 +106,10 @@ private slots:
     void aNewRigSessionWritesItWhenItStarts() {
         QTemporaryDir dir;
         const QString path = dir.filePath("study.sqlite");
-        qint64 subject = 0;
-        {
-            StudyDatabase db(path);
-            SubjectRecord r;
-            r.code = "S01";
-            subject = db.addSubject(r).id;
-        }
+        const qint64 subject = testing::addSubject(path);
         SessionSetup setup;
         setup.protocol = loadProtocol("smoke", COTILT_RESOURCES_DIR);
-        setup.layout = sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
+        setup.layout = testing::paperLayout();
         setup.partner = PartnerChoice::parse("intermediate");
         setup.backend = Backend::Rig;
         setup.environmentFactory = [](quint64) -> std::unique_ptr<sim::Environment> {

@@ -9,6 +9,7 @@
 #include "cotilt/app/simulated_person.h"
 #include "cotilt/app/study_database.h"
 #include "cotilt/sim/layout.h"
+#include "support/session_support.h"
 
 #include <QJsonDocument>
 #include <QJsonObject>
@@ -21,10 +22,6 @@ using namespace cotilt;
 using namespace cotilt::app;
 
 namespace {
-
-sim::Layout paper() {
-    return sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
-}
 
 // The field of the SettingError `f` throws ("" when it throws none).
 QString refusedField(const std::function<void()>& f, QString* message = nullptr) {
@@ -41,7 +38,7 @@ QString refusedField(const std::function<void()>& f, QString* message = nullptr)
 SessionSetup simSetup(const QString& partner = "intermediate") {
     SessionSetup s;
     s.protocol = loadProtocol("smoke", COTILT_RESOURCES_DIR);
-    s.layout = paper();
+    s.layout = testing::paperLayout();
     s.partner = PartnerChoice::parse(partner);
     return s;
 }
@@ -217,7 +214,7 @@ private slots:
         links.mocapServer = "10.0.0.6";
         links.personFromMocap = false; // set from the partner
         int adjusted = 0;
-        const RigSession rig = makeRig(links, PartnerChoice::parse("mocap"), paper(),
+        const RigSession rig = makeRig(links, PartnerChoice::parse("mocap"), testing::paperLayout(),
                                        [&](robot::RigEnvironmentSettings& s) {
                                            ++adjusted;
                                            s.connectTimeoutS = 0.25;
@@ -234,7 +231,8 @@ private slots:
         QCOMPARE(d.value("calibrationSha256").toString(), QString("defaults"));
         QCOMPARE(d.value("personFromMocap").toBool(), true);
 
-        const RigSession piloted = makeRig(links, PartnerChoice::parse("expert"), paper());
+        const RigSession piloted =
+            makeRig(links, PartnerChoice::parse("expert"), testing::paperLayout());
         QVERIFY(!piloted.settings.rig.personFromMocap);
         QVERIFY(!piloted.person); // the engine builds the simulated person
 
@@ -250,21 +248,21 @@ private slots:
         QString why;
         robot::RigConnection links = defaultLinks();
         links.robotHost = "10.0.0.300";
-        QCOMPARE(refusedField([&] { (void)makeRig(links, {}, paper()); }, &why),
+        QCOMPARE(refusedField([&] { (void)makeRig(links, {}, testing::paperLayout()); }, &why),
                  QString("rig.robotHost"));
         QVERIFY2(why.contains("10.0.0.300"), qPrintable(why));
         links = defaultLinks();
         links.mocapServer = "motive.local";
-        QCOMPARE(refusedField([&] { (void)makeRig(links, {}, paper()); }),
+        QCOMPARE(refusedField([&] { (void)makeRig(links, {}, testing::paperLayout()); }),
                  QString("rig.mocapServer"));
         links = defaultLinks();
         links.scriptPort = links.statePort;
-        QCOMPARE(refusedField([&] { (void)makeRig(links, {}, paper()); }),
+        QCOMPARE(refusedField([&] { (void)makeRig(links, {}, testing::paperLayout()); }),
                  QString("rig.scriptPort"));
         links = defaultLinks();
         links.defaultCalibration = false;
         links.calibrationPath = "/no/such/calibration.json";
-        QCOMPARE(refusedField([&] { (void)makeRig(links, {}, paper()); }, &why),
+        QCOMPARE(refusedField([&] { (void)makeRig(links, {}, testing::paperLayout()); }, &why),
                  QString("rig.calibration"));
         QVERIFY2(why.contains("/no/such/calibration.json"), qPrintable(why));
     }
@@ -330,13 +328,7 @@ private slots:
     void theEngineRefusesNamingTheSetting() {
         QTemporaryDir dir;
         const QString path = dir.filePath("study.sqlite");
-        qint64 subject = 0;
-        {
-            StudyDatabase db(path);
-            SubjectRecord r;
-            r.code = "S01";
-            subject = db.addSubject(r).id;
-        }
+        const qint64 subject = testing::addSubject(path);
         QString why;
         SessionSetup s = simSetup("mocap");
         QCOMPARE(refusedField(

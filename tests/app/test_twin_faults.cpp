@@ -27,23 +27,6 @@ namespace {
 constexpr int kCap = 3;       // steps of the first, complete episode
 constexpr int kFaultCall = 4; // the fault comes at the second episode's second step
 
-// The person's axis, scripted; runs `action` once, at the kFaultCall-th command.
-class ScriptedPartner : public app::Partner {
-public:
-    std::function<void()> action;
-    QString name() const override { return QStringLiteral("scripted"); }
-    app::TrayAxis axis() const override { return app::TrayAxis::Y; }
-    double command(const sim::Observation&, int step) override {
-        if (m_calls++ == kFaultCall && action) {
-            action();
-        }
-        return step % 2 == 0 ? 0.6 : -0.6;
-    }
-
-private:
-    int m_calls = 0;
-};
-
 struct FaultRun {
     app::SegmentResult result;
     QVector<app::TransitionRecord> transitions;
@@ -84,8 +67,13 @@ struct Rig {
                          [&](const app::EpisodeRecord& e) { out.episodes.push_back(e); });
         QObject::connect(&loop, &app::ControlLoop::eventOccurred,
                          [&](const app::EventRecord& e) { out.events.push_back(e); });
+        // The person's axis, scripted; runs `action` once, at the kFaultCall-th command.
         auto person = std::make_shared<ScriptedPartner>();
-        person->action = std::move(action);
+        person->onCall = [action = std::move(action)](int call) {
+            if (call == kFaultCall && action)
+                action();
+        };
+        person->commandAt = [](int, int step) { return step % 2 == 0 ? 0.6 : -0.6; };
         app::SegmentPlan plan;
         plan.phase = app::Phase::Test;
         plan.agentMode = app::AgentMode::Random;

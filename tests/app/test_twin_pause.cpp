@@ -62,8 +62,8 @@ private slots:
     void rigSessionPausedLongerThanTheAgentTimeoutCompletes() {
         auto twin = makeTwin();
         Study study;
-        auto person = std::make_shared<ScriptedPerson>();
-        person->commandAt = [](int call) { return call % 2 == 0 ? 0.6 : -0.6; };
+        auto person = std::make_shared<ScriptedPartner>();
+        person->commandAt = [](int call, int) { return call % 2 == 0 ? 0.6 : -0.6; };
         // Block 0: one test; block 1: 12 training steps in episodes of 6, one test.
         const Protocol protocol = tinyProtocol(1, 12, 0, 1, 6);
         ExperimentController controller(study.path);

@@ -26,8 +26,8 @@ private slots:
         Study study;
         const Protocol protocol = tinyProtocol(2, 8, 50, 2, 4);
         const auto rig = twin->rigSettings(false);
-        auto person = std::make_shared<ScriptedPerson>();
-        person->commandAt = [](int call) { return call % 2 == 0 ? 0.3 : -0.3; };
+        auto person = std::make_shared<ScriptedPartner>();
+        person->commandAt = [](int call, int) { return call % 2 == 0 ? 0.3 : -0.3; };
         qint64 id = 0;
         {
             ExperimentController first(study.path);

@@ -8,6 +8,7 @@
 // `cotilt-twin` (docs/rig.md).
 
 #include "cotilt/app/control_loop.h"
+#include "cotilt/app/mocap_hand_partner.h"
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/simulated_person.h"
 #include "test_twin_support.h"
@@ -18,18 +19,6 @@
 
 using namespace cotilt;
 using namespace cotilt::testing;
-
-namespace {
-
-// The person's axis is the hand tray seen by mocap: the loop asks, the rig ignores.
-class MocapHandPartner : public app::Partner {
-public:
-    QString name() const override { return QStringLiteral("mocap"); }
-    app::TrayAxis axis() const override { return app::TrayAxis::Y; }
-    double command(const sim::Observation&, int) override { return 0.0; }
-};
-
-} // namespace
 
 class TestTwinRig : public QObject {
     Q_OBJECT
@@ -184,7 +173,7 @@ private slots:
         QObject::connect(&loop, &app::ControlLoop::episodeFinished,
                          [&](const app::EpisodeRecord& e) { episodes.push_back(e); });
 
-        auto person = std::make_shared<MocapHandPartner>();
+        auto person = std::make_shared<app::MocapHandPartner>();
         constexpr int kCap = 5; // steps per episode here (the protocol's 200 take minutes)
         std::vector<app::SegmentPlan> plans;
         const auto plan = [&](int block, app::Phase phase, app::AgentMode mode, int episodes,

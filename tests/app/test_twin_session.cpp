@@ -36,12 +36,12 @@ private slots:
     void safetyInterventionsAreEventRowsWithTheirEpisode() {
         auto twin = makeTwin();
         Study study;
-        auto person = std::make_shared<ScriptedPerson>();
+        auto person = std::make_shared<ScriptedPartner>();
         // Episode 0 (calls 0..7): full tilt about y for 4 steps (0.8 s at
         // 0.2 rad/s would pass the 0.1 rad limit: the supervisor brakes at
         // 0.095 rad), then back. Episode 1 (calls 8..15): level, and a 0.1 s
         // occlusion of the ball (the grace period is 0.25 s: bridged).
-        person->commandAt = [](int call) { return call < 4 ? 1.0 : (call < 8 ? -1.0 : 0.0); };
+        person->commandAt = [](int call, int) { return call < 4 ? 1.0 : (call < 8 ? -1.0 : 0.0); };
         person->onCall = [&](int call) {
             if (call == 10)
                 twin->server().inject({twin::TwinFault::Kind::Occlusion, 0.0, 0.1});
@@ -130,8 +130,8 @@ private slots:
     void emergencyStopFromTheControllersThreadStopsTheArmAtOnce() {
         auto twin = makeTwin();
         Study study;
-        auto person = std::make_shared<ScriptedPerson>();
-        person->commandAt = [](int call) { return call % 2 == 0 ? 0.5 : -0.5; };
+        auto person = std::make_shared<ScriptedPartner>();
+        person->commandAt = [](int call, int) { return call % 2 == 0 ? 0.5 : -0.5; };
         ExperimentController controller(study.path);
         controller.setRecorderCommitIntervalMs(50);
         const qint64 id = controller.prepareSession(

@@ -1,7 +1,6 @@
 #pragma once
-// Shared by test_twin_session and test_twin_resume: a scripted person, a tiny
-// two-block protocol, a study database with one subject, and a rig
-// SessionSetup pointing at an in-process twin.
+// Shared by test_twin_session and test_twin_resume: a tiny two-block protocol, a study database
+// with one subject, and a rig SessionSetup pointing at an in-process twin.
 
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/protocol.h"
@@ -10,30 +9,11 @@
 
 #include <QTemporaryDir>
 
-#include <atomic>
 #include <functional>
 
 namespace cotilt::testing {
 
 using namespace cotilt::app;
-
-// The person's axis, scripted per call: `commandAt(call)`; `onCall(call)` first.
-class ScriptedPerson : public Partner {
-public:
-    std::function<double(int)> commandAt = [](int) { return 0.0; };
-    std::function<void(int)> onCall;
-    QString name() const override { return QStringLiteral("scripted"); }
-    TrayAxis axis() const override { return TrayAxis::Y; }
-    double command(const sim::Observation&, int) override {
-        const int call = m_calls++;
-        if (onCall)
-            onCall(call);
-        return commandAt(call);
-    }
-
-private:
-    std::atomic<int> m_calls{0};
-};
 
 // Block 0's tests, then one block of training (`trainSteps`), `updates`
 // offline updates and `tests1` tests; episodes of `cap` steps.

@@ -6,6 +6,7 @@
 
 #include "cotilt/robot/rig_environment.h"
 #include "cotilt/sim/layout.h"
+#include "support/session_support.h"
 #include "twin_server.h"
 
 #include <QThread>
@@ -14,10 +15,6 @@
 #include <stdexcept>
 
 namespace cotilt::testing {
-
-inline sim::Layout paperLayout() {
-    return sim::loadShippedLayout("paper", COTILT_RESOURCES_DIR);
-}
 
 class InProcessTwin {
 public:
