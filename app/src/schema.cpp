@@ -13,6 +13,22 @@ namespace cotilt::app {
 
 namespace {
 
+// Step 4, in a function of its own so that buildMigrations stays a page.
+SchemaMigration rigDescriptionStep() {
+    return SchemaMigration{
+        4,
+        QStringLiteral("sessions.rig_description: the rig description (hosts, calibration and "
+                       "its sha256) a rig session last ran with, filled for older files from "
+                       "their newest 'backend-config' event that has one"),
+        {
+            QStringLiteral("ALTER TABLE sessions ADD COLUMN rig_description TEXT"),
+            QStringLiteral("UPDATE sessions SET rig_description = (SELECT e.detail FROM events e"
+                           " WHERE e.session_id = sessions.id AND e.type = 'backend-config'"
+                           " AND e.detail LIKE '%\"calibrationSha256\"%'"
+                           " ORDER BY e.time DESC, e.id DESC LIMIT 1)"),
+        }};
+}
+
 // The schema is only ever extended by appending a step; a shipped step is
 // never edited, so every file's history is one of these prefixes.
 std::vector<SchemaMigration> buildMigrations() {
@@ -129,18 +145,7 @@ std::vector<SchemaMigration> buildMigrations() {
                            " merged TEXT,"
                            " UNIQUE (sweep_sha256, job_id, source_session_id))"),
         }});
-    steps.push_back(SchemaMigration{
-        4,
-        QStringLiteral("sessions.rig_description: the rig description (hosts, calibration and "
-                       "its sha256) a rig session last ran with, filled for older files from "
-                       "their newest 'backend-config' event that has one"),
-        {
-            QStringLiteral("ALTER TABLE sessions ADD COLUMN rig_description TEXT"),
-            QStringLiteral("UPDATE sessions SET rig_description = (SELECT e.detail FROM events e"
-                           " WHERE e.session_id = sessions.id AND e.type = 'backend-config'"
-                           " AND e.detail LIKE '%\"calibrationSha256\"%'"
-                           " ORDER BY e.time DESC, e.id DESC LIMIT 1)"),
-        }});
+    steps.push_back(rigDescriptionStep());
     return steps;
 }
 
