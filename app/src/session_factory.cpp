@@ -36,6 +36,13 @@ QString rigFieldName(robot::RigField field) {
     return QStringLiteral("rig");
 }
 
+std::vector<robot::RigField> rigFields() {
+    std::vector<robot::RigField> all;
+    for (const auto& [f, name] : kRigFields)
+        all.push_back(f);
+    return all;
+}
+
 std::optional<robot::RigField> rigFieldFromName(const QString& field) {
     for (const auto& [f, name] : kRigFields)
         if (field == QLatin1String(name))

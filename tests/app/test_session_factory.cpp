@@ -281,6 +281,7 @@ private slots:
             names.insert(name);
         }
         QCOMPARE(names.size(), int(std::size(all)));
+        QCOMPARE(rigFields(), std::vector<RigField>(std::begin(all), std::end(all)));
         QVERIFY(!rigFieldFromName("partner"));
     }
 

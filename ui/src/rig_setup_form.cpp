@@ -1,5 +1,7 @@
 #include "rig_setup_form.h"
 
+#include "cotilt/app/session_factory.h"
+
 #include <QCheckBox>
 #include <QDir>
 #include <QFileDialog>
@@ -85,19 +87,10 @@ RigSetupForm::RigSetupForm(QWidget* parent)
     m_calibrationNote->setWordWrap(true);
     m_calibrationNote->setStyleSheet("color: palette(mid);");
 
-    const std::pair<RigField, const char*> names[] = {
-        {RigField::RobotHost, "robotHost"},
-        {RigField::StatePort, "statePort"},
-        {RigField::ScriptPort, "scriptPort"},
-        {RigField::MocapServer, "mocapServer"},
-        {RigField::MocapCommandPort, "mocapCommandPort"},
-        {RigField::MocapLocalAddress, "mocapLocalAddress"},
-        {RigField::MocapDataPort, "mocapDataPort"},
-        {RigField::MocapMulticastGroup, "mocapMulticastGroup"},
-        {RigField::Calibration, "calibration"},
-    };
-    for (const auto& [field, name] : names)
-        m_errors[field] = errorLine(QStringLiteral("rigError_%1").arg(QLatin1String(name)));
+    // "rigError_robotHost"...: the field's name in the session factory's errors.
+    for (RigField field : app::rigFields())
+        m_errors[field] =
+            errorLine(QStringLiteral("rigError_%1").arg(app::rigFieldName(field).section('.', 1)));
 
     // Each row: the fields, then the error lines of its fields.
     auto row = [](std::initializer_list<QWidget*> widgets, std::initializer_list<QLabel*> errors) {

@@ -23,12 +23,16 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
+#include <vector>
 
 namespace cotilt::app {
 
 // "rig.robotHost", "rig.statePort", ... "rig.calibration": a rig field's name
 // in a SettingError (the names of the GUI's saved rig settings).
 QString rigFieldName(robot::RigField field);
+// Every RigField, in the order a form shows them.
+std::vector<robot::RigField> rigFields();
 // The RigField of a "rig.<name>" field; std::nullopt for another field.
 std::optional<robot::RigField> rigFieldFromName(const QString& field);
 
