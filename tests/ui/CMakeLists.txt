@@ -45,7 +45,7 @@ target_include_directories(test_ui_rig_twin PRIVATE ${CMAKE_SOURCE_DIR}/tests/ap
 # The rig screenshot of docs/gui.md (not a test): see the comment at the top of the file.
 add_executable(cotilt-ui-rig-screenshot screenshot_rig_session.cpp gui_test_support.h)
 target_link_libraries(cotilt-ui-rig-screenshot PRIVATE cotilt_ui cotilt_twin Qt6::Test)
-target_include_directories(cotilt-ui-rig-screenshot PRIVATE ${CMAKE_SOURCE_DIR}/tests/app)
+target_include_directories(cotilt-ui-rig-screenshot PRIVATE ${CMAKE_SOURCE_DIR}/tests/app ${CMAKE_SOURCE_DIR}/tests)
 target_compile_definitions(cotilt-ui-rig-screenshot PRIVATE COTILT_RESOURCES_DIR="${CMAKE_SOURCE_DIR}/resources")
 set_target_properties(cotilt-ui-rig-screenshot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 
