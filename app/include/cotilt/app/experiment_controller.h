@@ -31,6 +31,8 @@
 #include "cotilt/app/partner.h"
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/records.h"
+#include "cotilt/app/session_choice.h"
+#include "cotilt/app/session_plan.h"
 #include "cotilt/app/simulated_person.h"
 #include "cotilt/app/statistics.h"
 #include "cotilt/sim/layout.h"
@@ -57,9 +59,9 @@ class StudyDatabase;
 struct SessionSetup {
     Protocol protocol;
     sim::Layout layout;
-    QString partnerSpec = "intermediate"; // PersonProfile::parse() spec, or "keyboard", "random"
-    // The person's partner; empty: built from partnerSpec (a SimulatedPerson or
-    // RandomPartner). The GUI passes its KeyboardPartner here.
+    PartnerChoice partner; // PartnerChoice::parse("intermediate"), "keyboard", "random"...
+    // The person's partner; empty: built from `partner` (makePerson in
+    // session_factory.h). The GUI passes its KeyboardPartner here.
     std::shared_ptr<Partner> person;
     QString preset = "paper";                  // agent::SacConfig::preset name
     std::optional<agent::SacConfig> sacConfig; // overrides the preset (its seed is replaced)
@@ -68,7 +70,7 @@ struct SessionSetup {
     // Where checkpoints go; empty: "<database>.checkpoints/session-<id>".
     QString checkpointDir;
     bool realTime = false; // forced on when the person is a person at this computer
-    QString backend = "sim";
+    Backend backend = Backend::Sim;
     // Builds each segment's world instead of the Box2D tray (the rig backend:
     // robot::rigEnvironmentFactory). Such a world keeps real time itself, so
     // the loop then runs with realTime off.
@@ -102,13 +104,6 @@ struct SessionOutcome {
     std::vector<LearningCurvePoint> learningCurve;
     double wallSeconds = 0.0;
     qint64 overruns = 0;
-};
-
-// A setup that cannot run (a bad partner spec, a preset that does not exist, a
-// checkpoint that is missing...). The message says what and how to fix it.
-class SessionError : public std::runtime_error {
-public:
-    using std::runtime_error::runtime_error;
 };
 
 class ExperimentController : public QObject {
@@ -145,8 +140,9 @@ public:
         m_resumeBackendConfig = backendConfig;
         m_acceptCalibrationChange = acceptCalibrationChange;
     }
-    // The newest "backend-config" event of a session that describes the rig
-    // (has "calibrationSha256"), parsed ({} if none).
+    // The rig the session last ran with: its row's rig_description (the
+    // newest "backend-config" event that has a "calibrationSha256"), parsed
+    // ({} if none).
     static QJsonObject recordedBackendConfig(const StudyDatabase& db, qint64 sessionId);
 
     // Synchronous: runs the prepared session to its end in this thread.
@@ -190,14 +186,21 @@ signals:
     void error(QString message);
 
 private:
-    struct Stage;
+    using Stage = PlannedStage;
+    // The plan from `fromBlock` on (session_plan.h); the run starts at its first stage.
     void buildStages(int fromBlock);
     // Resuming a rig session: the events that record its calibration now, or
     // a SessionError when it changed and the change was not accepted.
     QVector<EventRecord> resumeCalibrationEvents(qint64 sessionId) const;
     void buildObjects(const SessionSetup& setup, const SessionRecord& session);
     void wire(bool threaded);
-    bool runStageSync(const Stage& stage);
+    // The one stage dispatch of both modes: threaded, starts the stage on its
+    // component's thread (stageDone follows) and returns true; synchronous,
+    // runs it to its end and returns whether it succeeded.
+    bool runStage(const Stage& stage);
+    bool runSegmentStage(const Stage& stage);
+    bool runBurstStage(const Stage& stage);
+    bool runCheckpointStage(const Stage& stage);
     void dispatchStage();
     void stageDone(bool ok, const QString& message);
     void segmentDone(const SegmentResult& result);
@@ -246,8 +249,8 @@ private:
     bool m_segmentInFlight = false; // the loop runs a segment (it records its own e-stop)
     QString m_failure;              // set by a failing component, ends the run
 
-    std::vector<Stage> m_stages;
-    std::size_t m_stage = 0;
+    SessionPlan m_plan;
+    std::size_t m_stage = 0; // in m_plan
     std::vector<LearningCurvePoint> m_curve;
     std::function<void(int)> m_segmentHook;
     int m_segmentsDone = 0;
@@ -255,11 +258,9 @@ private:
 
     // Measured rates for the ETA.
     QElapsedTimer m_wall;
-    double m_stepSeconds = 0.0;   // mean seconds per environment step
-    double m_updateSeconds = 0.0; // mean seconds per update
-    qint64 m_updatesDone = 0;     // agent update count as last reported
-    qint64 m_stepsLeft = 0;       // after the current segment
-    qint64 m_updatesLeft = 0;     // after the current burst
+    RateEstimate m_rates;
+    qint64 m_updatesDone = 0; // agent update count as last reported
+    qint64 m_updatesLeft = 0; // after the current burst
     QElapsedTimer m_stageTimer;
     qint64 m_overruns = 0;
 };
