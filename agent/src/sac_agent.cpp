@@ -56,7 +56,7 @@ struct SacAgent::Impl {
         , pair(c.threads == 2) {
         batch.resize(c.obsDim, c.actDim, c.batchSize);
         if (c.criticDropout > 0.0f)
-            batch.resizeDropout(c.hidden, c.batchSize);
+            batch.resizeDropout(c.hidden, c.batchSize, c.criticEnsemble);
         actScratch.resize(detail::policyScratchSize(core.actor()));
         refreshNormView();
     }
@@ -134,20 +134,35 @@ struct SacAgent::Impl {
                 for (Eigen::Index i = 0; i < m.size(); ++i)
                     m.data()[i] = rng.uniform01() < rate ? 0.0f : keep;
         }
+        // REDQ's subset of the target critics: targetSubset distinct ones (a
+        // partial Fisher–Yates shuffle); none drawn when all of them are used.
+        if (config.targetSubset < config.criticEnsemble) {
+            std::vector<int> all(std::size_t(config.criticEnsemble));
+            for (int k = 0; k < config.criticEnsemble; ++k)
+                all[std::size_t(k)] = k;
+            for (int i = 0; i < config.targetSubset; ++i) {
+                const auto j = std::size_t(i) +
+                               std::size_t(rng.below(std::uint64_t(config.criticEnsemble - i)));
+                std::swap(all[std::size_t(i)], all[j]);
+            }
+            batch.targetCritics.assign(all.begin(), all.begin() + config.targetSubset);
+        }
     }
 
     // The networks in checkpoint order, with their optimisers (nullptr: a target).
     template <typename F>
     void forEachNetwork(F&& f) {
         f("actor", core.actor(), &core.actorOptimizer());
-        for (int k = 0; k < 2; ++k)
-            f(k ? "critic 2" : "critic 1", core.critic(k), &core.criticOptimizer(k));
+        for (int k = 0; k < core.critics(); ++k)
+            f(("critic " + std::to_string(k + 1)).c_str(), core.critic(k),
+              &core.criticOptimizer(k));
         if (core.hasValueNetwork()) {
             f("value network", core.value(), &core.valueOptimizer());
             f("target value network", core.valueTarget(), nullptr);
         } else {
-            for (int k = 0; k < 2; ++k)
-                f(k ? "target critic 2" : "target critic 1", core.criticTarget(k), nullptr);
+            for (int k = 0; k < core.critics(); ++k)
+                f(("target critic " + std::to_string(k + 1)).c_str(), core.criticTarget(k),
+                  nullptr);
         }
     }
 
@@ -191,7 +206,9 @@ UpdateMetrics SacAgent::update() {
     if (d.config.resetInterval > 0 && d.updates > 0 && d.updates % d.config.resetInterval == 0)
         d.resetNetworks();
     d.sampleBatch();
-    const SacLosses<float> l = d.core.step(d.batch, true, !d.actsRandomly(), d.pair);
+    const bool random = d.actsRandomly();
+    const SacLosses<float> l =
+        d.core.step(d.batch, true, !random, d.pair, !(random && d.config.actorWaitsForFirstReward));
     ++d.updates;
     return UpdateMetrics{l.critic + l.value, l.actor, l.alpha, l.alphaLoss, l.entropy};
 }
@@ -236,6 +253,7 @@ std::string SacAgent::Impl::serialize() {
     w.put<std::uint8_t>(config.normalizeObservations ? 1 : 0);
     w.putArray(config.obsScale.data(), config.obsScale.size()); // version 2
     w.put<std::uint8_t>(config.criticLayerNorm ? 1 : 0);        // version 3
+    w.put<std::int32_t>(config.criticEnsemble);                 // version 4
     w.put<std::uint64_t>(config.replayCapacity);
 
     w.put<std::uint64_t>(updates);
@@ -326,6 +344,14 @@ void SacAgent::Impl::deserialize(detail::ByteReader& r, const std::string& path,
             std::string(layerNorm ? "on" : "off") +
                 (version < 3 ? " (version " + std::to_string(version) + " file)" : std::string()),
             config.criticLayerNorm ? "on" : "off");
+    // The critic ensemble (version 4; earlier files have the twin critics).
+    const std::int32_t ensemble = version >= 4 ? r.get<std::int32_t>("critic ensemble size") : 2;
+    if (ensemble != config.criticEnsemble)
+        mismatch(
+            "critic ensemble of",
+            std::to_string(ensemble) + " critics" +
+                (version < 4 ? " (version " + std::to_string(version) + " file)" : std::string()),
+            std::to_string(config.criticEnsemble) + " critics");
     const auto capacity = r.get<std::uint64_t>("replay capacity");
     if (capacity != config.replayCapacity)
         mismatch("replay capacity", std::to_string(capacity),

@@ -104,6 +104,16 @@ void SacConfig::validate() const {
         fail("criticDropout", "must be in [0, 1), got " + std::to_string(criticDropout));
     if (nStep < 1 || nStep > 1000)
         fail("nStep", "must be in 1..1000, got " + std::to_string(nStep));
+    if (criticEnsemble < 2 || criticEnsemble > 10)
+        fail("criticEnsemble", "must be in 2..10, got " + std::to_string(criticEnsemble));
+    if (criticEnsemble > 2 && variant != SacVariant::TwinQ)
+        fail("criticEnsemble", "above 2 needs the TwinQ variant (ValueNetwork has two critics)");
+    if (targetSubset < 1 || targetSubset > criticEnsemble)
+        fail("targetSubset", "must be in 1..criticEnsemble (" + std::to_string(criticEnsemble) +
+                                 "), got " + std::to_string(targetSubset));
+    if (actorWaitsForFirstReward && !randomUntilFirstReward)
+        fail("actorWaitsForFirstReward", "needs randomUntilFirstReward (it waits for the same "
+                                         "first reward)");
     if (threads != 1 && threads != 2)
         fail("threads", "must be 1 or 2, got " + std::to_string(threads));
 }

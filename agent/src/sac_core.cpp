@@ -38,7 +38,14 @@ SacCore<Scalar>::SacCore(const SacConfig& config, Rng& rng)
     m_actor.resize(m_wsPi, b);
     m_samplePi.resize(m_actDim, b);
 
-    for (int k = 0; k < 2; ++k) {
+    const auto n = static_cast<std::size_t>(config.criticEnsemble);
+    m_q.resize(n);
+    m_gQ.resize(n);
+    m_optQ.resize(n);
+    m_wsQ.resize(n);
+    m_wsQPi.resize(n);
+    m_dInput.resize(n);
+    for (int k = 0; k < critics(); ++k) {
         m_q[k] = Net(netSizes(inQ, config.hidden, 1), config.activation, config.criticLayerNorm,
                      config.criticDropout > 0.0f);
         m_q[k].initialize(rng, config.init);
@@ -59,7 +66,9 @@ SacCore<Scalar>::SacCore(const SacConfig& config, Rng& rng)
     } else {
         m_actor.resize(m_wsPiNext, b);
         m_sampleNext.resize(m_actDim, b);
-        for (int k = 0; k < 2; ++k) {
+        m_qTarget.resize(n);
+        m_wsQT.resize(n);
+        for (int k = 0; k < critics(); ++k) {
             m_qTarget[k] = m_q[k];
             m_q[k].resize(m_wsQT[k], b);
         }
@@ -106,7 +115,8 @@ void SacCore<Scalar>::buildInputs(const SacBatch<Scalar>& b) {
 
 template <typename Scalar>
 SacLosses<Scalar> SacCore<Scalar>::step(const SacBatch<Scalar>& batch, bool applySteps,
-                                        bool learnAlpha, ParallelPair& pair) {
+                                        bool learnAlpha, ParallelPair& pair, bool learnActor) {
+    m_learnActor = learnActor;
     SacLosses<Scalar> losses =
         hasValueNetwork() ? stepValue(batch, applySteps, pair) : stepTwinQ(batch, applySteps, pair);
     alphaStep(losses, applySteps && learnAlpha && m_config.learnAlpha);
@@ -140,14 +150,24 @@ SacLosses<Scalar> SacCore<Scalar>::stepTwinQ(const SacBatch<Scalar>& b, bool app
         setMasks(b, k, 1, m_wsQ[k]);
         m_q[k].forward(m_sa, m_wsQ[k]);
     };
-    pair.run([&] { criticForward(0); }, [&] { criticForward(1); });
+    forCritics(pair, criticForward);
 
-    // y = r + γ (1 − d) (min_k Q̄_k(s', a') − α log π(a'|s'))
-    m_target.array() =
-        m_wsQT[0].output().array().min(m_wsQT[1].output().array()) - alpha * m_sampleNext.logProb;
+    // y = r + γ (1 − d) (min_k Q̄_k(s', a') − α log π(a'|s')), k over the batch's
+    // subset of the target critics (REDQ) or all of them.
+    if (b.targetCritics.empty()) {
+        m_target = m_wsQT[0].output();
+        for (int k = 1; k < critics(); ++k)
+            m_target.array() = m_target.array().min(m_wsQT[k].output().array());
+    } else {
+        m_target = m_wsQT[std::size_t(b.targetCritics[0])].output();
+        for (std::size_t i = 1; i < b.targetCritics.size(); ++i)
+            m_target.array() =
+                m_target.array().min(m_wsQT[std::size_t(b.targetCritics[i])].output().array());
+    }
+    m_target.array() -= alpha * m_sampleNext.logProb.array();
     m_target.array() =
         b.reward.array() + Scalar(m_config.gamma) * b.notDone.array() * m_target.array();
-    for (int k = 0; k < 2; ++k) {
+    for (int k = 0; k < critics(); ++k) {
         auto& d = m_wsQ[k].outputGrad();
         d = m_wsQ[k].output() - m_target;
         out.critic += d.squaredNorm() * invB;
@@ -164,18 +184,31 @@ SacLosses<Scalar> SacCore<Scalar>::stepTwinQ(const SacBatch<Scalar>& b, bool app
         setMasks(b, k, 2, m_wsQPi[k]);
         m_q[k].forward(m_sPi, m_wsQPi[k]);
     };
-    pair.run([&] { criticStep(0); }, [&] { criticStep(1); });
+    forCritics(pair, criticStep);
 
-    // Actor loss mean(α log π − min_k Q_k); the gradient of the min goes to the
-    // smaller critic of each sample.
-    const auto& q0 = m_wsQPi[0].output();
-    const auto& q1 = m_wsQPi[1].output();
-    out.actor = (alpha * m_samplePi.logProb - q0.array().min(q1.array())).sum() * invB;
-    m_wsQPi[0].outputGrad().array() = (q0.array() <= q1.array()).template cast<Scalar>() * -invB;
-    m_wsQPi[1].outputGrad().array() = -invB - m_wsQPi[0].outputGrad().array();
-    pair.run([&] { m_q[0].backward(m_sPi, m_wsQPi[0], nullptr, &m_dInput[0]); },
-             [&] { m_q[1].backward(m_sPi, m_wsQPi[1], nullptr, &m_dInput[1]); });
-    m_dLossDa = m_dInput[0].bottomRows(m_actDim) + m_dInput[1].bottomRows(m_actDim);
+    if (critics() == 2) {
+        // Actor loss mean(α log π − min_k Q_k); the gradient of the min goes to
+        // the smaller critic of each sample.
+        const auto& q0 = m_wsQPi[0].output();
+        const auto& q1 = m_wsQPi[1].output();
+        out.actor = (alpha * m_samplePi.logProb - q0.array().min(q1.array())).sum() * invB;
+        m_wsQPi[0].outputGrad().array() =
+            (q0.array() <= q1.array()).template cast<Scalar>() * -invB;
+        m_wsQPi[1].outputGrad().array() = -invB - m_wsQPi[0].outputGrad().array();
+    } else {
+        // REDQ's policy objective: mean(α log π − (1/N) Σ_k Q_k).
+        const Scalar invN = Scalar(1) / Scalar(critics());
+        Scalar qSum = 0;
+        for (int k = 0; k < critics(); ++k) {
+            qSum += m_wsQPi[k].output().sum();
+            m_wsQPi[k].outputGrad().setConstant(-invB * invN);
+        }
+        out.actor = (alpha * m_samplePi.logProb.sum() - qSum * invN) * invB;
+    }
+    forCritics(pair, [&](int k) { m_q[k].backward(m_sPi, m_wsQPi[k], nullptr, &m_dInput[k]); });
+    m_dLossDa = m_dInput[0].bottomRows(m_actDim);
+    for (int k = 1; k < critics(); ++k)
+        m_dLossDa += m_dInput[k].bottomRows(m_actDim);
     actorStep(b, m_dLossDa, alpha, apply, pair);
     return out;
 }
@@ -259,7 +292,7 @@ void SacCore<Scalar>::actorStep(const SacBatch<Scalar>& b, const Mat& dLossDa, S
             [&](auto&& weightGrad, auto&& inputGrad) { pair.run(weightGrad, inputGrad); });
     else
         m_actor.backward(b.obs, m_wsPi, m_gActor.data(), nullptr);
-    if (apply)
+    if (apply && m_learnActor)
         m_optActor.step(m_actor.params().data(), m_gActor.data());
 }
 

@@ -6,6 +6,7 @@
 // any implementation on Eigen can reach.
 
 #include "bench_options.h"
+#include "bench_session.h"
 
 #include "cotilt/agent/eigen.h"
 #include "cotilt/agent/sac_agent.h"
@@ -67,12 +68,13 @@ std::vector<Product> updateProducts(const SacConfig& c) {
             }
     };
     if (!value) {
+        const int n = c.criticEnsemble;
         forward(actor, 2);  // policy at s' and s
-        forward(critic, 2); // target critics at (s', a')
-        forward(critic, 2); // critics at (s, a)
-        backward(critic, 2, true, false);
-        forward(critic, 2); // critics at (s, ã)
-        backward(critic, 2, false, true);
+        forward(critic, n); // target critics at (s', a')
+        forward(critic, n); // critics at (s, a)
+        backward(critic, n, true, false);
+        forward(critic, n); // critics at (s, ã)
+        backward(critic, n, false, true);
         backward(actor, 1, true, false);
     } else {
         forward(vnet, 2);   // target V at s', V at s
@@ -147,10 +149,11 @@ private:
     std::vector<std::size_t> m_index; // product → its shape's operands
 };
 
-// The learner's settings from the options: a preset, then --hidden, --batch,
-// --threads and --variant on top.
+// The learner's settings from the options: a preset and its --sac overrides,
+// then --hidden, --batch, --threads and --variant on top.
 SacConfig benchConfig(const BenchOptions& o) {
-    SacConfig c = SacConfig::preset(o.str("preset"));
+    SacConfig c = o.given("sac") ? sacOverrides(o.str("preset"), o.str("sac"))
+                                 : SacConfig::preset(o.str("preset"));
     if (o.given("hidden")) {
         const long long h = o.integer("hidden");
         c.hidden = {int(h), int(h)};
@@ -185,6 +188,7 @@ std::string hiddenText(const SacConfig& c) {
 int benchSac(const Args& args) {
     try {
         const BenchOptions o(args, {{"preset", "paper"},
+                                    {"sac", ""},
                                     {"hidden", ""},
                                     {"batch", ""},
                                     {"threads", "1"},
@@ -264,26 +268,28 @@ int benchSac(const Args& args) {
         const double inferStochasticUs = since(t0) / k * 1e6;
 
         const std::string hidden = hiddenText(c);
-        std::printf("{\"impl\":\"cotilt-eigen-%d.%d.%d\",\"preset\":\"%s\",\"variant\":\"%s\","
-                    "\"hidden\":\"%s\",\"batch\":%d,\"threads\":%d,\"updates_per_s\":%.1f,"
+        std::printf("{\"impl\":\"cotilt-eigen-%d.%d.%d\",\"preset\":\"%s\",\"sac\":%s,"
+                    "\"variant\":\"%s\",\"hidden\":\"%s\",\"batch\":%d,\"threads\":%d,\"updates_"
+                    "per_s\":%.1f,"
                     "\"us_per_update\":%.1f,\"inference_us\":%.3f,"
                     "\"inference_stochastic_us\":%.3f,\"gemm_flops_per_update\":%.0f,"
                     "\"gemm_gflops_achieved\":%.1f,\"gemm_only_updates_per_s\":%.1f,"
                     "\"gemm_only_gflops\":%.1f,\"fraction_of_gemm_bound\":%.3f,"
                     "\"cores_used\":%.2f,\"losses_finite\":%s,\"native\":%s}\n",
                     EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION,
-                    o.str("preset").c_str(), o.str("variant").c_str(), hidden.c_str(), c.batchSize,
-                    c.threads, updatesPerSecond, 1e6 / updatesPerSecond, inferUs, inferStochasticUs,
-                    flops, flops * updatesPerSecond / 1e9, boundPerSecond,
-                    flops * boundPerSecond / 1e9, updatesPerSecond / boundPerSecond,
-                    cpuSeconds / updateSeconds, finite ? "true" : "false",
-                    COTILT_NATIVE_BUILD ? "true" : "false");
+                    o.str("preset").c_str(), jsonString(o.str("sac")).c_str(),
+                    o.str("variant").c_str(), hidden.c_str(), c.batchSize, c.threads,
+                    updatesPerSecond, 1e6 / updatesPerSecond, inferUs, inferStochasticUs, flops,
+                    flops * updatesPerSecond / 1e9, boundPerSecond, flops * boundPerSecond / 1e9,
+                    updatesPerSecond / boundPerSecond, cpuSeconds / updateSeconds,
+                    finite ? "true" : "false", COTILT_NATIVE_BUILD ? "true" : "false");
         return finite ? 0 : 1;
     } catch (const BenchOptions::HelpRequested&) {
         std::printf(
             "usage: cotilt-bench sac [--preset paper|sb3] [--hidden H] [--batch B] [--threads "
             "1|2]\n"
             "       [--seconds 5] [--variant twinq|value] [--bound-seconds 2]\n"
+            "       [--sac field=value,...] (the preset's overrides, as the study benches)\n"
             "Updates per second of the learner on 100,000 random transitions, µs per\n"
             "single-state inference, and the rate of the update's matrix products alone.\n");
         return 0;

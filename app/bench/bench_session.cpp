@@ -99,8 +99,8 @@ const char* const sacOverrideHelp =
     "  --sac F=V,...  SacConfig fields on top of the preset (lr, alphaLr, alphaMin,\n"
     "                 initialAlpha, learnAlpha, targetEntropy, batchSize, gamma, tau,\n"
     "                 normalizeObservations, obsClip, obsScale=5:5:2:2:10:10,\n"
-    "                 randomUntilFirstReward, criticLayerNorm, criticDropout, nStep,\n"
-    "                 resetInterval,\n"
+    "                 randomUntilFirstReward, actorWaitsForFirstReward, criticLayerNorm,\n"
+    "                 criticDropout, nStep, resetInterval, criticEnsemble, targetSubset,\n"
     "                 variant=twinq|value, activation=tanh|relu, hidden=64x64)\n";
 
 agent::SacConfig sacOverrides(const std::string& preset, const std::string& spec) {

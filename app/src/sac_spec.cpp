@@ -47,10 +47,13 @@ QStringList sacOverrideFields() {
             "obsClip",
             "obsScale",
             "randomUntilFirstReward",
+            "actorWaitsForFirstReward",
             "criticLayerNorm",
             "criticDropout",
             "nStep",
             "resetInterval",
+            "criticEnsemble",
+            "targetSubset",
             "variant",
             "activation",
             "hidden"};
@@ -118,6 +121,8 @@ agent::SacConfig applySacOverrides(agent::SacConfig c, const std::string& spec) 
             c.obsClip = float(number());
         else if (key == "randomUntilFirstReward")
             c.randomUntilFirstReward = number() != 0;
+        else if (key == "actorWaitsForFirstReward")
+            c.actorWaitsForFirstReward = number() != 0;
         else if (key == "criticLayerNorm")
             c.criticLayerNorm = number() != 0;
         else if (key == "criticDropout")
@@ -128,7 +133,11 @@ agent::SacConfig applySacOverrides(agent::SacConfig c, const std::string& spec) 
             if (number() < 0)
                 throw std::invalid_argument(key + " must be >= 0, got '" + value + "'");
             c.resetInterval = static_cast<std::uint64_t>(number());
-        } else if (key == "variant")
+        } else if (key == "criticEnsemble")
+            c.criticEnsemble = int(whole());
+        else if (key == "targetSubset")
+            c.targetSubset = int(whole());
+        else if (key == "variant")
             c.variant = choice("value", "twinq") ? agent::SacVariant::ValueNetwork
                                                  : agent::SacVariant::TwinQ;
         else if (key == "activation")

@@ -54,18 +54,23 @@ bool sameBits(float a, float b) {
     return std::memcmp(&a, &b, sizeof a) == 0;
 }
 
-// An older file made from a version 3 file of an agent without a scale and
-// without critic layer normalisation, so the test knows the layout it claims:
-// version 2 lacks the layer-normalisation flag (1 byte after the scale's
-// array), version 1 also the scale's array (an 8-byte length of 0).
+// An older file made from a version 4 file of an agent without a scale,
+// without critic layer normalisation and with the twin critics, so the test
+// knows the layout it claims: version 3 lacks the ensemble size (4 bytes after
+// the layer-normalisation flag), version 2 also the flag (1 byte after the
+// scale's array), version 1 also the scale's array (an 8-byte length of 0).
 std::string olderVersion(std::string bytes, std::uint32_t version, const SacConfig& c) {
     const std::size_t header = 8 + 4 + 8 + 8;
     const std::size_t scaleAt = header + 4 + 4 + 8 + 4 * c.hidden.size() + 1 + 1 + 1;
     std::uint64_t count = 1;
     std::memcpy(&count, bytes.data() + scaleAt, sizeof count);
-    if (count != 0 || bytes[scaleAt + 8] != 0)
+    std::int32_t ensemble = 0;
+    std::memcpy(&ensemble, bytes.data() + scaleAt + 9, sizeof ensemble);
+    if (count != 0 || bytes[scaleAt + 8] != 0 || ensemble != 2)
         return {};
-    bytes.erase(scaleAt + 8, 1);
+    bytes.erase(scaleAt + 9, 4);
+    if (version <= 2)
+        bytes.erase(scaleAt + 8, 1);
     if (version == 1)
         bytes.erase(scaleAt, 8);
     std::memcpy(bytes.data() + 8, &version, sizeof version);
@@ -119,6 +124,8 @@ private slots:
     void versionOneFilesLoadWithoutAScale();
     void robustSettingsResumeBitIdentically();
     void versionTwoFilesLoadWithoutCriticLayerNorm();
+    void criticEnsembleResumesBitIdentically();
+    void versionThreeFilesLoadIntoTwinCritics();
     void writeIsAtomic();
 
 private:
@@ -385,6 +392,66 @@ void TestCheckpoint::versionTwoFilesLoadWithoutCriticLayerNorm() {
         QFAIL("a version 2 checkpoint was accepted by an agent with layer-normalised critics");
     } catch (const CheckpointError& e) {
         QVERIFY2(QString(e.what()).contains("off (version 2 file)"), e.what());
+    }
+}
+
+void TestCheckpoint::criticEnsembleResumesBitIdentically() {
+    // REDQ: four critics and their targets in the file, the target's subset
+    // drawn from the saved RNG: a reloaded agent goes on exactly as the original.
+    SacConfig c = testConfig();
+    c.criticEnsemble = 4;
+    c.targetSubset = 2;
+    SacAgent original(c);
+    feed(original, 200, 3);
+    for (int i = 0; i < 40; ++i)
+        original.update();
+    const std::string file = path("redq.ckpt");
+    original.saveCheckpoint(file);
+    SacConfig other = c;
+    other.seed = 9;
+    SacAgent resumed(other);
+    resumed.loadCheckpoint(file);
+    expectSameContinuation(original, resumed, 200);
+
+    // Another ensemble size has other networks: refused, both sizes named.
+    SacConfig three = c;
+    three.criticEnsemble = 3;
+    SacAgent t(three);
+    try {
+        t.loadCheckpoint(file);
+        QFAIL("a checkpoint of 4 critics loaded into an agent of 3");
+    } catch (const CheckpointError& e) {
+        QVERIFY2(QString(e.what()).contains("critic ensemble of 4 critics, this agent has 3"),
+                 e.what());
+    }
+}
+
+void TestCheckpoint::versionThreeFilesLoadIntoTwinCritics() {
+    SacConfig raw = testConfig();
+    raw.normalizeObservations = false;
+    SacAgent a(raw);
+    feed(a, 50, 4);
+    for (int i = 0; i < 10; ++i)
+        a.update();
+    const std::string v4 = path("v4.ckpt");
+    a.saveCheckpoint(v4);
+    const std::string bytes = olderVersion(readBytes(v4), 3, raw);
+    QVERIFY(!bytes.empty());
+    const std::string v3 = path("v3c.ckpt");
+    writeBytes(v3, bytes);
+    SacAgent b(raw);
+    b.loadCheckpoint(v3);
+    QCOMPARE(b.updateCount(), a.updateCount());
+    expectSameContinuation(a, b, 50);
+
+    SacConfig redq = raw;
+    redq.criticEnsemble = 5;
+    SacAgent r(redq);
+    try {
+        r.loadCheckpoint(v3);
+        QFAIL("a version 3 checkpoint (twin critics) was accepted by an agent of 5 critics");
+    } catch (const CheckpointError& e) {
+        QVERIFY2(QString(e.what()).contains("2 critics (version 3 file)"), e.what());
     }
 }
 

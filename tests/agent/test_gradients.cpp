@@ -2,7 +2,8 @@
 // precision on the same templated code the learner runs in float: every layer
 // of the MLP (tanh and ReLU, with and without layer normalisation and dropout,
 // the critics of DroQ), and every loss of the SAC update (critics,
-// actor, α, and V for the value-network variant). Then float against double.
+// actor, α, and V for the value-network variant; a REDQ ensemble of 3 and 4
+// critics with a subset in the target). Then float against double.
 
 #include "cotilt/agent/sac_core.h"
 
@@ -97,12 +98,15 @@ SacBatch<Scalar> randomBatch(const SacConfig& c, std::uint64_t seed) {
     out.noise = b.noise.cast<Scalar>();
     out.noiseNext = b.noiseNext.cast<Scalar>();
     if (c.criticDropout > 0) {
-        out.resizeDropout(c.hidden, c.batchSize);
+        out.resizeDropout(c.hidden, c.batchSize, c.criticEnsemble);
         for (auto& m : out.dropout)
             for (Eigen::Index i = 0; i < m.size(); ++i)
                 m.data()[i] =
                     Scalar(rng.uniform01() < c.criticDropout ? 0.0 : 1.0 / (1.0 - c.criticDropout));
     }
+    if (c.targetSubset < c.criticEnsemble) // REDQ: a fixed subset, the last critics
+        for (int k = c.criticEnsemble - c.targetSubset; k < c.criticEnsemble; ++k)
+            out.targetCritics.push_back(k);
     return out;
 }
 
@@ -123,13 +127,13 @@ void perturb(SacCore<double>& core, std::uint64_t seed) {
             }
     };
     jitter(core.actor());
-    for (int k = 0; k < 2; ++k)
+    for (int k = 0; k < core.critics(); ++k)
         jitter(core.critic(k));
     if (core.hasValueNetwork()) {
         jitter(core.value());
         jitter(core.valueTarget());
     } else {
-        for (int k = 0; k < 2; ++k)
+        for (int k = 0; k < core.critics(); ++k)
             jitter(core.criticTarget(k));
     }
 }
@@ -252,26 +256,34 @@ void TestGradients::sacLosses_data() {
     QTest::addColumn<int>("activation");
     QTest::addColumn<int>("variant");
     QTest::addColumn<bool>("droq"); // critics with layer normalisation and dropout 0.2
-    QTest::newRow("twin-q tanh") << int(Activation::Tanh) << int(SacVariant::TwinQ) << false;
-    QTest::newRow("twin-q relu") << int(Activation::ReLU) << int(SacVariant::TwinQ) << false;
-    QTest::newRow("value-network tanh")
-        << int(Activation::Tanh) << int(SacVariant::ValueNetwork) << false;
-    QTest::newRow("value-network relu")
-        << int(Activation::ReLU) << int(SacVariant::ValueNetwork) << false;
-    QTest::newRow("twin-q tanh droq") << int(Activation::Tanh) << int(SacVariant::TwinQ) << true;
-    QTest::newRow("twin-q relu droq") << int(Activation::ReLU) << int(SacVariant::TwinQ) << true;
-    QTest::newRow("value-network tanh droq")
-        << int(Activation::Tanh) << int(SacVariant::ValueNetwork) << true;
+    // REDQ: 0 = the twin critics; N = N critics, the target's min over the last 2.
+    QTest::addColumn<int>("ensemble");
+    const int tanh = int(Activation::Tanh), relu = int(Activation::ReLU);
+    const int twin = int(SacVariant::TwinQ), value = int(SacVariant::ValueNetwork);
+    QTest::newRow("twin-q tanh") << tanh << twin << false << 0;
+    QTest::newRow("twin-q relu") << relu << twin << false << 0;
+    QTest::newRow("value-network tanh") << tanh << value << false << 0;
+    QTest::newRow("value-network relu") << relu << value << false << 0;
+    QTest::newRow("twin-q tanh droq") << tanh << twin << true << 0;
+    QTest::newRow("twin-q relu droq") << relu << twin << true << 0;
+    QTest::newRow("value-network tanh droq") << tanh << value << true << 0;
+    QTest::newRow("redq 3 tanh") << tanh << twin << false << 3;
+    QTest::newRow("redq 4 relu droq") << relu << twin << true << 4;
 }
 
 void TestGradients::sacLosses() {
     QFETCH(int, activation);
     QFETCH(int, variant);
     QFETCH(bool, droq);
+    QFETCH(int, ensemble);
     SacConfig c = smallConfig(Activation(activation), SacVariant(variant));
     if (droq) {
         c.criticLayerNorm = true;
         c.criticDropout = 0.2f;
+    }
+    if (ensemble > 0) {
+        c.criticEnsemble = ensemble;
+        c.targetSubset = 2;
     }
     Rng init(c.seed);
     SacCore<double> core(c, init);
@@ -282,7 +294,9 @@ void TestGradients::sacLosses() {
     const SacLosses<double> at = core.step(b, false, true, sequential);
     QVERIFY(std::isfinite(at.critic) && std::isfinite(at.actor));
     const Eigen::VectorXd gActor = core.actorGrad();
-    const Eigen::VectorXd gQ[2] = {core.criticGrad(0), core.criticGrad(1)};
+    std::vector<Eigen::VectorXd> gQ;
+    for (int k = 0; k < core.critics(); ++k)
+        gQ.push_back(core.criticGrad(k));
     const Eigen::VectorXd gV = core.hasValueNetwork() ? core.valueGrad() : Eigen::VectorXd();
     const double gLogAlpha = core.logAlphaGrad();
 
@@ -292,8 +306,8 @@ void TestGradients::sacLosses() {
         compareWithFiniteDifferences(core.actor().params(), gActor, [&] { return losses().actor; });
     QVERIFY2(ca.maxRel < 1e-3, qPrintable(describe("actor loss w.r.t. the actor", ca)));
     QVERIFY(gActor.norm() > 1e-4);
-    for (int k = 0; k < 2; ++k) {
-        const auto cq = compareWithFiniteDifferences(core.critic(k).params(), gQ[k],
+    for (int k = 0; k < core.critics(); ++k) {
+        const auto cq = compareWithFiniteDifferences(core.critic(k).params(), gQ[std::size_t(k)],
                                                      [&] { return losses().critic; });
         QVERIFY2(cq.maxRel < 1e-3,
                  qPrintable(describe("critic loss w.r.t. critic", cq) + QString::number(k + 1)));
@@ -325,10 +339,15 @@ void TestGradients::floatPathAgreesWithDouble() {
     QFETCH(int, activation);
     QFETCH(int, variant);
     QFETCH(bool, droq);
+    QFETCH(int, ensemble);
     SacConfig c = smallConfig(Activation(activation), SacVariant(variant));
     if (droq) {
         c.criticLayerNorm = true;
         c.criticDropout = 0.2f;
+    }
+    if (ensemble > 0) {
+        c.criticEnsemble = ensemble;
+        c.targetSubset = 2;
     }
     c.batchSize = 32;
     Rng initF(c.seed), initD(c.seed);
@@ -339,7 +358,7 @@ void TestGradients::floatPathAgreesWithDouble() {
         to.params() = from.params().cast<double>();
     };
     copy(f.actor(), d.actor());
-    for (int k = 0; k < 2; ++k) {
+    for (int k = 0; k < f.critics(); ++k) {
         copy(f.critic(k), d.critic(k));
         if (!f.hasValueNetwork())
             copy(f.criticTarget(k), d.criticTarget(k));
@@ -363,7 +382,7 @@ void TestGradients::floatPathAgreesWithDouble() {
         if (step == 0) {
             QVERIFY2(relDiff(f.actorGrad().cast<double>(), d.actorGrad()) < 1e-4,
                      "actor gradient: float differs from double");
-            for (int k = 0; k < 2; ++k)
+            for (int k = 0; k < f.critics(); ++k)
                 QVERIFY2(relDiff(f.criticGrad(k).cast<double>(), d.criticGrad(k)) < 1e-4,
                          "critic gradient: float differs from double");
         }

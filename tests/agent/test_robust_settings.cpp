@@ -1,9 +1,12 @@
 // The learner's robustness settings (docs/learner-robustness.md): n-step returns
-// (SacConfig::nStep, computed from the replay ring) and periodic resets of the
-// networks that keep the replay buffer (SacConfig::resetInterval).
+// (SacConfig::nStep, computed from the replay ring), periodic resets of the
+// networks that keep the replay buffer (SacConfig::resetInterval) and the REDQ
+// critic ensemble (SacConfig::criticEnsemble, targetSubset).
 
+#include "cotilt/agent/parallel_pair.h"
 #include "cotilt/agent/replay_buffer.h"
 #include "cotilt/agent/sac_agent.h"
+#include "cotilt/agent/sac_core.h"
 
 #include <QtTest>
 
@@ -22,7 +25,9 @@ void addChain(ReplayBuffer& rb, float first, int count, float reward, bool lastD
     }
 }
 
-void feed(SacAgent& agent, int count, std::uint64_t seed) {
+// Random transitions; with rewards: every 7th gets 10, the others -1; without:
+// all -1 (no goal, so the random phase of randomUntilFirstReward goes on).
+void feed(SacAgent& agent, int count, std::uint64_t seed, bool rewards = true) {
     Rng rng(seed);
     const int od = agent.config().obsDim, ad = agent.config().actDim;
     std::vector<float> s(od), a(ad), s2(od);
@@ -32,7 +37,8 @@ void feed(SacAgent& agent, int count, std::uint64_t seed) {
         for (float& x : s2)
             x = rng.uniform(-0.2f, 0.2f);
         randomAction(rng, a.data(), ad);
-        agent.addTransition(s.data(), a.data(), i % 7 == 0 ? 10.0f : -1.0f, s2.data(), false);
+        agent.addTransition(s.data(), a.data(), rewards && i % 7 == 0 ? 10.0f : -1.0f, s2.data(),
+                            false);
     }
 }
 
@@ -172,6 +178,107 @@ private slots:
         for (int k = 0; k < 5; ++k)
             QCOMPARE(scheduled.update().criticLoss, manual.update().criticLoss);
         QCOMPARE(meanActions(scheduled), meanActions(manual));
+    }
+
+    void actorWaitsForTheFirstReward() {
+        // Only step costs (-1) for 60 updates: the waiting actor is still the
+        // initial one when the first reward comes, the critics did learn; the
+        // actor of the default settings has moved.
+        SacConfig c = small();
+        c.randomUntilFirstReward = true;
+        SacConfig wait = c;
+        wait.actorWaitsForFirstReward = true;
+        SacAgent waiting(wait), fresh(wait), plain(c);
+        const float s[3] = {0.1f, -0.1f, 0.05f};
+        const float a = 0.3f, goal[3] = {0.0f, 0.0f, 0.0f};
+        for (SacAgent* x : {&waiting, &fresh, &plain})
+            feed(*x, 100, 9, false);
+        for (int k = 0; k < 60; ++k) {
+            waiting.update();
+            plain.update();
+        }
+        for (SacAgent* x : {&waiting, &fresh, &plain}) {
+            QVERIFY(!x->firstRewardSeen());
+            x->addTransition(s, &a, 10.0f, goal, true);
+            QVERIFY(x->firstRewardSeen());
+        }
+        QCOMPARE(meanActions(waiting), meanActions(fresh));
+        QVERIFY(meanActions(plain) != meanActions(fresh));
+        QVERIFY(waiting.update().criticLoss != fresh.update().criticLoss);
+        // Without the random phase there is nothing to wait for: refused, named.
+        SacConfig bad = wait;
+        bad.randomUntilFirstReward = false;
+        try {
+            bad.validate();
+            QFAIL("actorWaitsForFirstReward was accepted without randomUntilFirstReward");
+        } catch (const std::invalid_argument& e) {
+            QVERIFY2(QString(e.what()).contains("needs randomUntilFirstReward"), e.what());
+        }
+    }
+
+    void redqTargetIsTheMinOverItsSubset() {
+        // Four critics, the target's min over critics 2 and 4 (indices 1, 3):
+        // the same losses as a core whose target critics 1 and 3 are copies of
+        // 2 and 4 and whose min runs over all four; not the min over all four.
+        SacConfig c = small();
+        c.actDim = 1;
+        c.criticEnsemble = 4;
+        c.targetSubset = 2;
+        Rng ra(c.seed), rb(c.seed);
+        SacCore<double> a(c, ra), b(c, rb);
+        b.criticTarget(0).params() = b.criticTarget(1).params();
+        b.criticTarget(2).params() = b.criticTarget(3).params();
+        SacBatch<double> batch;
+        batch.resize(c.obsDim, c.actDim, c.batchSize);
+        Rng fill(3);
+        for (auto* m : {&batch.obs, &batch.nextObs, &batch.action, &batch.reward})
+            for (Eigen::Index i = 0; i < m->size(); ++i)
+                m->data()[i] = fill.uniform01() * 2 - 1;
+        batch.notDone.setOnes();
+        fill.fillNormal(batch.noise.data(), std::size_t(batch.noise.size()));
+        fill.fillNormal(batch.noiseNext.data(), std::size_t(batch.noiseNext.size()));
+        ParallelPair one(false);
+        SacBatch<double> all = batch;
+        batch.targetCritics = {1, 3};
+        const double subset = a.step(batch, false, true, one).critic;
+        QCOMPARE(b.step(all, false, true, one).critic, subset);
+        QVERIFY(std::abs(a.step(all, false, true, one).critic - subset) > 1e-9);
+    }
+
+    void redqIsValidatedAndTwoThreadsAgree() {
+        SacConfig c = small();
+        c.criticEnsemble = 11;
+        QVERIFY_THROWS_EXCEPTION(std::invalid_argument, c.validate());
+        c.criticEnsemble = 3;
+        c.targetSubset = 4;
+        try {
+            c.validate();
+            QFAIL("a target subset larger than the ensemble was accepted");
+        } catch (const std::invalid_argument& e) {
+            QVERIFY2(QString(e.what()).contains("targetSubset"), e.what());
+        }
+        c.targetSubset = 2;
+        c.variant = SacVariant::ValueNetwork;
+        try {
+            c.validate();
+            QFAIL("an ensemble of 3 was accepted with the value-network variant");
+        } catch (const std::invalid_argument& e) {
+            QVERIFY2(QString(e.what()).contains("TwinQ"), e.what());
+        }
+        // An odd ensemble on two threads (critics 1 and 3 on one, 2 on the
+        // other) gives the same updates as on one.
+        c.variant = SacVariant::TwinQ;
+        SacConfig two = c;
+        two.threads = 2;
+        SacAgent x(c), y(two);
+        feed(x, 200, 6);
+        feed(y, 200, 6);
+        for (int k = 0; k < 20; ++k) {
+            const UpdateMetrics mx = x.update(), my = y.update();
+            QCOMPARE(mx.criticLoss, my.criticLoss);
+            QCOMPARE(mx.actorLoss, my.actorLoss);
+        }
+        QCOMPARE(meanActions(x), meanActions(y));
     }
 };
 

@@ -35,7 +35,10 @@ public:
     // 3: whether the critics have layer normalisation (SacConfig::criticLayerNorm;
     // its gains and biases are part of each critic's parameters). Version 1 and 2
     // files load into agents without it.
-    static constexpr std::uint32_t kCheckpointVersion = 3;
+    // 4: the size of the critic ensemble (SacConfig::criticEnsemble), then that
+    // many critics and target critics. Files of versions 1 to 3 hold the twin
+    // critics and load into agents with criticEnsemble 2.
+    static constexpr std::uint32_t kCheckpointVersion = 4;
 
     // Throws std::invalid_argument for a config that does not validate().
     explicit SacAgent(const SacConfig& config);

@@ -60,6 +60,17 @@ struct SacConfig {
     // more (docs/learner.md, "What the α defaults do").
     bool randomUntilFirstReward = false;
     float firstRewardThreshold = 0.0f;
+    // With randomUntilFirstReward: the actor is not trained either until that
+    // first reward (the critics are). Without it, every update of a long
+    // random phase trains the actor on the entropy term alone at the initial α
+    // (the critics have seen no reward to prefer an action by): after 60,000
+    // such updates (a weak partner, no goal in three training blocks) the
+    // policy sat at maximum entropy with its mean at 0, did not leave it once
+    // goals came (α fell to its floor within a block, the entropy stayed at
+    // ln 2), and the deterministic test policy, holding the tilt still, scored
+    // 0 (docs/learner-robustness.md, "Diagnosis"). With it the actor starts
+    // learning from its initialisation when the first goal is in the buffer.
+    bool actorWaitsForFirstReward = false;
 
     SacVariant variant = SacVariant::TwinQ;
 
@@ -106,6 +117,21 @@ struct SacConfig {
     // never. Choose a multiple of a protocol's burst, so a reset is followed by
     // a whole burst of updates before the policy is used again.
     std::uint64_t resetInterval = 0;
+
+    // A critic ensemble with a random subset in the target (REDQ: Chen et al.
+    // 2021, "Randomized ensembled double Q-learning", arXiv 2101.05982): the
+    // TwinQ variant keeps criticEnsemble Q networks (2 = SAC's twin critics),
+    // each with its polyak target, all regressed on one target per update; the
+    // target's min is taken over targetSubset of the target critics, drawn
+    // anew for each update without replacement from the agent's RNG (no draw
+    // when targetSubset == criticEnsemble). The actor maximises the min over
+    // all critics when criticEnsemble is 2 (SAC) and their mean when it is
+    // more (REDQ's policy objective). REDQ used 10 critics, a subset of 2 and
+    // 20 updates per step; an update costs about criticEnsemble / 2 times the
+    // critics' part of a twin update. criticEnsemble 2..10 (more than 2 only
+    // with TwinQ), targetSubset 1..criticEnsemble.
+    int criticEnsemble = 2;
+    int targetSubset = 2;
 
     float logStdMin = -20.0f; // clamp of the policy's log standard deviation
     float logStdMax = 2.0f;

@@ -13,6 +13,7 @@
 #include "cotilt/agent/eigen.h"
 
 #include <cmath>
+#include <vector>
 
 namespace cotilt::agent {
 
@@ -21,20 +22,23 @@ namespace cotilt::agent {
 // γ^(m−1)(1 − done) for an m-step return). dropout (SacConfig::criticDropout >
 // 0 only): the critics' masks, 0 or 1/(1 − rate), one per critic k, pass p and
 // hidden layer l at dropoutIndex(k, p, l); pass 0: the target critic at (s', a')
-// (TwinQ), 1: the critic at (s, a), 2: the critic at (s, ã).
+// (TwinQ), 1: the critic at (s, a), 2: the critic at (s, ã). targetCritics
+// (SacConfig::targetSubset < criticEnsemble only): the target critics whose
+// min forms the target, distinct indices; empty: all of them.
 template <typename Scalar>
 struct SacBatch {
     using Mat = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
     Mat obs, action, nextObs, reward, notDone, noise, noiseNext;
     std::vector<Mat> dropout;
+    std::vector<int> targetCritics;
 
     static int dropoutIndex(int critic, int pass, int layer, int hiddenLayers) {
         return (critic * 3 + pass) * hiddenLayers + layer;
     }
-    void resizeDropout(const std::vector<int>& hidden, int batch) {
+    void resizeDropout(const std::vector<int>& hidden, int batch, int critics = 2) {
         const int h = static_cast<int>(hidden.size());
-        dropout.resize(static_cast<std::size_t>(2 * 3 * h));
-        for (int k = 0; k < 2; ++k)
+        dropout.resize(static_cast<std::size_t>(critics * 3 * h));
+        for (int k = 0; k < critics; ++k)
             for (int p = 0; p < 3; ++p)
                 for (int l = 0; l < h; ++l)
                     dropout[static_cast<std::size_t>(dropoutIndex(k, p, l, h))].setOnes(
@@ -57,7 +61,8 @@ template <typename Scalar>
 struct SacLosses {
     Scalar critic = 0;    // Σ_k mean((Q_k(s, a) − y)²)
     Scalar value = 0;     // ValueNetwork: mean((V(s) − (min_k Q_k(s, ã) − α log π(ã|s)))²)
-    Scalar actor = 0;     // mean(α log π(ã|s) − Q(s, ã)), Q = min_k Q_k (TwinQ) or Q1
+    Scalar actor = 0;     // mean(α log π(ã|s) − Q(s, ã)), Q = min_k Q_k (TwinQ; the
+                          // mean of the ensemble when it has more than 2) or Q1
     Scalar alpha = 0;     // α used by this step
     Scalar alphaLoss = 0; // −log α · mean(log π(ã|s) + target entropy)
     Scalar entropy = 0;   // −mean(log π(ã|s))
@@ -78,16 +83,18 @@ public:
     // actor step, α step (if learnAlpha), target update. With applySteps false
     // nothing changes: the losses and gradients at the current parameters are
     // left in the gradient accessors (the actor's gradient then is with respect
-    // to the current critics, not the stepped ones).
+    // to the current critics, not the stepped ones). learnActor false: the
+    // actor's gradient is computed but not applied.
     SacLosses<Scalar> step(const SacBatch<Scalar>& batch, bool applySteps, bool learnAlpha,
-                           ParallelPair& pair);
+                           ParallelPair& pair, bool learnActor = true);
 
     const SacConfig& config() const { return m_config; }
     bool hasValueNetwork() const { return m_config.variant == SacVariant::ValueNetwork; }
+    int critics() const { return static_cast<int>(m_q.size()); } // SacConfig::criticEnsemble
 
     Net& actor() { return m_actor; }
     Net& critic(int k) { return m_q[k]; }
-    Net& criticTarget(int k) { return m_qTarget[k]; } // TwinQ only
+    Net& criticTarget(int k) { return m_qTarget[k]; } // TwinQ only: k < critics()
     Net& value() { return m_v; }                      // ValueNetwork only
     Net& valueTarget() { return m_vTarget; }          // ValueNetwork only
     const Net& actor() const { return m_actor; }
@@ -119,6 +126,21 @@ private:
     // The batch's dropout masks of critic k, pass p into ws (criticDropout > 0).
     void setMasks(const SacBatch<Scalar>& b, int k, int pass, typename Net::Workspace& ws) const;
     void polyak(Net& target, const Net& source) const;
+    // f(k) for every critic k, the even ones on one thread and the odd ones on
+    // the other (two critics: one each, as the twin update always did).
+    template <typename F>
+    void forCritics(ParallelPair& pair, F&& f) {
+        const int n = critics();
+        pair.run(
+            [&] {
+                for (int k = 0; k < n; k += 2)
+                    f(k);
+            },
+            [&] {
+                for (int k = 1; k < n; k += 2)
+                    f(k);
+            });
+    }
     SacLosses<Scalar> stepTwinQ(const SacBatch<Scalar>& b, bool apply, ParallelPair& pair);
     SacLosses<Scalar> stepValue(const SacBatch<Scalar>& b, bool apply, ParallelPair& pair);
     void actorStep(const SacBatch<Scalar>& b, const Mat& dLossDa, Scalar alpha, bool apply,
@@ -129,18 +151,25 @@ private:
     int m_obsDim, m_actDim, m_batch;
     Scalar m_logStdMin, m_logStdMax;
 
-    Net m_actor, m_q[2], m_qTarget[2], m_v, m_vTarget;
-    Vec m_gActor, m_gQ[2], m_gV;
-    Adam<Scalar> m_optActor, m_optQ[2], m_optV, m_optAlpha;
+    // The critics, their targets, gradients and optimisers: criticEnsemble each
+    // (the targets: TwinQ only).
+    std::vector<Net> m_q, m_qTarget;
+    std::vector<Vec> m_gQ;
+    std::vector<Adam<Scalar>> m_optQ;
+    Net m_actor, m_v, m_vTarget;
+    Vec m_gActor, m_gV;
+    Adam<Scalar> m_optActor, m_optV, m_optAlpha;
     Scalar m_logAlpha = 0, m_gLogAlpha = 0;
+    bool m_learnActor = true; // this step's learnActor
 
     // Workspaces, all sized once: the policy at s' and at s, the target critics
     // at (s', a'), the critics at (s, a) and at (s, ã), V at s and target V at s'.
-    typename Net::Workspace m_wsPiNext, m_wsPi, m_wsQT[2], m_wsQ[2], m_wsQPi[2], m_wsV, m_wsVT;
+    std::vector<typename Net::Workspace> m_wsQT, m_wsQ, m_wsQPi;
+    typename Net::Workspace m_wsPiNext, m_wsPi, m_wsV, m_wsVT;
     TanhGaussianSample<Scalar> m_sampleNext, m_samplePi;
     Mat m_saNext, m_sa, m_sPi; // critic inputs [s'; a'], [s; a], [s; ã]
     Mat m_target;              // 1 × B regression target
-    Mat m_dInput[2];           // dLoss/d[s; ã] through each critic
+    std::vector<Mat> m_dInput; // dLoss/d[s; ã] through each critic
     Mat m_dLossDa;             // actDim × B
 };
 
