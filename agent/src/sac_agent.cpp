@@ -44,6 +44,7 @@ struct SacAgent::Impl {
     ParallelPair pair;
     SacBatch<float> batch;
     std::vector<float> actScratch;
+    std::vector<int> criticOrder; // REDQ: the shuffle that draws the target's subset
     std::uint64_t updates = 0;
     bool rewardSeen = false;
 
@@ -57,6 +58,8 @@ struct SacAgent::Impl {
         batch.resize(c.obsDim, c.actDim, c.batchSize);
         if (c.criticDropout > 0.0f)
             batch.resizeDropout(c.hidden, c.batchSize, c.criticEnsemble);
+        criticOrder.reserve(std::size_t(c.criticEnsemble));
+        batch.targetCritics.reserve(std::size_t(c.targetSubset));
         actScratch.resize(detail::policyScratchSize(core.actor()));
         refreshNormView();
     }
@@ -137,7 +140,8 @@ struct SacAgent::Impl {
         // REDQ's subset of the target critics: targetSubset distinct ones (a
         // partial Fisher–Yates shuffle); none drawn when all of them are used.
         if (config.targetSubset < config.criticEnsemble) {
-            std::vector<int> all(std::size_t(config.criticEnsemble));
+            std::vector<int>& all = criticOrder; // sized once: no allocation per update
+            all.resize(std::size_t(config.criticEnsemble));
             for (int k = 0; k < config.criticEnsemble; ++k)
                 all[std::size_t(k)] = k;
             for (int i = 0; i < config.targetSubset; ++i) {
