@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -66,8 +67,8 @@ public:
         : m_clock(std::move(clock)) {}
 
     bool open(const RigSettings& requested, QString* error) {
-        m_teleop = TeleoperationController(requested.teleoperation);
-        m_expertTeleop = TeleoperationController(requested.teleoperation);
+        m_person.controller = TeleoperationController(requested.teleoperation);
+        m_expert.controller = TeleoperationController(requested.teleoperation);
         m_rig = new RigController(this);
         m_rig->setClock(m_clock);
         RigSettings s = requested;
@@ -106,28 +107,18 @@ private:
         if (person || expert) {
             // The newest hand samples (from the previous tick's frame) → commands.
             const RigSnapshot snap = m_rig->snapshot();
-            if (person && snap.mocap.handTracked && snap.mocap.timeS != m_lastHandTimeS) {
-                m_lastHandTimeS = snap.mocap.timeS;
-                m_teleop.addHandSample(snap.mocap.timeS, snap.mocap.handTilt.yRad);
-                const TeleoperationCommand c = m_teleop.command(m_clock(), snap.tilt.yRad);
-                if (c.valid) {
-                    m_rig->setPersonCommand(c.command);
-                }
+            if (const auto c =
+                    m_person.command(person, snap.mocap.handTracked, snap.mocap.timeS,
+                                     snap.mocap.handTilt.yRad, m_clock(), snap.tilt.yRad)) {
+                m_rig->setPersonCommand(*c);
             }
-            if (expert && snap.mocap.expertTracked && snap.mocap.timeS != m_lastExpertTimeS) {
-                m_lastExpertTimeS = snap.mocap.timeS;
-                m_expertTeleop.addHandSample(snap.mocap.timeS, snap.mocap.expertTilt.xRad);
-                const TeleoperationCommand c = m_expertTeleop.command(m_clock(), snap.tilt.xRad);
-                if (c.valid) {
-                    m_rig->setAgentAction(c.command);
-                }
+            if (const auto c =
+                    m_expert.command(expert, snap.mocap.expertTracked, snap.mocap.timeS,
+                                     snap.mocap.expertTilt.xRad, m_clock(), snap.tilt.xRad)) {
+                m_rig->setAgentAction(*c);
             }
-        }
-        if (!person) {
-            m_lastHandTimeS = -1.0;
-        }
-        if (!expert) {
-            m_lastExpertTimeS = -1.0;
+        } else {
+            m_person.lastSampleS = m_expert.lastSampleS = -1.0;
         }
         m_rig->tick();
     }
@@ -135,10 +126,28 @@ private:
     std::function<double()> m_clock;
     RigController* m_rig = nullptr;
     QTimer* m_timer = nullptr;
-    TeleoperationController m_teleop;
-    double m_lastHandTimeS = -1.0;
-    TeleoperationController m_expertTeleop;
-    double m_lastExpertTimeS = -1.0;
+    // One hand tray's tele-operation: each fresh sample of the tray, while
+    // active, becomes the command of its axis (the lab's P-controller).
+    struct HandTeleop {
+        TeleoperationController controller;
+        double lastSampleS = -1.0;
+        std::optional<double> command(bool active, bool tracked, double sampleS, double handTilt,
+                                      double nowS, double trayTilt) {
+            if (!active) {
+                lastSampleS = -1.0;
+                return std::nullopt;
+            }
+            if (!tracked || sampleS == lastSampleS) {
+                return std::nullopt;
+            }
+            lastSampleS = sampleS;
+            controller.addHandSample(sampleS, handTilt);
+            const TeleoperationCommand c = controller.command(nowS, trayTilt);
+            return c.valid ? std::optional<double>(c.command) : std::nullopt;
+        }
+    };
+    HandTeleop m_person; // the subject's tray drives y
+    HandTeleop m_expert; // the expert's tray drives x
 };
 
 std::function<std::unique_ptr<sim::Environment>(quint64)>

@@ -111,6 +111,27 @@ private slots:
         QCOMPARE(describe(plan), expected);
     }
 
+    // A study design's pre/post placement: before learning the trials are
+    // recorded in block 0 ahead of its tests; "both" runs them again after.
+    void humanHumanTrialsBeforeAndAfterLearning() {
+        Protocol p = exp2Like();
+        p.humanHumanPlacement = HumanHumanPlacement::Before;
+        QStringList plan = describe(SessionPlan(p, 1));
+        QCOMPARE(plan.first(), QString("segment b0 human-human expert x4"));
+        QCOMPARE(plan.at(1), QString("segment b0 test random x10"));
+        QCOMPARE(plan.count("segment b0 human-human expert x4"), 1);
+        QVERIFY(!plan.contains("segment b3 human-human expert x4"));
+
+        p.humanHumanPlacement = HumanHumanPlacement::Both;
+        plan = describe(SessionPlan(p, 1));
+        QCOMPARE(plan.first(), QString("segment b0 human-human expert x4"));
+        QCOMPARE(plan.last(), QString("segment b3 human-human expert x4"));
+        // A resume from block 1 has the pre-test behind it.
+        plan = describe(SessionPlan(p, 1, 1));
+        QCOMPARE(plan.first(), QString("segment b1 train random 500 steps"));
+        QCOMPARE(plan.last(), QString("segment b3 human-human expert x4"));
+    }
+
     void concurrentScheduleLearnsDuringInteraction() {
         Protocol p = exp1Like();
         p.schedule = Schedule::Concurrent;
