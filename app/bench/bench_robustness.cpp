@@ -279,11 +279,7 @@ int runRobustness(const Args& args) {
     protocol.humanHumanTrials = static_cast<int>(opt.integer("hh-trials"));
     if (protocol.humanHumanTrials < 1)
         throw std::invalid_argument("option '--hh-trials' must be >= 1 (the baseline)");
-    const double scale = opt.real("updates-scale");
-    if (!(scale >= 0))
-        throw std::invalid_argument("option '--updates-scale' must be >= 0");
-    for (auto& b : protocol.blocks)
-        b.offlineUpdates = static_cast<int>(std::lround(b.offlineUpdates * scale));
+    scaleUpdates(protocol, opt.real("updates-scale"));
     const int jobs = std::clamp(static_cast<int>(opt.integer("jobs")), 1, 2);
     const bool threaded = opt.integer("threaded") != 0;
 

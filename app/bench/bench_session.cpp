@@ -103,6 +103,17 @@ const char* const sacOverrideHelp =
     "                 criticDropout, nStep, resetInterval, criticEnsemble, targetSubset,\n"
     "                 variant=twinq|value, activation=tanh|relu, hidden=64x64)\n";
 
+void scaleUpdates(app::Protocol& protocol, double scale) {
+    if (!(scale >= 0))
+        throw std::invalid_argument("option '--updates-scale' must be >= 0 (got " +
+                                    std::to_string(scale) + ")");
+    if (scale == 1.0)
+        return;
+    for (auto& b : protocol.blocks)
+        b.offlineUpdates = static_cast<int>(std::lround(b.offlineUpdates * scale));
+    protocol.updatesPerStep *= scale;
+}
+
 agent::SacConfig sacOverrides(const std::string& preset, const std::string& spec) {
     try {
         return app::applySacOverrides(agent::SacConfig::preset(preset), spec);

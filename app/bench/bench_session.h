@@ -36,6 +36,11 @@ RunResult runSession(const QString& dbPath, const QString& code, const app::Sess
 // shared counter themselves.
 void runOnThreads(int jobs, const std::function<void()>& worker);
 
+// --updates-scale: every offline burst (and a concurrent schedule's updates
+// per step) multiplied by `scale`, for quick looks. Throws
+// std::invalid_argument naming the option when scale is not >= 0.
+void scaleUpdates(app::Protocol& protocol, double scale);
+
 // --sac "field=value,..." on top of `preset` (app::applySacOverrides; listed in
 // sacOverrideHelp). Throws std::invalid_argument naming the option.
 agent::SacConfig sacOverrides(const std::string& preset, const std::string& spec);

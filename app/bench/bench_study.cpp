@@ -182,12 +182,7 @@ int runStudy(const Args& args) {
     const QString protocolName = QString::fromStdString(
         opt.given("protocol") ? opt.str("protocol") : (compare ? "exp2" : "exp1"));
     Protocol protocol = loadProtocol(protocolName, resourcesDir());
-    const double scale = opt.real("updates-scale");
-    if (scale != 1.0) {
-        for (auto& b : protocol.blocks)
-            b.offlineUpdates = static_cast<int>(std::lround(b.offlineUpdates * scale));
-        protocol.updatesPerStep *= scale;
-    }
+    scaleUpdates(protocol, opt.real("updates-scale"));
     const sim::Layout layout = sim::resolveLayout(opt.str("layout"), resourcesDir().toStdString());
     const quint64 seed0 = static_cast<quint64>(opt.integer("seed"));
     const int runs = compare ? static_cast<int>(opt.integer("subjects"))
