@@ -295,8 +295,8 @@ bool RigEnvironment::hold(bool held, std::string* faultReasonOut) {
         m_held = false;
         m_activeSinceTake = true;
         collectWhileHeld(m_rig->setHold(false));
-        m_scheduled = false; // a new step schedule after the reset
-        stopTeleoperation(); // the hand trays' grace counts from now
+        m_scheduled = false;                          // a new step schedule after the reset
+        m_handLostSinceS = m_expertLostSinceS = -1.0; // the trays' grace counts from now
     }
     if (faulted()) {
         if (faultReasonOut) {
@@ -579,7 +579,6 @@ sim::Observation RigEnvironment::reset(const sim::ResetOptions& options) {
 void RigEnvironment::stopTeleoperation() {
     m_io->teleopActive.store(false);
     m_io->expertActive.store(false);
-    m_handLostSinceS = m_expertLostSinceS = -1.0;
 }
 
 } // namespace cotilt::robot

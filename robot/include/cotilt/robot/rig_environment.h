@@ -214,8 +214,7 @@ private:
     std::int32_t m_lastFrame = 0;
     double m_handLostSinceS = -1.0;
     double m_expertLostSinceS = -1.0;
-    // Both hand trays' tele-operation off (a reset, a hold, a fault) and
-    // their dropout grace counted afresh.
+    // Both hand trays' tele-operation off (a reset, a hold, a fault).
     void stopTeleoperation();
     bool checkHandTray(const RigSnapshot& snap, bool expert, std::string* why);
 };
