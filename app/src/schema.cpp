@@ -29,6 +29,33 @@ SchemaMigration rigDescriptionStep() {
         }};
 }
 
+// Step 5: who held the agent's axis in each episode, the session's
+// human–human partner, and where a session's agent started from.
+SchemaMigration partnersAndTransferStep() {
+    return SchemaMigration{
+        5,
+        QStringLiteral("episodes.x_partner (who held the agent's axis: 'agent' or the human-human "
+                       "partner), sessions.hh_partner, and sessions.init_* (the session and "
+                       "block, or the file, a transferred agent started from, the checkpoint's "
+                       "sha256 and whether its replay buffer was carried over); older files get "
+                       "'agent' or 'simulated-expert' from agent_mode, and 'from scratch'"),
+        {
+            QStringLiteral("ALTER TABLE episodes ADD COLUMN x_partner TEXT NOT NULL DEFAULT ''"),
+            QStringLiteral("UPDATE episodes SET x_partner = CASE agent_mode WHEN 'expert' THEN "
+                           "'simulated-expert' ELSE 'agent' END"),
+            QStringLiteral("ALTER TABLE sessions ADD COLUMN hh_partner TEXT NOT NULL DEFAULT "
+                           "'simulated-expert'"),
+            // '' = from scratch; otherwise the source database's path or the
+            // checkpoint file's path, as given.
+            QStringLiteral("ALTER TABLE sessions ADD COLUMN init_source TEXT NOT NULL DEFAULT ''"),
+            QStringLiteral(
+                "ALTER TABLE sessions ADD COLUMN init_session INTEGER NOT NULL DEFAULT -1"),
+            QStringLiteral("ALTER TABLE sessions ADD COLUMN init_block INTEGER NOT NULL DEFAULT -1"),
+            QStringLiteral("ALTER TABLE sessions ADD COLUMN init_sha256 TEXT NOT NULL DEFAULT ''"),
+            QStringLiteral("ALTER TABLE sessions ADD COLUMN init_replay INTEGER NOT NULL DEFAULT 0"),
+        }};
+}
+
 // The schema is only ever extended by appending a step; a shipped step is
 // never edited, so every file's history is one of these prefixes.
 std::vector<SchemaMigration> buildMigrations() {
@@ -146,6 +173,7 @@ std::vector<SchemaMigration> buildMigrations() {
                            " UNIQUE (sweep_sha256, job_id, source_session_id))"),
         }});
     steps.push_back(rigDescriptionStep());
+    steps.push_back(partnersAndTransferStep());
     return steps;
 }
 
