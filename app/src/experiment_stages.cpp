@@ -6,6 +6,19 @@
 
 namespace cotilt::app {
 
+namespace {
+
+// The human–human trials are the person's baseline: a simulated person's
+// and the expert's noise restart from the session's seed at each such stage
+// (SessionSeeds::humanHumanPerson). A person at the keys has no noise to
+// restart (setRandomState refuses, which is right).
+void restartBaselineNoise(const SessionSeeds& seeds, int block, Partner& person, Partner& expert) {
+    person.setRandomState(rngStateText(agent::Rng(seeds.humanHumanPerson(block))));
+    expert.setRandomState(rngStateText(agent::Rng(seeds.humanHumanExpert(block))));
+}
+
+} // namespace
+
 void ExperimentController::buildStages(int fromBlock) {
     m_plan = SessionPlan(m_setup.protocol, m_session.seed, fromBlock);
     m_stage = 0;
@@ -35,6 +48,8 @@ SegmentPlan ExperimentController::planFor(const Stage& stage) {
     } else {
         plan.person = m_person;
     }
+    if (stage.phase == Phase::HumanHuman)
+        restartBaselineNoise(seeds, stage.block, *m_person, *m_expert);
     if (stage.mode == AgentMode::Partner)
         plan.agentAxisPartner = m_expert;
     return plan;

@@ -25,7 +25,9 @@ enum SeedTag : quint64 {
     kTagExpert = 3,
     kTagTray = 4,
     kTagActions = 5,
-    kTagProbe = 6
+    kTagProbe = 6,
+    kTagHumanHumanPerson = 7,
+    kTagHumanHumanExpert = 8
 };
 
 quint64 segmentTag(int block, Phase phase) {
@@ -45,6 +47,12 @@ quint64 SessionSeeds::expert() const {
 }
 quint64 SessionSeeds::probePartner() const {
     return mixSeed(m_seed, kTagProbe);
+}
+quint64 SessionSeeds::humanHumanPerson(int block) const {
+    return mixSeed(m_seed, kTagHumanHumanPerson, segmentTag(block, Phase::HumanHuman));
+}
+quint64 SessionSeeds::humanHumanExpert(int block) const {
+    return mixSeed(m_seed, kTagHumanHumanExpert, segmentTag(block, Phase::HumanHuman));
 }
 quint64 SessionSeeds::actions(int block, Phase phase) const {
     return mixSeed(m_seed, kTagActions, segmentTag(block, phase));

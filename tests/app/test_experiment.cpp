@@ -124,6 +124,49 @@ private slots:
         QCOMPARE(scores[0], scores[1]);
     }
 
+    // The human–human trials are the person's baseline: with a fully
+    // practised person (skill 1: practice changes nothing) the same seed gives
+    // the same human–human episodes however long the agent's stages ran (here
+    // 50 vs 120 training steps, and another learner), because both partners'
+    // noise restarts at that stage. Before, it carried on from the agent's
+    // stages and the baseline moved with the learner.
+    void humanHumanBaselineDoesNotDependOnTheLearner() {
+        QTemporaryDir dir;
+        QVector<int> hh[2];
+        for (int run = 0; run < 2; ++run) {
+            const QString path = dir.filePath(QString("b%1.sqlite").arg(run));
+            Protocol p = shipped("smoke");
+            p.humanHumanTrials = 4;
+            if (run == 1)
+                p.blocks[1].interactionSteps = 120;
+            SessionSetup setup = setupFor(p, 7);
+            setup.partner = PartnerChoice::parse("intermediate:skill=1");
+            if (run == 1) { // another learner: smaller batches
+                agent::SacConfig other = agent::SacConfig::preset("paper");
+                other.batchSize = 32;
+                setup.sacConfig = other;
+            }
+            ExperimentController c(path);
+            const qint64 id = c.prepareSession(addSubject(path), setup);
+            const SessionOutcome out = c.run();
+            QVERIFY2(out.completed, qPrintable(out.message));
+            StudyDatabase db(path);
+            EpisodeQuery q;
+            q.phase = Phase::HumanHuman;
+            for (const auto& e : db.episodes(id, q))
+                hh[run] << e.steps << e.score;
+            if (run == 1) {
+                q.phase = Phase::Train;
+                int steps = 0;
+                for (const auto& e : db.episodes(id, q))
+                    steps += e.steps;
+                QCOMPARE(steps, 120); // the agent's stages did differ
+            }
+        }
+        QCOMPARE(hh[0].size(), 8);
+        QCOMPARE(hh[0], hh[1]);
+    }
+
     void smokeProtocolThreaded() {
         QTemporaryDir dir;
         const QString path = dir.filePath("study.sqlite");

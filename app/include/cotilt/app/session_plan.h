@@ -43,6 +43,12 @@ public:
     quint64 person() const;
     quint64 expert() const;
     quint64 probePartner() const;
+    // The noise of the simulated person and of the expert in the human–human
+    // trials recorded as `block`: each such stage restarts both from these,
+    // so a baseline depends on the seed and the person's practice only, not
+    // on how many steps the agent's stages took (the learner's doing).
+    quint64 humanHumanPerson(int block) const;
+    quint64 humanHumanExpert(int block) const;
     // A segment's (block, phase): its action noise and its tray.
     quint64 actions(int block, Phase phase) const;
     quint64 tray(int block, Phase phase) const;
