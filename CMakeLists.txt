@@ -9,11 +9,19 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-# Off by default, so a binary (a package, a cluster's shared build) starts on
-# any x86-64 processor and the tests' floating-point results do not follow the
-# build machine's vector width. On: the learner's matrix products use every
-# vector unit this processor has (docs/learner.md gives the difference).
-option(COTILT_NATIVE "Compile for this machine's processor (-march=native)" OFF)
+# The instruction set the binaries are built for (docs/learner.md, "Instruction
+# sets", gives what each costs):
+#   auto      (default) x86-64-v3 (AVX2, FMA) when the processor building has it,
+#             else portable. Every x86-64-v3 processor then computes the same
+#             floating-point results, so they follow the ISA level, not the machine.
+#   portable  any x86-64 processor (SSE2): the Debian package, a shared cluster build.
+#   x86-64-v3 AVX2 and FMA (processors since about 2013-2015), without checking this one.
+#   native    everything this processor has (-march=native); results may differ
+#             on another machine.
+# COTILT_NATIVE=ON (older build directories) means native.
+set(COTILT_ISA "auto" CACHE STRING "Instruction set: auto, portable, x86-64-v3 or native")
+set_property(CACHE COTILT_ISA PROPERTY STRINGS auto portable x86-64-v3 native)
+option(COTILT_NATIVE "Same as COTILT_ISA=native (kept for older build directories)" OFF)
 option(COTILT_WERROR "Treat compiler warnings as errors (test.sh and CI turn it on)" OFF)
 option(COTILT_BUILD_GUI "Build the Qt Widgets GUI (ui/ and cotilt)" ON)
 
@@ -21,9 +29,7 @@ add_compile_options(-Wall -Wextra)
 if(COTILT_WERROR)
   add_compile_options(-Werror)
 endif()
-if(COTILT_NATIVE)
-  add_compile_options(-march=native)
-endif()
+include(${CMAKE_SOURCE_DIR}/cmake/CotiltIsa.cmake)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(box2d 2.4 REQUIRED CONFIG)

@@ -20,7 +20,11 @@ add_library(cotilt_base STATIC
   include/cotilt/base/json_duplicates.h
   include/cotilt/base/nice_ticks.h
   src/nice_ticks.cpp
+  include/cotilt/base/isa.h
+  src/isa.cpp
 )
+# The processor check must run on any x86-64 (cotilt/base/isa.h).
+set_source_files_properties(src/isa.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64;-mtune=generic")
 add_dependencies(cotilt_base cotilt_git_revision)
 target_include_directories(cotilt_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${COTILT_GENERATED_DIR})
@@ -28,4 +32,5 @@ target_link_libraries(cotilt_base PUBLIC Qt6::Core)
 # The source tree's resources/, found by a program run from its build folder.
 target_compile_definitions(cotilt_base PRIVATE
   COTILT_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources"
-  COTILT_VERSION="${PROJECT_VERSION}")
+  COTILT_VERSION="${PROJECT_VERSION}"
+  COTILT_ISA_NAME="${COTILT_ISA_RESOLVED}")

@@ -3,8 +3,8 @@ add_executable(cotilt-bench
   bench_main.cpp
 )
 target_include_directories(cotilt-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-# Every figure is stated with the build it came from (COTILT_NATIVE on or off).
-target_compile_definitions(cotilt-bench PRIVATE COTILT_NATIVE_BUILD=$<BOOL:${COTILT_NATIVE}>)
+# Every figure is stated with the instruction set it was built for (COTILT_ISA).
+target_compile_definitions(cotilt-bench PRIVATE COTILT_ISA_BUILD="${COTILT_ISA_RESOLVED}")
 cotilt_install_program(cotilt-bench)
 
 # The learner's benchmarks (sac, learn-pendulum).

@@ -83,8 +83,7 @@ int main(int argc, char** argv) {
     }
     const std::vector<std::string> args(argv + 2, argv + argc);
     // On stderr, so that stdout stays one JSON record per figure.
-    std::fprintf(stderr, "cotilt-bench: built with COTILT_NATIVE %s\n",
-                 COTILT_NATIVE_BUILD ? "on (-march=native)" : "off (portable x86-64)");
+    std::fprintf(stderr, "cotilt-bench: built for instruction set %s\n", COTILT_ISA_BUILD);
     for (const auto& s : subcommands())
         if (std::strcmp(argv[1], s.name) == 0)
             return s.run(args);

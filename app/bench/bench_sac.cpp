@@ -275,14 +275,14 @@ int benchSac(const Args& args) {
                     "\"inference_stochastic_us\":%.3f,\"gemm_flops_per_update\":%.0f,"
                     "\"gemm_gflops_achieved\":%.1f,\"gemm_only_updates_per_s\":%.1f,"
                     "\"gemm_only_gflops\":%.1f,\"fraction_of_gemm_bound\":%.3f,"
-                    "\"cores_used\":%.2f,\"losses_finite\":%s,\"native\":%s}\n",
+                    "\"cores_used\":%.2f,\"losses_finite\":%s,\"isa\":\"%s\"}\n",
                     EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION,
                     o.str("preset").c_str(), jsonString(o.str("sac")).c_str(),
                     o.str("variant").c_str(), hidden.c_str(), c.batchSize, c.threads,
                     updatesPerSecond, 1e6 / updatesPerSecond, inferUs, inferStochasticUs, flops,
                     flops * updatesPerSecond / 1e9, boundPerSecond, flops * boundPerSecond / 1e9,
                     updatesPerSecond / boundPerSecond, cpuSeconds / updateSeconds,
-                    finite ? "true" : "false", COTILT_NATIVE_BUILD ? "true" : "false");
+                    finite ? "true" : "false", COTILT_ISA_BUILD);
         return finite ? 0 : 1;
     } catch (const BenchOptions::HelpRequested&) {
         std::printf(

@@ -1,5 +1,7 @@
 #include "cotilt/base/version.h"
 
+#include "cotilt/base/isa.h"
+
 #include "cotilt_git_revision.h" // generated at build time: COTILT_GIT_REVISION
 
 namespace cotilt::base {
@@ -13,7 +15,8 @@ QString gitRevision() {
 }
 
 QString versionLine(const QString& program) {
-    return QStringLiteral("%1 %2 (git %3)").arg(program, version(), gitRevision());
+    return QStringLiteral("%1 %2 [%3] (git %4)")
+        .arg(program, version(), QString::fromLatin1(buildIsa()), gitRevision());
 }
 
 } // namespace cotilt::base
