@@ -53,6 +53,7 @@ list(APPEND COTILT_APP_SOURCES
   src/session_choice.cpp
   src/session_factory.cpp
   src/session_plan.cpp
+  src/participant_guide.cpp
 )
 list(APPEND COTILT_APP_HEADERS
   include/cotilt/app/partner.h
@@ -67,6 +68,7 @@ list(APPEND COTILT_APP_HEADERS
   include/cotilt/app/session_choice.h
   include/cotilt/app/session_factory.h
   include/cotilt/app/session_plan.h
+  include/cotilt/app/participant_guide.h
 )
 
 add_library(cotilt_app STATIC ${COTILT_APP_SOURCES} ${COTILT_APP_HEADERS})

@@ -321,6 +321,8 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
                 break;
             continue;
         }
+        if (!countDown(run.index))
+            break;
         const EpisodeEnd end = runEpisode(run, obs);
         if (end.pausedOut) {
             // Its steps stay spent (a training budget counts them: the learner

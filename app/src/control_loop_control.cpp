@@ -8,12 +8,17 @@
 #include <QDateTime>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 namespace cotilt::app {
 
 void ControlLoop::requestPause() {
-    m_paused.store(true);
+    {
+        std::lock_guard lock(m_pauseMutex);
+        m_paused.store(true);
+    }
+    m_pauseCv.notify_all(); // a countdown notices it at once
 }
 
 void ControlLoop::requestResume() {
@@ -53,6 +58,44 @@ LoopTiming ControlLoop::timing() const {
 void ControlLoop::waitWhilePaused() {
     std::unique_lock lock(m_pauseMutex);
     m_pauseCv.wait(lock, [this] { return !m_paused.load() || m_abort.load(); });
+}
+
+bool ControlLoop::countDown(int episodeIndex) {
+    const int seconds =
+        m_config.realTime && !m_config.environmentKeepsTime ? m_config.countdownSeconds : 0;
+    for (int left = seconds; left > 0;) {
+        if (m_abort.load())
+            return false;
+        emit countdown(left);
+        // Wall time: the person counts along. An abort or a pause ends the wait at once.
+        const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+        {
+            std::unique_lock lock(m_pauseMutex);
+            m_pauseCv.wait_until(lock, until, [this] { return m_abort.load() || m_paused.load(); });
+        }
+        if (m_abort.load())
+            return false;
+        if (!m_paused.load()) {
+            --left;
+            continue;
+        }
+        emitEvent(QStringLiteral("pause"),
+                  QStringLiteral("during the countdown before episode %1; it starts again after "
+                                 "the resume")
+                      .arg(episodeIndex),
+                  -1);
+        waitWhilePaused();
+        if (m_abort.load())
+            return false;
+        emitEvent(QStringLiteral("resume"), {}, -1);
+        left = seconds;
+    }
+    if (seconds <= 0)
+        return true; // no countdown: as before, an abort ends the episode at its first step
+    if (m_abort.load())
+        return false;
+    emit countdown(0);
+    return true;
 }
 
 void ControlLoop::failOnHoldFault(SegmentResult& result, const QString& why, qint64 episodeSeq) {

@@ -101,6 +101,8 @@ void ExperimentController::wire(bool threaded) {
         m_loop, &ControlLoop::loopTiming, this,
         [this](const LoopTimingReport& r) { emit loopTiming(r); }, q);
     connect(
+        m_loop, &ControlLoop::countdown, this, [this](int left) { emit countdown(left); }, q);
+    connect(
         m_loop, &ControlLoop::traySnapshot, this,
         [this](const TraySnapshot& s) {
             emit traySnapshot(s);
@@ -117,9 +119,10 @@ void ExperimentController::wire(bool threaded) {
         q);
     connect(
         m_learner, &LearnerWorker::burstProgress, this,
-        [this](int block, qint64 done, qint64 total, double) {
+        [this](int block, qint64 done, qint64 total, double burstEta) {
             m_rates.updatesDone(done, m_stageTimer.nsecsElapsed() * 1e-9);
             m_updatesLeft = std::max<qint64>(total - done, 0);
+            m_burstEtaSeconds = burstEta;
             emitProgress(QStringLiteral("updates"), block, Phase::Train, 0, 0);
         },
         q);
@@ -182,7 +185,28 @@ void ExperimentController::emitProgress(const QString& activity, int block, Phas
     if (activity != QLatin1String("updates")) // blend this segment's rate into the session's
         m_rates.stepsTaken(step, m_stageTimer.nsecsElapsed() * 1e-9);
     p.etaSeconds = etaSeconds(std::max(planned - step, 0));
+    p.stage = m_stage < m_plan.size() ? static_cast<int>(m_stage) : -1;
+    if (activity == QLatin1String("updates"))
+        p.burstSecondsLeft = m_burstEtaSeconds;
     emit progress(p);
+}
+
+void ExperimentController::emitStageProgress(const Stage& stage) {
+    switch (stage.kind) {
+    case Stage::Segment:
+    case Stage::ConcurrentTrain: {
+        const int planned = stage.phase == Phase::Train
+                                ? stage.steps
+                                : stage.episodes * m_setup.protocol.episodeStepCap;
+        emitProgress(phaseName(stage.phase), stage.block, stage.phase, 0, planned);
+        break;
+    }
+    case Stage::Burst:
+        emitProgress(QStringLiteral("updates"), stage.block, Phase::Train, 0, 0);
+        break;
+    case Stage::Checkpoint:
+        break; // runCheckpointStage reports it
+    }
 }
 
 void ExperimentController::segmentDone(const SegmentResult& result) {
@@ -257,6 +281,8 @@ void ExperimentController::checkpointWritten(int block, const QString& path) {
 
 bool ExperimentController::runStage(const Stage& stage) {
     m_stageTimer.start();
+    m_burstEtaSeconds = -1.0;
+    emitStageProgress(stage);
     switch (stage.kind) {
     case Stage::Segment:
     case Stage::ConcurrentTrain:

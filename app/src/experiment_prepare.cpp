@@ -64,6 +64,7 @@ void ExperimentController::buildObjects(const SessionSetup& setup, const Session
     cc.attempt = m_attempt;
     cc.realTime = !setup.environmentFactory && (setup.realTime || m_person->isPerson());
     cc.environmentKeepsTime = static_cast<bool>(setup.environmentFactory);
+    cc.countdownSeconds = cc.realTime && m_person->isPerson() ? m_countdownSeconds : 0;
     cc.tiltStart = setup.tiltStart;
     cc.startTiltsRad = setup.layout.startTiltsRad;
     m_loop = new ControlLoop(nullptr, m_slot, cc);

@@ -14,6 +14,9 @@ cotilt_add_test(NAME test_study_design SOURCES test_study_design.cpp LIBS cotilt
 cotilt_add_test(NAME test_partners SOURCES test_partners.cpp LIBS cotilt_app TIMEOUT 60)
 cotilt_add_test(NAME test_control_loop SOURCES test_control_loop.cpp LIBS cotilt_app TIMEOUT 60)
 cotilt_add_test(NAME test_experiment SOURCES test_experiment.cpp LIBS cotilt_app TIMEOUT 120)
+# The countdown before each episode with a person in the loop; the subject's prompts.
+cotilt_add_test(NAME test_countdown SOURCES test_countdown.cpp LIBS cotilt_app TIMEOUT 60)
+cotilt_add_test(NAME test_participant_guide SOURCES test_participant_guide.cpp LIBS cotilt_app TIMEOUT 30)
 # Issue 14: the session factory (typed backend and partner, the rig in one call, refusals by field).
 cotilt_add_test(NAME test_session_factory SOURCES test_session_factory.cpp LIBS cotilt_app TIMEOUT 60)
 # Issue 14: the session plan (stages, seeds, ETA) without threads.

@@ -70,3 +70,10 @@ cotilt_add_test(NAME test_ui_scaling_200 GL
 cotilt_add_test(NAME test_ui_study_design
   SOURCES test_study_design_gui.cpp gui_test_support.h
   LIBS cotilt_ui TIMEOUT 120)
+
+# The participant view through a short keyboard session: the next-stage prompts,
+# block counts, the learning timer, the countdown; no experimenter widgets; the
+# screenshot docs/screenshots/participant-view.png (kept in build/tests/screenshots). GL.
+cotilt_add_test(NAME test_ui_participant_view GL
+  SOURCES test_participant_view.cpp gui_test_support.h
+  LIBS cotilt_ui TIMEOUT 120)

@@ -375,7 +375,7 @@ void MainWindow::wire() {
         m_results->reload();
         m_browser->reload();
         if (m_participant)
-            m_participant->sessionEnded();
+            m_participant->sessionEnded(o.completed);
         statusBar()->showMessage(
             o.completed
                 ? tr("Session %1 completed.").arg(o.sessionId)
@@ -399,6 +399,16 @@ void MainWindow::setParticipantViewVisible(bool visible) {
                 &ParticipantWindow::showSnapshot);
         connect(m_host, &SessionHost::episodeFinished, m_participant,
                 &ParticipantWindow::showEpisode);
+        connect(m_host, &SessionHost::progress, m_participant, &ParticipantWindow::showProgress);
+        connect(m_host, &SessionHost::countdown, m_participant, &ParticipantWindow::showCountdown);
+        connect(m_host, &SessionHost::sessionStarted, m_participant,
+                [this](qint64, const sim::Layout&, const app::Protocol& protocol, bool) {
+                    m_participant->setPlan(m_host->plan(),
+                                           static_cast<int>(protocol.blocks.size()));
+                });
+        if (m_host->isActive()) // opened during a session: the stage follows with its progress
+            m_participant->setPlan(m_host->plan(),
+                                   static_cast<int>(m_host->protocol().blocks.size()));
     }
     if (!m_participant)
         return;

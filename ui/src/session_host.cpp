@@ -208,6 +208,7 @@ bool SessionHost::start(const SessionRequest& request, QString* error) {
 
 bool SessionHost::createSession(qint64 subjectId, const app::SessionSetup& setup, QString* error) {
     auto controller = std::make_unique<app::ExperimentController>(m_studyPath);
+    controller->setCountdownSeconds(m_countdownSeconds);
     try {
         m_sessionId = controller->prepareSession(subjectId, setup);
     } catch (const std::exception& e) {
@@ -335,6 +336,7 @@ bool SessionHost::resumeSession(qint64 sessionId, QString* error,
     auto prepare = [this, sessionId, person, factory, rigConfig,
                     acceptCalibrationChange](QString* err) {
         auto controller = std::make_unique<app::ExperimentController>(m_studyPath);
+        controller->setCountdownSeconds(m_countdownSeconds);
         try {
             if (factory)
                 controller->setResumeBackendConfig(rigConfig, acceptCalibrationChange);
@@ -363,6 +365,7 @@ bool SessionHost::launch(std::unique_ptr<app::ExperimentController> controller, 
                          QString*) {
     m_controller = std::move(controller);
     m_attempt = m_controller->attempt();
+    m_plan = m_controller->plan();
     m_estopPressed = false;
     m_sessionClock.start();
     app::ExperimentController* c = m_controller.get();
@@ -372,6 +375,7 @@ bool SessionHost::launch(std::unique_ptr<app::ExperimentController> controller, 
             &SessionHost::learningCurveUpdated);
     connect(c, &app::ExperimentController::updateMetrics, this, &SessionHost::updateMetrics);
     connect(c, &app::ExperimentController::traySnapshot, this, &SessionHost::traySnapshot);
+    connect(c, &app::ExperimentController::countdown, this, &SessionHost::countdown);
     connect(c, &app::ExperimentController::eventOccurred, this, &SessionHost::onEvent);
     connect(c, &app::ExperimentController::loopTiming, this, &SessionHost::onLoopTiming);
     connect(c, &app::ExperimentController::error, this, &SessionHost::error);

@@ -82,6 +82,13 @@ public:
     // (e.g. looser stale-input timeouts on a loaded machine running the twin).
     using RigSettingsAdjuster = app::RigSettingsAdjuster;
     void setRigSettingsAdjuster(RigSettingsAdjuster adjust) { m_adjustRig = std::move(adjust); }
+    // Seconds of countdown before each episode when a person at this computer
+    // plays (app::ExperimentController::setCountdownSeconds; default 3); for
+    // the sessions started after the call.
+    void setCountdownSeconds(int seconds) { m_countdownSeconds = seconds; }
+    // The stages of the session in flight (or the last), from its start;
+    // SessionProgress::stage indexes them.
+    const app::SessionPlan& plan() const { return m_plan; }
     // The person's partner when one sits at this computer (keyboard or gamepad).
     std::shared_ptr<app::KeyboardPartner> personInput() const { return m_keyboard; }
 
@@ -123,6 +130,8 @@ signals:
     void learningCurveUpdated(const std::vector<cotilt::app::LearningCurvePoint>& curve);
     void updateMetrics(const QVector<cotilt::app::UpdateRecord>& updates);
     void traySnapshot(const cotilt::app::TraySnapshot& snapshot);
+    // The countdown before an episode: the seconds left, then 0 as it begins.
+    void countdown(int secondsLeft);
     // The loop's own timing (measured in the loop, ≤ 2 Hz): the report, and
     // its largest period error since the last one against the session's time.
     void loopTiming(const cotilt::app::LoopTimingReport& report);
@@ -163,6 +172,8 @@ private:
     sim::Layout m_layout;
     app::Protocol m_protocol;
     bool m_realTime = false;
+    int m_countdownSeconds = 3;
+    app::SessionPlan m_plan;
     bool m_estopPressed = false;
     app::Backend m_backend = app::Backend::Sim;
     QString m_backendStatus;

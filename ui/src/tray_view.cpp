@@ -7,6 +7,8 @@
 #include <QPainter>
 #include <QSurfaceFormat>
 
+#include <algorithm>
+
 namespace cotilt::ui {
 
 TrayGlWindow::TrayGlWindow(Mode mode)
@@ -50,6 +52,13 @@ void TrayGlWindow::setCaption(const QString& caption) {
     if (caption == m_caption)
         return;
     m_caption = caption;
+    m_dirty = true;
+}
+
+void TrayGlWindow::setOverlay(const QString& overlay) {
+    if (overlay == m_overlay)
+        return;
+    m_overlay = overlay;
     m_dirty = true;
 }
 
@@ -143,6 +152,23 @@ void TrayGlWindow::paintGL() {
 void TrayGlWindow::drawLabels(QPainter& painter, const TrayGeometry& g) {
     const TrayPalette& pal = TrayRenderer::palette();
     if (m_mode == Mode::Participant) {
+        if (!m_overlay.isEmpty()) {
+            // A dark disc in the middle of the tray, the text large on it.
+            const QRectF tray = g.trayOuter;
+            const double r = std::min(tray.width(), tray.height()) * 0.22;
+            painter.setRenderHint(QPainter::Antialiasing);
+            painter.setPen(Qt::NoPen);
+            painter.setBrush(QColor(0, 0, 0, 170));
+            painter.drawEllipse(tray.center(), r, r);
+            QFont big = QGuiApplication::font();
+            big.setBold(true);
+            big.setPixelSize(
+                std::max(16, static_cast<int>(r * (m_overlay.size() > 2 ? 0.6 : 1.1))));
+            painter.setFont(big);
+            painter.setPen(Qt::white);
+            painter.drawText(QRectF(tray.center().x() - r, tray.center().y() - r, 2 * r, 2 * r),
+                             Qt::AlignCenter, m_overlay);
+        }
         if (m_caption.isEmpty())
             return;
         QFont f = QGuiApplication::font();

@@ -42,6 +42,10 @@ public:
     const sim::Layout& trayLayout() const { return m_renderer.layout(); }
     // Shown at the top in participant mode ("Score 182", "Get ready").
     void setCaption(const QString& caption);
+    // Participant mode: large, in the middle of the tray (the countdown's "3",
+    // "Go!"); empty: none.
+    void setOverlay(const QString& overlay);
+    QString overlay() const { return m_overlay; }
 
     // Frames drawn in the last full second.
     double framesPerSecond() const { return m_fps; }
@@ -87,6 +91,7 @@ private:
     int m_lastEpisodeStep = 0;
     bool m_dirty = true;
     QString m_caption;
+    QString m_overlay;
     QString m_renderError;
 
     QTimer m_redrawTimer; // ≤ 60 Hz, redraws when m_dirty
@@ -109,6 +114,8 @@ public:
     void setLayout(const sim::Layout& layout) { m_window->setLayout(layout); }
     const sim::Layout& trayLayout() const { return m_window->trayLayout(); }
     void setCaption(const QString& caption) { m_window->setCaption(caption); }
+    void setOverlay(const QString& overlay) { m_window->setOverlay(overlay); }
+    QString overlay() const { return m_window->overlay(); }
     double framesPerSecond() const { return m_window->framesPerSecond(); }
     qint64 framesDrawn() const { return m_window->framesDrawn(); }
     double meanRenderMs() const { return m_window->meanRenderMs(); }

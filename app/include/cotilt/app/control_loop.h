@@ -116,6 +116,17 @@ struct ControlLoopConfig {
     // period on its own schedule), so the loop does not, but its timing is
     // still measured and reported (loopTiming).
     bool environmentKeepsTime = false;
+    // Seconds of countdown before each episode, for a person in the loop: the
+    // world is reset (the ball waits at its start), countdown(n) is emitted
+    // once a second for n = countdownSeconds … 1, then countdown(0), and only
+    // then does the episode begin (episodeStarted, its first step). Wall time,
+    // realTime only: not on a world that keeps its own time (the rig moves
+    // the tray to its start during the reset and is not held meanwhile), and
+    // not in a run as fast as it goes. 0: none. The countdown is not part of
+    // the episode: nothing of it is recorded but a pause during it (the
+    // countdown then starts again after the resume); an abort or an e-stop
+    // during it ends the segment at once, with no episode begun.
+    int countdownSeconds = 0;
     // Where the loop's time comes from; null: the steady clock. Tests pass a
     // clock they move, so that pacing and overruns are exact.
     std::shared_ptr<LoopClock> clock;
@@ -228,6 +239,9 @@ signals:
     void traySnapshot(cotilt::app::TraySnapshot snapshot);
     void segmentFinished(cotilt::app::SegmentResult result);
     void loopTiming(cotilt::app::LoopTimingReport report);
+    // The countdown before an episode (ControlLoopConfig::countdownSeconds):
+    // the seconds left, then 0 as the episode begins.
+    void countdown(int secondsLeft);
 
 private:
     struct SegmentRun;
@@ -245,6 +259,9 @@ private:
                       const std::array<float, 6>& state, int t);
     void recordPeriod(SegmentRun& run, const StepTiming& timing, int step, qint64 episodeSeq);
     void waitWhilePaused();
+    // The countdown before the next episode (countdownSeconds; nothing when
+    // the loop does not keep real time). False if the segment must end (an abort).
+    bool countDown(int episodeIndex);
     // environmentKeepsTime: holds the world (sim::Environment::hold) until the
     // resume, recording its events meanwhile. False if the segment must end
     // (an abort, or a fault while held: then recorded in `result`).

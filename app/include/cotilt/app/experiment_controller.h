@@ -43,6 +43,7 @@
 #include <QString>
 #include <QVector>
 
+#include <algorithm>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -93,6 +94,12 @@ struct SessionProgress {
     qint64 updates = 0;        // the agent's total update count
     qint64 updatesPlanned = 0; // in the whole protocol
     double etaSeconds = 0.0;   // for the rest of the session, from measured rates
+    // The stage running, an index into the controller's plan() (-1: none yet).
+    // A progress report comes as each stage begins, before its first step.
+    int stage = -1;
+    // An offline burst ("updates"): its expected seconds left, the learner's
+    // estimate from its own rate; -1 when unknown (none yet, or not a burst).
+    double burstSecondsLeft = -1.0;
 };
 
 struct SessionOutcome {
@@ -155,6 +162,13 @@ public:
     // How often the recorder commits at the latest (default 1000 ms); call
     // before prepareSession/prepareResume.
     void setRecorderCommitIntervalMs(int ms) { m_commitIntervalMs = ms; }
+    // Seconds of countdown before each episode when a person at this computer
+    // plays in real time (ControlLoopConfig::countdownSeconds; default 3, 0:
+    // none); simulated partners and the rig never count down. Call before
+    // prepareSession/prepareResume.
+    void setCountdownSeconds(int seconds) { m_countdownSeconds = std::max(seconds, 0); }
+    // The stages this run goes through (SessionProgress::stage indexes them).
+    const SessionPlan& plan() const { return m_plan; }
 
     // For tests: called after each finished segment (synchronous mode) with
     // the number of segments finished so far.
@@ -182,6 +196,8 @@ signals:
     // rig's safety interventions), as it is recorded.
     void eventOccurred(cotilt::app::EventRecord event);
     void loopTiming(cotilt::app::LoopTimingReport report);
+    // The countdown before an episode: seconds left, then 0 as it begins.
+    void countdown(int secondsLeft);
     void sessionFinished(cotilt::app::SessionOutcome outcome);
     void error(QString message);
 
@@ -207,6 +223,7 @@ private:
     void checkpointWritten(int block, const QString& path);
     void finish(bool completed, const QString& message);
     void emitProgress(const QString& activity, int block, Phase phase, int step, int planned);
+    void emitStageProgress(const Stage& stage); // as the stage begins
     SegmentPlan planFor(const Stage& stage);
     QString checkpointPath(int block) const;
     void writeEngineState(int block, const QString& checkpointSha256);
@@ -223,6 +240,7 @@ private:
 
     QString m_dbPath;
     int m_commitIntervalMs = 1000;
+    int m_countdownSeconds = 3;
     QString m_resumeBackendConfig;
     bool m_acceptCalibrationChange = false;
     QVector<EventRecord> m_startEvents;  // recorded when the run starts
@@ -259,8 +277,9 @@ private:
     // Measured rates for the ETA.
     QElapsedTimer m_wall;
     RateEstimate m_rates;
-    qint64 m_updatesDone = 0; // agent update count as last reported
-    qint64 m_updatesLeft = 0; // after the current burst
+    qint64 m_updatesDone = 0;        // agent update count as last reported
+    qint64 m_updatesLeft = 0;        // after the current burst
+    double m_burstEtaSeconds = -1.0; // the learner's estimate for the current burst; -1: none yet
     QElapsedTimer m_stageTimer;
     qint64 m_overruns = 0;
 };
