@@ -321,6 +321,9 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
                 break;
             continue;
         }
+        if (countsDown()) // the ball at its start while the person counts along
+            emit traySnapshot(makeSnapshot(obs, 0.f, 0.0, plan, run.index, 0, run.segmentStep,
+                                           run.planned, false));
         if (!countDown(run.index))
             break;
         const EpisodeEnd end = runEpisode(run, obs);

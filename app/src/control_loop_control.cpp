@@ -61,8 +61,7 @@ void ControlLoop::waitWhilePaused() {
 }
 
 bool ControlLoop::countDown(int episodeIndex) {
-    const int seconds =
-        m_config.realTime && !m_config.environmentKeepsTime ? m_config.countdownSeconds : 0;
+    const int seconds = countsDown() ? m_config.countdownSeconds : 0;
     for (int left = seconds; left > 0;) {
         if (m_abort.load())
             return false;

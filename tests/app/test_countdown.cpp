@@ -69,6 +69,10 @@ struct Loop {
             if (left == 0)
                 counting = false;
         });
+        QObject::connect(loop.get(), &ControlLoop::traySnapshot, [this](const TraySnapshot& s) {
+            if (s.episodeStep == 0) // the ball shown at its start before the countdown
+                run.log << QStringLiteral("start shown %1").arg(s.episodeIndex);
+        });
         QObject::connect(loop.get(), &ControlLoop::episodeStarted, [this](const EpisodeRecord& e) {
             run.log << QStringLiteral("started %1").arg(e.index);
         });
@@ -122,9 +126,9 @@ private slots:
         Loop with(1);
         const Run& a = with.segment(2);
         QVERIFY(a.result.completed);
-        const QStringList expected = {"countdown 1", "countdown 0", "started 0",   "step 0",
-                                      "finished 0",  "countdown 1", "countdown 0", "started 1",
-                                      "step 0",      "finished 1"};
+        const QStringList expected = {
+            "start shown 0", "countdown 1", "countdown 0", "started 0", "step 0", "finished 0",
+            "start shown 1", "countdown 1", "countdown 0", "started 1", "step 0", "finished 1"};
         QCOMPARE(a.log, expected);
         QCOMPARE(a.firstStepAfterCountdownS.size(), std::size_t(2));
         for (double s : a.firstStepAfterCountdownS)
@@ -159,7 +163,7 @@ private slots:
         const double took = std::chrono::duration<double>(Clock::now() - began).count();
         QVERIFY(!r.result.completed);
         QCOMPARE(r.result.error, QString("aborted"));
-        QCOMPARE(r.log, QStringList{"countdown 3"});
+        QCOMPARE(r.log, (QStringList{"start shown 0", "countdown 3"}));
         QVERIFY(r.episodes.isEmpty());
         QVERIFY(r.transitions.isEmpty());
         QCOMPARE(r.result.steps, 0);
@@ -181,7 +185,7 @@ private slots:
             aborter.join();
         QVERIFY(!r.result.completed);
         QCOMPARE(r.result.error, QString("emergency stop"));
-        QVERIFY(r.log.startsWith("countdown 3"));
+        QVERIFY(r.log.mid(0, 2) == (QStringList{"start shown 0", "countdown 3"}));
         QVERIFY(!r.log.contains("countdown 0"));
         QVERIFY(!r.log.contains("started 0"));
         QVERIFY(r.episodes.isEmpty());
@@ -209,8 +213,9 @@ private slots:
         if (resumer.joinable())
             resumer.join();
         QVERIFY(r.result.completed);
-        QCOMPARE(r.log, (QStringList{"countdown 2", "countdown 1", "countdown 2", "countdown 1",
-                                     "countdown 0", "started 0", "step 0", "finished 0"}));
+        QCOMPARE(r.log,
+                 (QStringList{"start shown 0", "countdown 2", "countdown 1", "countdown 2",
+                              "countdown 1", "countdown 0", "started 0", "step 0", "finished 0"}));
         QCOMPARE(r.events.size(), 2);
         QCOMPARE(r.events[0].type, QString("pause"));
         QVERIFY(r.events[0].detail.contains("countdown before episode 0"));

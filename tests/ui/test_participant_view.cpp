@@ -163,8 +163,8 @@ void TestParticipantView::guidesTheSubjectThroughAShortSession() {
     QVERIFY(view->findChildren<QAbstractSlider*>().isEmpty());
     QVERIFY(view->findChildren<QProgressBar*>().isEmpty());
     QVERIFY(view->findChildren<QAbstractScrollArea*>().isEmpty()); // charts, tables, logs
-    for (const QString& word : {"loss", "alpha", "entropy", "update", "seed", "reward"})
-        QVERIFY2(!seen.contains(word, Qt::CaseInsensitive), word);
+    for (const char* word : {"loss", "alpha", "entropy", "update", "seed", "reward"})
+        QVERIFY2(!seen.contains(QLatin1String(word), Qt::CaseInsensitive), word);
 
     QVERIFY2(!shot.isNull(), "no countdown before the test game of block 1 was seen");
     QString dir = qEnvironmentVariable("COTILT_SCREENSHOT_DIR");

@@ -94,6 +94,10 @@ void ParticipantWindow::showProgress(const app::SessionProgress& progress) {
     if (progress.stage != m_stage) {
         m_stage = progress.stage;
         m_burstSecondsLeft = -1.0;
+        if (progress.activity == QLatin1String("train"))
+            m_tray->setCaption(tr("Practice"));
+        else if (!burst && progress.activity != QLatin1String("checkpoint"))
+            m_tray->setCaption(m_lastScore >= 0 ? tr("Last score %1").arg(m_lastScore) : QString());
         if (burst) {
             m_burstClock.start();
             m_learningTick.start();

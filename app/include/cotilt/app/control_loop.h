@@ -117,7 +117,8 @@ struct ControlLoopConfig {
     // still measured and reported (loopTiming).
     bool environmentKeepsTime = false;
     // Seconds of countdown before each episode, for a person in the loop: the
-    // world is reset (the ball waits at its start), countdown(n) is emitted
+    // world is reset (the ball waits at its start: a traySnapshot of it, at
+    // episode step 0, comes first), countdown(n) is emitted
     // once a second for n = countdownSeconds … 1, then countdown(0), and only
     // then does the episode begin (episodeStarted, its first step). Wall time,
     // realTime only: not on a world that keeps its own time (the rig moves
@@ -262,6 +263,9 @@ private:
     // The countdown before the next episode (countdownSeconds; nothing when
     // the loop does not keep real time). False if the segment must end (an abort).
     bool countDown(int episodeIndex);
+    bool countsDown() const {
+        return m_config.realTime && !m_config.environmentKeepsTime && m_config.countdownSeconds > 0;
+    }
     // environmentKeepsTime: holds the world (sim::Environment::hold) until the
     // resume, recording its events meanwhile. False if the segment must end
     // (an abort, or a fault while held: then recorded in `result`).
