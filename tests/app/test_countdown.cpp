@@ -2,14 +2,19 @@
 // (ControlLoopConfig::countdownSeconds): its signals come in order before the
 // episode begins, the first step waits for it, nothing of it is recorded (the
 // episodes and transitions are those of a run without it), and an abort or a
-// pause during it is handled at once. Against the Box2D tray, 50 ms periods.
+// pause during it is handled at once. Against the Box2D tray, 50 ms periods;
+// and the engine counts down for a person at this computer only.
 
 #include "cotilt/app/control_loop.h"
+#include "cotilt/app/experiment_controller.h"
+#include "cotilt/app/keyboard_partner.h"
+#include "cotilt/app/protocol.h"
 #include "cotilt/sim/layout.h"
 #include "cotilt/sim/tray_world.h"
 #include "support/session_support.h"
 
 #include <QSignalSpy>
+#include <QTemporaryDir>
 #include <QtTest>
 
 #include <chrono>
@@ -231,6 +236,47 @@ private slots:
         Loop worldKeepsTime(3, false, true); // the rig: the loop does not count down
         QVERIFY(worldKeepsTime.segment(1).result.completed);
         QVERIFY(!worldKeepsTime.run.log.join(' ').contains("countdown"));
+    }
+
+    void theEngineCountsDownForAPersonHereOnly() {
+        // One block of one 3-step test game, in real time (200 ms steps) both times:
+        // a person at this computer (the keyboard) gets the countdown, a simulated
+        // one does not, and the stage's progress comes before the countdown.
+        QTemporaryDir dir;
+        Protocol protocol;
+        protocol.name = "countdown";
+        protocol.episodeStepCap = 3;
+        ProtocolBlock b;
+        b.testTrials = 1;
+        b.randomAgent = true;
+        protocol.blocks = {b};
+        auto runWith = [&](std::shared_ptr<Partner> person, const QString& db) {
+            SessionSetup s;
+            s.protocol = protocol;
+            s.layout = testing::paperLayout();
+            s.partner = PartnerChoice::parse(person ? "keyboard" : "intermediate");
+            s.person = person;
+            s.realTime = true;
+            ExperimentController c(dir.filePath(db));
+            c.setCountdownSeconds(1);
+            QStringList log;
+            QObject::connect(&c, &ExperimentController::countdown,
+                             [&](int left) { log << QStringLiteral("countdown %1").arg(left); });
+            QObject::connect(&c, &ExperimentController::progress, [&](const SessionProgress& p) {
+                const QString line = QStringLiteral("stage %1 %2").arg(p.stage).arg(p.activity);
+                if (log.isEmpty() || log.last() != line)
+                    log << line;
+            });
+            c.prepareSession(testing::addSubject(dir.filePath(db)), s);
+            const SessionOutcome o = c.run();
+            log << (o.completed ? QStringLiteral("completed") : o.message);
+            return log;
+        };
+        const QStringList person = runWith(std::make_shared<KeyboardPartner>(), "person.db");
+        QCOMPARE(person, (QStringList{"stage 0 test", "countdown 1", "countdown 0", "stage 0 test",
+                                      "stage 1 checkpoint", "completed"}));
+        const QStringList simulated = runWith(nullptr, "simulated.db");
+        QCOMPARE(simulated, (QStringList{"stage 0 test", "stage 1 checkpoint", "completed"}));
     }
 };
 
