@@ -15,6 +15,7 @@ add_library(cotilt_ui STATIC
   src/subject_manager.cpp
   src/session_host.h
   src/session_host.cpp
+  src/session_host_hh.cpp
   src/rig_setup_form.h
   src/rig_setup_form.cpp
   src/event_log_panel.h
@@ -24,6 +25,7 @@ add_library(cotilt_ui STATIC
   src/session_panel.h
   src/session_panel.cpp
   src/session_panel_design.cpp
+  src/session_panel_partner.cpp
   src/study_design_dialog.h
   src/study_design_dialog.cpp
   src/plots_panel.h

@@ -50,6 +50,7 @@ struct Options {
     QString layout = "paper";
     QString partner = "intermediate";
     bool partnerGiven = false;
+    QString hhPartner = "simulated-expert"; // --hh-partner
     QString preset = "paper";
     QString sac; // SacConfig overrides, "field=value,..."
     int subjects = 1;
@@ -101,8 +102,10 @@ QString flagOf(const QString& field);
 // A SettingError in cotilt-run's words: "--partner: <message>".
 QString inFlags(const app::SettingError& e);
 // The rig for `partner` on `layout` from the command line's links, built by the
-// session factory (the GUI's too). Throws Failure naming the option.
-app::RigSession rigFor(const Options& o, const QString& partner, const sim::Layout& layout);
+// session factory (the GUI's too); `hhPartner` mocap-expert: with the expert's
+// hand tray. Throws Failure naming the option.
+app::RigSession rigFor(const Options& o, const QString& partner, const sim::Layout& layout,
+                       const QString& hhPartner = QStringLiteral("simulated-expert"));
 
 // --salvage-csv: the run's exit code.
 int salvage(const Options& o);
@@ -115,6 +118,7 @@ struct SubjectPlan {
     app::Protocol protocol;
     sim::Layout layout;
     QString partner;
+    QString hhPartner = QStringLiteral("simulated-expert"); // who holds x in the human-human trials
     QString preset;
     quint64 seed = 1;
     app::Backend backend = app::Backend::Sim;

@@ -19,7 +19,7 @@ std::optional<StudyDesign> readDesign(Options& o, const QString& resourcesDir) {
     // What the design settles is not also taken from the command line: one
     // of the two would silently lose.
     for (const char* settled :
-         {"--protocol", "--layout", "--preset", "--sac", "--subjects", "--seed"}) {
+         {"--protocol", "--layout", "--preset", "--sac", "--subjects", "--seed", "--hh-partner"}) {
         if (o.given.contains(QLatin1String(settled)))
             throw Failure(kExitBadArguments,
                           QStringLiteral("%1 with --design: the design file names it (edit %2)")
@@ -47,6 +47,20 @@ std::optional<StudyDesign> readDesign(Options& o, const QString& resourcesDir) {
     o.subjects = d.subjects;
     o.subjectsGiven = true;
     o.seed = d.seed;
+    // A simulated study has nobody at the keys, and no expert's tray off the rig.
+    const HhPartner hh = parseHhPartner(d.humanHumanPartner); // the design checked it
+    if (hhPartnerIsPersonHere(hh) || (hh == HhPartner::MocapExpert && o.backendGiven != "rig"))
+        throw Failure(
+            kExitBadArguments,
+            QStringLiteral("%1: humanHumanPartner \"%2\" needs %3; cotilt-run --design "
+                           "runs \"simulated-expert\"%4 (or run the design from the "
+                           "GUI's study design)")
+                .arg(o.design, d.humanHumanPartner,
+                     hhPartnerIsPersonHere(hh) ? QStringLiteral("a person at the GUI")
+                                               : QStringLiteral("the rig (--backend rig)"),
+                     hhPartnerIsPersonHere(hh) ? QStringLiteral(", or \"mocap-expert\" on the rig")
+                                               : QString()));
+    o.hhPartner = d.humanHumanPartner;
     return d;
 }
 

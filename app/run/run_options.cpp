@@ -47,6 +47,10 @@ const char* const kUsage =
     "  --mocap HOST          rig: the Motive machine (NatNet command port 1510) [127.0.0.1]\n"
     "  --calibration FILE    rig: the study's rig calibration JSON [defaults]\n"
     "  --partner mocap       rig: the person's hand tray, seen by mocap, drives the y axis\n"
+    "  --hh-partner NAME     who holds the agent's axis in the human-human trials:\n"
+    "                        simulated-expert | mocap-expert (rig: the expert's hand tray,\n"
+    "                        mocap.expertHandTrayRigidBodyId in the calibration) "
+    "[simulated-expert]\n"
     "  --resume              continue the study in --db: resume its interrupted sessions from\n"
     "                        their last completed block, then run the subjects still missing\n"
     "                        (a rig session needs --backend rig --robot --mocap [--calibration])\n"
@@ -76,6 +80,7 @@ QString subjectPartner(const Options& o, int k) {
 QString flagOf(const QString& field) {
     static const std::pair<const char*, const char*> flags[] = {
         {"partner", "--partner"},
+        {"hhPartner", "--hh-partner"},
         {"preset", "--preset"},
         {"layout", "--layout"},
         {"backend", "--backend"},
@@ -95,14 +100,15 @@ QString inFlags(const SettingError& e) {
     return QStringLiteral("%1: %2").arg(flagOf(e.field()), e.message());
 }
 
-RigSession rigFor(const Options& o, const QString& partner, const sim::Layout& layout) {
+RigSession rigFor(const Options& o, const QString& partner, const sim::Layout& layout,
+                  const QString& hhPartner) {
     robot::RigConnection c;
     c.robotHost = o.robotHost;
     c.mocapServer = o.mocapHost;
     c.calibrationPath = o.calibration;
     c.defaultCalibration = o.calibration.isEmpty();
     try {
-        return makeRig(c, PartnerChoice::parse(partner), layout);
+        return makeRig(c, PartnerChoice::parse(partner), layout, {}, parseHhPartner(hhPartner));
     } catch (const SettingError& e) {
         throw Failure(kExitBadArguments, inFlags(e));
     }
@@ -133,7 +139,7 @@ Options parseArguments(const QStringList& args) {
                    a == "--sac" || a == "--db" || a == "--csv-dir" || a == "--subjects" ||
                    a == "--seed" || a == "--commit-interval-ms" || a == "--backend" ||
                    a == "--robot" || a == "--mocap" || a == "--calibration" ||
-                   a == "--salvage-csv" || a == "--design") {
+                   a == "--salvage-csv" || a == "--design" || a == "--hh-partner") {
             if (!value(&v))
                 throw Failure(kExitBadArguments,
                               QStringLiteral("%1 needs a value (see --help)").arg(a));
@@ -144,6 +150,8 @@ Options parseArguments(const QStringList& args) {
                 o.protocol = v;
             else if (a == "--layout")
                 o.layout = v;
+            else if (a == "--hh-partner")
+                o.hhPartner = v;
             else if (a == "--partner") {
                 o.partner = v;
                 o.partnerGiven = true;
@@ -211,6 +219,17 @@ Inputs checkInputs(Options& o) {
     } catch (const SettingError& e) {
         throw Failure(kExitBadArguments, inFlags(e));
     }
+    HhPartner hh = HhPartner::SimulatedExpert;
+    try {
+        hh = parseHhPartner(o.hhPartner);
+        if (hhPartnerIsPersonHere(hh))
+            throw SettingError(QStringLiteral("hhPartner"),
+                               QStringLiteral("'%1' is a person at the GUI; cotilt-run takes "
+                                              "simulated-expert or (on the rig) mocap-expert")
+                                   .arg(o.hhPartner));
+    } catch (const SettingError& e) {
+        throw Failure(kExitBadArguments, inFlags(e));
+    }
     try {
         (void)agent::SacConfig::preset(o.preset.section('+', 0, 0).toStdString());
     } catch (const std::exception& e) {
@@ -244,6 +263,10 @@ Inputs checkInputs(Options& o) {
     o.backend = *backend;
     if (partner.needsRig() && o.backend != Backend::Rig)
         throw Failure(kExitBadArguments, QStringLiteral("--partner mocap needs --backend rig"));
+    if (hh == HhPartner::MocapExpert && o.backend != Backend::Rig)
+        throw Failure(kExitBadArguments,
+                      QStringLiteral("--hh-partner: mocap-expert: the expert's hand tray needs "
+                                     "--backend rig"));
     try {
         in.layout = sim::resolveLayout(o.layout.toStdString(), resources.toStdString());
     } catch (const std::exception& e) {

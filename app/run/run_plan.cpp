@@ -32,6 +32,8 @@ QString planToJson(const SubjectPlan& p) {
     o["layout"] =
         QJsonDocument::fromJson(QByteArray::fromStdString(sim::layoutToJson(p.layout))).object();
     o["partner"] = p.partner;
+    if (p.hhPartner != QLatin1String("simulated-expert")) // earlier plans stay as they were
+        o["hhPartner"] = p.hhPartner;
     o["preset"] = p.preset;
     o["seed"] = QString::number(p.seed);
     o["backend"] = backendName(p.backend);
@@ -55,6 +57,7 @@ SubjectPlan planFromJson(const QString& code, const QString& text) {
     p.layout = sim::parseLayout(QJsonDocument(o.value("layout").toObject()).toJson().toStdString(),
                                 (where + QStringLiteral(" (layout)")).toStdString());
     p.partner = o.value("partner").toString();
+    p.hhPartner = o.value("hhPartner").toString(QStringLiteral("simulated-expert"));
     p.preset = o.value("preset").toString();
     bool ok = false;
     p.seed = o.value("seed").toString().toULongLong(&ok);
@@ -131,6 +134,7 @@ RunPlan planRun(const Options& o, StudyDatabase& db, const Inputs& in) {
         p.protocol = in.protocol;
         p.layout = in.layout;
         p.partner = subjectPartner(o, k);
+        p.hhPartner = o.hhPartner;
         p.preset = presetSpec(o.preset, o.sac);
         p.seed = o.seed + static_cast<quint64>(k);
         p.backend = o.backend;

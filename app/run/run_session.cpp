@@ -66,8 +66,9 @@ void prepareJob(ExperimentController& controller, const Job& job, const Options&
                                                          .arg(e.what()));
                 }
                 // The session's person, not --partner.
-                const RigSession rig = rigFor(o, rec->partner, sessionLayout);
+                const RigSession rig = rigFor(o, rec->partner, sessionLayout, rec->hhPartner);
                 factory = rig.environmentFactory;
+                controller.setResumeHumanHuman(nullptr, rig.humanHumanEnvironmentFactory);
                 controller.setResumeBackendConfig(rig.description, o.acceptCalibrationChange);
             }
             controller.prepareResume(job.resumeSessionId, nullptr, factory);
@@ -85,6 +86,7 @@ void prepareJob(ExperimentController& controller, const Job& job, const Options&
             setup.protocol = plan.protocol;
             setup.layout = plan.layout;
             setup.partner = PartnerChoice::parse(plan.partner);
+            setup.hhPartner = parseHhPartner(plan.hhPartner);
             setup.preset = plan.preset;
             setup.seed = plan.seed;
             if (plan.backend == Backend::Rig && o.backend != Backend::Rig)
@@ -99,7 +101,7 @@ void prepareJob(ExperimentController& controller, const Job& job, const Options&
                                              "resume without --backend rig")
                                   .arg(job.code));
             if (plan.backend == Backend::Rig)
-                useRig(setup, rigFor(o, plan.partner, plan.layout));
+                useRig(setup, rigFor(o, plan.partner, plan.layout, plan.hhPartner));
             controller.prepareSession(job.subjectId, setup);
         }
     } catch (const StorageError& e) {

@@ -228,7 +228,9 @@ bool ControlLoop::prepareSegment(const SegmentPlan& plan, SegmentResult& result)
     if (m_factory && plan.environmentSeed != 0) {
         installEnvironment(nullptr); // the previous segment's world goes first
         try {
-            installEnvironment(m_factory(plan.environmentSeed));
+            const EnvironmentFactory& make =
+                plan.humanHumanWorld && m_humanHumanFactory ? m_humanHumanFactory : m_factory;
+            installEnvironment(make(plan.environmentSeed));
         } catch (const std::exception& e) {
             result.error =
                 QStringLiteral("control loop: the tray could not be built: %1").arg(e.what());
@@ -265,8 +267,9 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
     if (!prepareSegment(plan, early))
         return early;
     m_rng.reseed(plan.rngSeed);
-    const RealTimeScope realTime(m_config.realTime);
-    if (m_config.realTime) {
+    m_realTime = m_config.realTime || (plan.realTime && !m_config.environmentKeepsTime);
+    const RealTimeScope realTime(m_realTime);
+    if (m_realTime) {
         {
             std::lock_guard lock(m_timingMutex);
             m_timing.realTimeScheduling = realTime.granted();
@@ -279,7 +282,7 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
         plan, *m_clock,
         std::chrono::duration_cast<LoopClock::Duration>(std::chrono::duration<double>(periodS)));
     run.result = early;
-    run.timed = m_config.realTime || m_config.environmentKeepsTime;
+    run.timed = m_realTime || m_config.environmentKeepsTime;
     run.keepsTime = m_config.environmentKeepsTime;
     run.budgeted = plan.phase == Phase::Train;
     run.cap = std::max(plan.episodeStepCap, 1);
@@ -367,6 +370,7 @@ ControlLoop::EpisodeEnd ControlLoop::runEpisode(SegmentRun& run, sim::Observatio
     ep.status = EpisodeStatus::Running;
     ep.partner = plan.person->name();
     ep.agentMode = agentModeName(plan.agentMode);
+    ep.xPartner = plan.xPartner;
     emit episodeStarted(ep);
     run.inFlight = ep.seq;
     drainWorldEvents(ep.seq); // what the reset did (the rig: clamps on the way back)
@@ -441,7 +445,7 @@ bool ControlLoop::stepEpisode(SegmentRun& run, EpisodeRecord& ep, sim::Observati
         end.aborted = true;
         return false;
     }
-    if (m_config.realTime)
+    if (m_realTime)
         run.periods.waitForDeadline();
     const double intervalS = run.periods.markStepStart();
     if (run.timed && intervalS >= 0.0)
@@ -483,7 +487,7 @@ bool ControlLoop::stepEpisode(SegmentRun& run, EpisodeRecord& ep, sim::Observati
     }
     if (run.pending.size() >= run.batch)
         flush(run.pending, plan.feedLearner);
-    if (m_config.realTime)
+    if (m_realTime)
         recordPeriod(run, run.periods.finishStep(), t - 1, ep.seq);
     return !end.reached;
 }

@@ -120,9 +120,9 @@ void ControlLoop::noteStepInterval(double intervalS, double periodS) {
     m_report.lastErrorUs = errorUs;
     m_report.lastIntervalUs = intervalS * 1e6;
     m_report.periodS = periodS;
-    m_report.loopKeepsTime = m_config.realTime;
+    m_report.loopKeepsTime = m_realTime;
     m_reportWindowMaxUs = std::max(m_reportWindowMaxUs, errorUs);
-    if (!m_config.realTime && intervalS > 1.5 * periodS)
+    if (!m_realTime && intervalS > 1.5 * periodS)
         ++m_report.overruns; // the loop's own count, below, when it keeps the time
     const auto now = m_clock->now();
     if (m_reported && now - m_lastReport < std::chrono::milliseconds(500))
@@ -132,7 +132,7 @@ void ControlLoop::noteStepInterval(double intervalS, double periodS) {
     {
         std::lock_guard lock(m_timingMutex);
         m_report.realTimeScheduling = m_timing.realTimeScheduling;
-        if (m_config.realTime)
+        if (m_realTime)
             m_report.overruns = m_timing.overruns;
     }
     LoopTimingReport r = m_report;

@@ -19,6 +19,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <tuple>
 
 namespace cotilt::app {
 
@@ -232,12 +233,12 @@ void CsvExport::exportSessions(const QString& path, const CsvExportOptions& opti
 void CsvExport::exportEpisodes(const QString& path, const CsvExportOptions& options) const {
     CsvFile out(path);
     out.row({"session", "subject", "attempt", "seq", "block", "phase", "index", "steps", "reached",
-             "score", "return", "status", "partner", "agent_mode", "interrupted"});
+             "score", "return", "status", "partner", "agent_mode", "interrupted", "x_partner"});
     QSqlQuery q =
         run(m_db, QStringLiteral("SELECT e.session_id, s.code, e.attempt, e.seq, e.block, "
                                  "e.phase, e.idx, e.steps, e.reached, e.score, "
                                  "e.episode_return, e.status, e.partner, e.agent_mode, "
-                                 "e.interrupted FROM episodes e JOIN sessions ss ON "
+                                 "e.interrupted, e.x_partner FROM episodes e JOIN sessions ss ON "
                                  "ss.id = e.session_id LEFT JOIN subjects s ON s.id = "
                                  "ss.subject_id WHERE 1 = 1%1 ORDER BY e.session_id, "
                                  "e.attempt, e.seq")
@@ -246,7 +247,8 @@ void CsvExport::exportEpisodes(const QString& path, const CsvExportOptions& opti
         out.row({text(q.value(0)), text(q.value(1)), text(q.value(2)), text(q.value(3)),
                  text(q.value(4)), text(q.value(5)), text(q.value(6)), text(q.value(7)),
                  text(q.value(8)), text(q.value(9)), number(q.value(10).toDouble()),
-                 text(q.value(11)), text(q.value(12)), text(q.value(13)), text(q.value(14))});
+                 text(q.value(11)), text(q.value(12)), text(q.value(13)), text(q.value(14)),
+                 text(q.value(15))});
     }
     out.commit();
 }
@@ -337,19 +339,20 @@ void CsvExport::exportLearningCurve(const QString& path, const CsvExportOptions&
 void CsvExport::exportComparison(const QString& path, const CsvExportOptions& options) const {
     CsvFile out(path);
     out.row({"subject", "session", "condition", "n", "mean", "sem", "t", "df", "p",
-             "first_block_goals", "order"});
+             "first_block_goals", "order", "x_partner"});
     for (const SessionRecord& s : selectedSessions(m_db, options)) {
         const SubjectComparison c = compareSession(m_db, s.id);
         if (c.humanAgent.n == 0 && c.humanHuman.n == 0)
             continue; // nothing to compare yet (a session that has not reached its last test)
         const QStringList test = {number(c.test.t), number(c.test.df), number(c.test.p)};
-        for (const auto& [condition, summary] :
-             {std::pair{QStringLiteral("human-agent"), c.humanAgent},
-              std::pair{QStringLiteral("human-human"), c.humanHuman}}) {
+        // x_partner: who held the agent's axis in the condition.
+        for (const auto& [condition, summary, xPartner] :
+             {std::tuple{QStringLiteral("human-agent"), c.humanAgent, QStringLiteral("agent")},
+              std::tuple{QStringLiteral("human-human"), c.humanHuman, c.hhPartner}}) {
             out.row(QStringList{c.subjectCode, QString::number(s.id), condition,
                                 QString::number(summary.n), number(summary.mean),
                                 number(summary.sem)} +
-                    test + QStringList{QString::number(c.firstBlockGoals), c.order});
+                    test + QStringList{QString::number(c.firstBlockGoals), c.order, xPartner});
         }
     }
     out.commit();

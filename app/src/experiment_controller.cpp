@@ -271,6 +271,7 @@ bool ExperimentController::runStage(const Stage& stage) {
 
 bool ExperimentController::runSegmentStage(const Stage& stage) {
     const SegmentPlan plan = planFor(stage);
+    m_lastSegmentKind = stage.phase == Phase::HumanHuman ? 1 : 0;
     const bool concurrent = stage.kind == Stage::ConcurrentTrain;
     const int block = stage.block;
     const double ratio = stage.updatesPerStep;
@@ -352,6 +353,8 @@ SessionOutcome ExperimentController::run() {
     });
     bool ok = true;
     for (; m_stage < m_plan.size(); ++m_stage) {
+        if (!m_stopRequested)
+            beginHandover(m_plan[m_stage]);
         if (m_stopRequested || !runStage(m_plan[m_stage])) {
             ok = false;
             break;
@@ -417,6 +420,8 @@ void ExperimentController::dispatchStage() {
         return;
     }
     const Stage stage = m_plan[m_stage];
+    if (beginHandover(stage))
+        return; // continueAfterHandover() runs it
     runStage(stage);
 }
 
@@ -502,6 +507,14 @@ void ExperimentController::abort() {
         m_loop->requestAbort();
     if (m_learner)
         m_learner->requestAbort();
+    endHandoverWait();
+}
+
+void ExperimentController::endHandoverWait() {
+    if (!m_waitingForHandover)
+        return;
+    m_waitingForHandover = false;
+    dispatchStage(); // stopped: finishes the run
 }
 
 void ExperimentController::emergencyStop() {
@@ -522,6 +535,7 @@ void ExperimentController::emergencyStop() {
                                   "stop and the session was ended");
         recordOwnEvent(e);
     }
+    endHandoverWait();
 }
 
 } // namespace cotilt::app

@@ -48,6 +48,7 @@ void ExperimentController::buildObjects(const SessionSetup& setup, const Session
 
     m_person = makePerson(setup, seeds.person());
     m_expert = std::make_shared<ExpertPartner>(setup.layout, seeds.expert());
+    m_hhPartner = makeHhPartner(setup, m_expert);
 
     m_slot = std::make_shared<PolicySlot>();
     LearnerConfig lc;
@@ -73,7 +74,7 @@ void ExperimentController::buildObjects(const SessionSetup& setup, const Session
         return std::make_unique<sim::TrayWorld>(layout, s);
     });
     if (setup.environmentFactory)
-        m_loop->setEnvironmentFactory(setup.environmentFactory);
+        m_loop->setEnvironmentFactory(setup.environmentFactory, setup.humanHumanEnvironmentFactory);
     m_recorder = new Recorder(m_dbPath);
     m_recorder->setCommitIntervalMs(m_commitIntervalMs);
 }
@@ -100,6 +101,7 @@ qint64 ExperimentController::prepareSession(qint64 subjectId, const SessionSetup
     s.layoutJson = QString::fromStdString(sim::layoutToJson(setup.layout));
     s.partner = setup.person ? setup.person->name() : setup.partner.spec;
     s.backend = backendName(setup.backend);
+    s.hhPartner = hhPartnerName(setup.hhPartner);
     s.preset = setup.sacConfig ? QStringLiteral("custom") : setup.preset;
     s.seed = setup.seed;
     s.started = QDateTime::currentDateTimeUtc();
@@ -242,6 +244,11 @@ qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Par
     setup.seed = rec->seed;
     setup.backend = parseBackend(rec->backend);
     setup.environmentFactory = std::move(environmentFactory);
+    // The session's human–human partner, as it began; what it needs is given again.
+    setup.hhPartner = parseHhPartner(rec->hhPartner);
+    setup.hhPerson = m_resumeHhPerson;
+    setup.humanHumanEnvironmentFactory = m_resumeHhFactory;
+    checkHhPartner(setup);
     // A rig session: its calibration then and now (a change refused unless accepted).
     QVector<EventRecord> startEvents;
     if (setup.backend == Backend::Rig)

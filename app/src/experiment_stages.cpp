@@ -1,10 +1,113 @@
-// The session plan (SessionPlan) for this session, and each stage's segment.
+// The session plan (SessionPlan) for this session, each stage's segment, and
+// the hand-over of the x axis between the human–agent and the human–human trials.
 
 #include "experiment_internal.h"
 
 #include "cotilt/app/simulated_person.h"
 
+#include <QDateTime>
+
 namespace cotilt::app {
+
+namespace {
+
+bool isSegment(const PlannedStage& s) {
+    return s.kind == PlannedStage::Segment || s.kind == PlannedStage::ConcurrentTrain;
+}
+
+// "the human-human trials (block 3)", "block 0's test trials"...
+QString stageTitle(const PlannedStage& s) {
+    switch (s.phase) {
+    case Phase::HumanHuman:
+        return QStringLiteral("the human-human trials (block %1)").arg(s.block);
+    case Phase::Train:
+        return QStringLiteral("block %1's training").arg(s.block);
+    case Phase::Test:
+        return QStringLiteral("block %1's test trials").arg(s.block);
+    case Phase::Probe:
+        return QStringLiteral("block %1's probe trials").arg(s.block);
+    }
+    return QStringLiteral("block %1").arg(s.block);
+}
+
+// Who takes x, in the experimenter's words.
+QString hhPartnerWords(HhPartner p) {
+    switch (p) {
+    case HhPartner::SimulatedExpert:
+        break;
+    case HhPartner::KeyboardAd:
+        return QStringLiteral("the expert at this computer, on the keys A / D (the subject keeps "
+                              "the arrow keys)");
+    case HhPartner::Gamepad:
+        return QStringLiteral("the expert with the gamepad");
+    case HhPartner::MocapExpert:
+        return QStringLiteral("the expert, holding the expert's hand tray");
+    }
+    return QStringLiteral("the simulated expert");
+}
+
+} // namespace
+
+std::optional<QString> ExperimentController::handoverPrompt(const Stage& stage) const {
+    if (!isSegment(stage) || !hhPartnerNeedsHandover(m_setup.hhPartner) || m_lastSegmentKind < 0)
+        return std::nullopt;
+    const int kind = stage.phase == Phase::HumanHuman ? 1 : 0;
+    if (kind == m_lastSegmentKind)
+        return std::nullopt;
+    if (kind == 1)
+        return QStringLiteral("Hand over the x axis to %1 for %2, then press Continue.")
+            .arg(hhPartnerWords(m_setup.hhPartner), stageTitle(stage));
+    return QStringLiteral("The human-human trials are over: the agent takes the x axis back for "
+                          "%1 (%2 lets go). Hand over, then press Continue.")
+        .arg(stageTitle(stage), hhPartnerWords(m_setup.hhPartner));
+}
+
+bool ExperimentController::beginHandover(const Stage& stage) {
+    const std::optional<QString> prompt = handoverPrompt(stage);
+    if (!prompt)
+        return false;
+    auto event = [&](const QString& type, const QString& detail) {
+        EventRecord e;
+        e.sessionId = m_sessionId;
+        e.attempt = m_attempt;
+        e.time = QDateTime::currentDateTimeUtc();
+        e.type = type;
+        e.detail = detail;
+        recordOwnEvent(e);
+    };
+    event(QStringLiteral("handover"), *prompt);
+    if (m_threaded) {
+        // Between stages: the loop's thread idles as it does during an update
+        // burst (on the rig, the world of the last segment holds still).
+        m_waitingForHandover = true;
+        emit handoverRequired(*prompt);
+        return true;
+    }
+    if (m_handoverHook)
+        m_handoverHook(*prompt);
+    event(QStringLiteral("continue"),
+          QStringLiteral("next: %1 (no experimenter: at once)").arg(stageTitle(stage)));
+    return false;
+}
+
+void ExperimentController::continueAfterHandover() {
+    if (!m_waitingForHandover || !m_running)
+        return;
+    m_waitingForHandover = false;
+    if (m_stopRequested) {
+        dispatchStage();
+        return;
+    }
+    const Stage stage = m_plan[m_stage];
+    EventRecord e;
+    e.sessionId = m_sessionId;
+    e.attempt = m_attempt;
+    e.time = QDateTime::currentDateTimeUtc();
+    e.type = QStringLiteral("continue");
+    e.detail = QStringLiteral("next: %1").arg(stageTitle(stage));
+    recordOwnEvent(e);
+    runStage(stage);
+}
 
 void ExperimentController::buildStages(int fromBlock) {
     m_plan = SessionPlan(m_setup.protocol, m_session.seed, fromBlock);
@@ -35,8 +138,13 @@ SegmentPlan ExperimentController::planFor(const Stage& stage) {
     } else {
         plan.person = m_person;
     }
-    if (stage.mode == AgentMode::Partner)
-        plan.agentAxisPartner = m_expert;
+    if (stage.mode == AgentMode::Partner) {
+        plan.agentAxisPartner = m_hhPartner;
+        plan.xPartner = hhPartnerName(m_setup.hhPartner);
+        // A person at this computer on x: the loop keeps real time for them.
+        plan.realTime = m_hhPartner->isPerson();
+        plan.humanHumanWorld = true;
+    }
     return plan;
 }
 

@@ -33,6 +33,41 @@ Backend parseBackend(const QString& name) {
                        QStringLiteral("'%1': give sim or rig").arg(name));
 }
 
+QString hhPartnerName(HhPartner partner) {
+    switch (partner) {
+    case HhPartner::SimulatedExpert:
+        return QStringLiteral("simulated-expert");
+    case HhPartner::KeyboardAd:
+        return QStringLiteral("keyboard-ad");
+    case HhPartner::Gamepad:
+        return QStringLiteral("gamepad");
+    case HhPartner::MocapExpert:
+        return QStringLiteral("mocap-expert");
+    }
+    return QStringLiteral("simulated-expert");
+}
+
+QList<HhPartner> hhPartners() {
+    return {HhPartner::SimulatedExpert, HhPartner::KeyboardAd, HhPartner::Gamepad,
+            HhPartner::MocapExpert};
+}
+
+std::optional<HhPartner> hhPartnerFromName(const QString& name) {
+    for (HhPartner p : hhPartners())
+        if (name == hhPartnerName(p))
+            return p;
+    return std::nullopt;
+}
+
+HhPartner parseHhPartner(const QString& name) {
+    if (const auto p = hhPartnerFromName(name))
+        return *p;
+    throw SettingError(QStringLiteral("hhPartner"),
+                       QStringLiteral("'%1': give simulated-expert, keyboard-ad, gamepad or "
+                                      "mocap-expert")
+                           .arg(name));
+}
+
 PartnerChoice PartnerChoice::parse(const QString& spec) {
     PartnerChoice c;
     c.spec = spec;

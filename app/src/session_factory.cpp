@@ -51,7 +51,7 @@ std::optional<robot::RigField> rigFieldFromName(const QString& field) {
 }
 
 RigSession makeRig(robot::RigConnection connection, const PartnerChoice& partner,
-                   const sim::Layout& layout, const RigSettingsAdjuster& adjust) {
+                   const sim::Layout& layout, const RigSettingsAdjuster& adjust, HhPartner hh) {
     connection.personFromMocap = partner.kind == PartnerKind::Mocap;
     robot::RigSetupError error;
     const auto settings = robot::rigEnvironmentSettings(connection, layout, &error);
@@ -67,12 +67,29 @@ RigSession makeRig(robot::RigConnection connection, const PartnerChoice& partner
         rig.settings, connection.defaultCalibration ? QString() : connection.calibrationPath);
     if (partner.kind == PartnerKind::Mocap)
         rig.person = std::make_shared<MocapHandPartner>();
+    if (hh == HhPartner::MocapExpert) {
+        if (!rig.settings.rig.useMocap)
+            throw SettingError(QStringLiteral("hhPartner"),
+                               QStringLiteral("mocap-expert: the expert's hand tray needs the "
+                                              "rig's motion capture, which is off"));
+        if (rig.settings.rig.calibration.mocap.expertHandTrayRigidBodyId < 0)
+            throw SettingError(
+                QStringLiteral("hhPartner"),
+                QStringLiteral("mocap-expert: the calibration names no expert's hand tray "
+                               "(mocap.expertHandTrayRigidBodyId): add the rigid body id of "
+                               "the expert's tray to the calibration file, or choose another "
+                               "human-human partner"));
+        robot::RigEnvironmentSettings hhSettings = rig.settings;
+        hhSettings.rig.agentFromExpertMocap = true;
+        rig.humanHumanEnvironmentFactory = robot::rigEnvironmentFactory(hhSettings);
+    }
     return rig;
 }
 
 void useRig(SessionSetup& setup, const RigSession& rig) {
     setup.backend = Backend::Rig;
     setup.environmentFactory = rig.environmentFactory;
+    setup.humanHumanEnvironmentFactory = rig.humanHumanEnvironmentFactory;
     setup.backendConfig = rig.description;
     if (!setup.person)
         setup.person = rig.person;
@@ -108,12 +125,51 @@ void checkSetup(const SessionSetup& setup) {
         throw SettingError(QStringLiteral("partner"),
                            QStringLiteral("gamepad: a person with the GUI's gamepad; give the "
                                           "GUI's input as the person"));
+    checkHhPartner(setup);
     (void)sacConfigOf(setup);
     try {
         sim::validateLayout(setup.layout, setup.layout.name);
     } catch (const std::exception& e) {
         throw SettingError(QStringLiteral("layout"), QString::fromUtf8(e.what()));
     }
+}
+
+void checkHhPartner(const SessionSetup& setup) {
+    const QString name = hhPartnerName(setup.hhPartner);
+    if (hhPartnerIsPersonHere(setup.hhPartner) && !setup.hhPerson)
+        throw SettingError(QStringLiteral("hhPartner"),
+                           QStringLiteral("%1: a person at this computer (%2) holds the x axis "
+                                          "in the human-human trials; run the session in the "
+                                          "GUI, which gives that input")
+                               .arg(name, setup.hhPartner == HhPartner::KeyboardAd
+                                              ? QStringLiteral("the keys A / D")
+                                              : QStringLiteral("a gamepad")));
+    if (setup.hhPartner != HhPartner::MocapExpert)
+        return;
+    if (setup.backend != Backend::Rig || !setup.environmentFactory)
+        throw SettingError(QStringLiteral("hhPartner"),
+                           QStringLiteral("mocap-expert: the expert's hand tray needs the rig "
+                                          "backend"));
+    if (!setup.humanHumanEnvironmentFactory)
+        throw SettingError(QStringLiteral("hhPartner"),
+                           QStringLiteral("mocap-expert: no rig with the expert's hand tray was "
+                                          "given (its calibration must name "
+                                          "mocap.expertHandTrayRigidBodyId)"));
+}
+
+std::shared_ptr<Partner> makeHhPartner(const SessionSetup& setup, std::shared_ptr<Partner> expert) {
+    switch (setup.hhPartner) {
+    case HhPartner::SimulatedExpert:
+        break;
+    case HhPartner::KeyboardAd:
+    case HhPartner::Gamepad:
+        if (setup.hhPerson)
+            return setup.hhPerson;
+        break;
+    case HhPartner::MocapExpert:
+        return std::make_shared<MocapHandPartner>(TrayAxis::X, hhPartnerName(setup.hhPartner));
+    }
+    return expert;
 }
 
 std::shared_ptr<Partner> makePerson(const SessionSetup& setup, quint64 seed) {

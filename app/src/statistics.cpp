@@ -171,6 +171,7 @@ SubjectComparison compareSession(const StudyDatabase& db, qint64 sessionId) {
     const auto designed =
         c.subjectCode.isEmpty() ? std::nullopt : db.metaValue(subjectOrderKey(c.subjectCode));
     c.order = designed ? *designed : orderLabel(protocolConditions(protocol));
+    c.hhPartner = session->hhPartner;
     return c;
 }
 

@@ -387,12 +387,15 @@ SessionRecord StudyDatabase::createSession(const SessionRecord& session) {
                     .arg(session.subjectId));
     SessionRecord s = session;
     QSqlQuery q = d->exec(
-        QStringLiteral("INSERT INTO sessions (subject_id, protocol_json, layout_json, partner, "
-                       "backend, preset, seed, started, ended, status, last_completed_block, "
-                       "attempt, rig_description) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"),
+        QStringLiteral(
+            "INSERT INTO sessions (subject_id, protocol_json, layout_json, partner, "
+            "backend, preset, seed, started, ended, status, last_completed_block, "
+            "attempt, rig_description, hh_partner) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, "
+            "?)"),
         {s.subjectId, s.protocolJson, s.layoutJson, s.partner, s.backend, s.preset,
          QString::number(s.seed), timeValue(s.started), timeValue(s.ended),
-         sessionStatusName(s.status), s.lastCompletedBlock, s.attempt, s.rigDescription});
+         sessionStatusName(s.status), s.lastCompletedBlock, s.attempt, s.rigDescription,
+         s.hhPartner});
     s.id = q.lastInsertId().toLongLong();
     return s;
 }

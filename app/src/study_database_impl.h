@@ -66,11 +66,12 @@ inline SessionRecord sessionFrom(const QSqlQuery& q) {
     s.lastCompletedBlock = q.value(11).toInt();
     s.attempt = q.value(12).toInt();
     s.rigDescription = q.value(13).toString();
+    s.hhPartner = q.value(14).toString();
     return s;
 }
 const char* const kSessionColumns =
     "id, subject_id, protocol_json, layout_json, partner, backend, preset, seed, started, ended, "
-    "status, last_completed_block, attempt, rig_description";
+    "status, last_completed_block, attempt, rig_description, hh_partner";
 
 inline EpisodeRecord episodeFrom(const QSqlQuery& q) {
     EpisodeRecord e;
@@ -88,11 +89,12 @@ inline EpisodeRecord episodeFrom(const QSqlQuery& q) {
     e.partner = q.value(11).toString();
     e.agentMode = q.value(12).toString();
     e.interrupted = q.value(13).toBool();
+    e.xPartner = q.value(14).toString();
     return e;
 }
 const char* const kEpisodeColumns = "session_id, attempt, seq, block, phase, idx, steps, reached, "
                                     "score, episode_return, status, partner, "
-                                    "agent_mode, interrupted";
+                                    "agent_mode, interrupted, x_partner";
 
 inline CheckpointRecord checkpointFrom(const QSqlQuery& q) {
     CheckpointRecord c;
@@ -255,10 +257,11 @@ struct StudyDatabase::Impl {
         QSqlQuery q = exec(QStringLiteral("UPDATE sessions SET protocol_json = ?, layout_json = ?, "
                                           "partner = ?, backend = ?, preset = ?, seed = ?, "
                                           "started = ?, ended = ?, status = ?, "
-                                          "last_completed_block = ?, attempt = ? WHERE id = ?"),
+                                          "last_completed_block = ?, attempt = ?, hh_partner = ? WHERE id = ?"),
                            {s.protocolJson, s.layoutJson, s.partner, s.backend, s.preset,
                             QString::number(s.seed), timeValue(s.started), timeValue(s.ended),
-                            sessionStatusName(s.status), s.lastCompletedBlock, s.attempt, s.id});
+                            sessionStatusName(s.status), s.lastCompletedBlock, s.attempt,
+                            s.hhPartner, s.id});
         if (q.numRowsAffected() == 0)
             fail(QStringLiteral("no session with id %1").arg(s.id));
     }

@@ -17,7 +17,9 @@ void StudyDatabase::writeBatch(const RecordBatch& batch) {
             const QString columns = QStringLiteral(
                 "(session_id, attempt, seq, block, phase, idx, steps, reached, score, "
                 "episode_return, "
-                "status, partner, agent_mode) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+                "status, partner, agent_mode, x_partner) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, "
+                "?, "
+                "?, ?)");
             auto values = [](const EpisodeRecord& e) {
                 return QVariantList{e.sessionId,
                                     e.attempt,
@@ -31,7 +33,8 @@ void StudyDatabase::writeBatch(const RecordBatch& batch) {
                                     e.episodeReturn,
                                     episodeStatusName(e.status),
                                     e.partner,
-                                    e.agentMode};
+                                    e.agentMode,
+                                    e.xPartner};
             };
             for (const EpisodeRecord& e : batch.episodesStarted)
                 d->exec(QStringLiteral("INSERT OR IGNORE INTO episodes ") + columns, values(e));
@@ -44,7 +47,7 @@ void StudyDatabase::writeBatch(const RecordBatch& batch) {
                             "steps = excluded.steps, reached = excluded.reached, "
                             "score = excluded.score, episode_return = excluded.episode_return, "
                             "status = excluded.status, partner = excluded.partner, "
-                            "agent_mode = excluded.agent_mode"),
+                            "agent_mode = excluded.agent_mode, x_partner = excluded.x_partner"),
                     values(e));
             }
         }

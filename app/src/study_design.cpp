@@ -2,6 +2,7 @@
 
 #include "cotilt/app/json_reader.h"
 #include "cotilt/app/sac_spec.h"
+#include "cotilt/app/session_choice.h"
 
 #include <QDir>
 #include <QFile>
@@ -47,6 +48,13 @@ QString relativeTo(const QString& baseDir, const QString& nameOrPath) {
 }
 
 } // namespace
+
+QStringList designHumanHumanPartners() {
+    QStringList names;
+    for (HhPartner p : hhPartners())
+        names << hhPartnerName(p);
+    return names;
+}
 
 QString conditionOrderName(ConditionOrder order) {
     switch (order) {
@@ -122,11 +130,12 @@ StudyDesign parseStudyDesign(const QByteArray& json, const QString& sourceName,
                    .arg(d.preset, QString::fromUtf8(e.what())));
     }
     d.humanHumanPartner = nonEmpty(r, root, QStringLiteral("humanHumanPartner"));
-    if (!kDesignHumanHumanPartners.contains(d.humanHumanPartner))
-        r.fail(QStringLiteral("humanHumanPartner"),
-               QStringLiteral("\"%1\" is not a partner this build can put in the human–human "
-                              "trials (known: %2)")
-                   .arg(d.humanHumanPartner, kDesignHumanHumanPartners.join(QStringLiteral(", "))));
+    if (!hhPartnerFromName(d.humanHumanPartner))
+        r.fail(
+            QStringLiteral("humanHumanPartner"),
+            QStringLiteral("\"%1\" is not a partner this build can put in the human–human "
+                           "trials (known: %2)")
+                .arg(d.humanHumanPartner, designHumanHumanPartners().join(QStringLiteral(", "))));
     d.subjects = static_cast<int>(r.integer(r.required(root, QString(), QStringLiteral("subjects")),
                                             QStringLiteral("subjects"), 1, kMaxSubjects));
     const QString order = nonEmpty(r, root, QStringLiteral("order"));

@@ -19,7 +19,7 @@ GamepadInput::~GamepadInput() {
     close();
 }
 
-bool GamepadInput::open(QString* error) {
+bool GamepadInput::open(QString* error, int first) {
     SDL_SetHint(SDL_HINT_JOYSTICK_ALLOW_BACKGROUND_EVENTS, "1");
     if (SDL_InitSubSystem(SDL_INIT_GAMECONTROLLER | SDL_INIT_JOYSTICK) != 0) {
         if (error)
@@ -30,7 +30,7 @@ bool GamepadInput::open(QString* error) {
     }
     m_sdlStarted = true;
     const int count = SDL_NumJoysticks();
-    for (int i = 0; i < count && !m_controller && !m_joystick; ++i) {
+    for (int i = first; i < count && !m_controller && !m_joystick; ++i) {
         if (SDL_IsGameController(i)) {
             m_controller = SDL_GameControllerOpen(i);
             if (m_controller)

@@ -22,9 +22,10 @@ public:
     explicit GamepadInput(std::shared_ptr<app::KeyboardPartner> partner, QObject* parent = nullptr);
     ~GamepadInput() override;
 
-    // Opens the first gamepad (or joystick). False, with the reason for the
-    // experimenter in *error, if SDL cannot start or none is connected.
-    bool open(QString* error);
+    // Opens the first gamepad (or joystick) from device index `first` on (1:
+    // a second gamepad, when the first is someone else's). False, with the
+    // reason for the experimenter in *error, if SDL cannot start or none is connected.
+    bool open(QString* error, int first = 0);
     QString deviceName() const { return m_name; }
     static constexpr double kDeadZone = 0.08;
 

@@ -261,13 +261,15 @@ void MainWindow::wire() {
     connect(panel, &SessionPanel::startRequested, this,
             [this, host, panel](const SessionRequest& r) {
                 QString why;
+                QStringList keys;
+                if (r.partner.kind == app::PartnerKind::Keyboard)
+                    keys << tr("Keyboard partner: hold ← or → to tilt the tray about y.");
+                if (r.hhPartner == app::HhPartner::KeyboardAd)
+                    keys << tr("Expert: A / D tilt the tray about x in the human–human trials.");
                 if (!host->start(r, &why))
                     panel->showMessage(why, true);
-                else if (r.partner.kind == app::PartnerKind::Keyboard)
-                    panel->showMessage(
-                        tr("Keyboard partner: hold ← or → to tilt the tray about y. Space "
-                           "stops at once."),
-                        false);
+                else if (!keys.isEmpty())
+                    panel->showMessage(keys.join(' ') + tr(" Space stops at once."), false);
                 (void)this;
             });
     connect(panel, &SessionPanel::resumeSessionRequested, this, [this, host, panel](qint64 id) {
@@ -292,6 +294,15 @@ void MainWindow::wire() {
     connect(panel, &SessionPanel::resumeRequested, host, &SessionHost::resume);
     connect(panel, &SessionPanel::abortRequested, host, &SessionHost::abort);
     connect(panel, &SessionPanel::emergencyStopRequested, host, &SessionHost::emergencyStop);
+    // The hand-over of the x axis: the panel's Continue box, in sight.
+    connect(panel, &SessionPanel::continueRequested, host, &SessionHost::continueAfterHandover);
+    connect(host, &SessionHost::handoverDone, panel, &SessionPanel::hideHandover);
+    connect(host, &SessionHost::handoverRequired, this, [this, panel](const QString& prompt) {
+        panel->showHandover(prompt);
+        m_sessionDock->raise();
+        if (auto* scroll = qobject_cast<QScrollArea*>(m_sessionDock->widget()))
+            scroll->ensureWidgetVisible(panel->handoverBox());
+    });
     connect(m_subjects, &SubjectManager::subjectsChanged, panel, &SessionPanel::reloadSubjects);
     connect(m_subjects, &SubjectManager::subjectAdded, panel, &SessionPanel::selectSubjectId);
 

@@ -41,10 +41,10 @@ QString number(double v, int decimals) {
 ResultsView::ResultsView(QWidget* parent)
     : QWidget(parent) {
     m_chart = new ComparisonChart;
-    m_table = new QTableWidget(0, 9);
-    m_table->setHorizontalHeaderLabels({tr("Subject"), tr("Session"), tr("Human–agent"),
-                                        tr("Human–human"), tr("t"), tr("df"), tr("p"),
-                                        tr("Goals, first block"), tr("Order")});
+    m_table = new QTableWidget(0, 10);
+    m_table->setHorizontalHeaderLabels(
+        {tr("Subject"), tr("Session"), tr("Human–agent"), tr("Human–human"), tr("t"), tr("df"),
+         tr("p"), tr("Goals, first block"), tr("Order"), tr("Human–human partner")});
     m_table->verticalHeader()->hide();
     m_table->setEditTriggers(QAbstractItemView::NoEditTriggers);
     m_table->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
@@ -122,7 +122,8 @@ void ResultsView::reload() {
                                    number(c.test.df, 1),
                                    c.test.valid ? ComparisonChart::formatP(c.test.p).mid(2) : "—",
                                    QString::number(c.firstBlockGoals),
-                                   c.order};
+                                   c.order,
+                                   tr("human-human (%1)").arg(c.hhPartner)};
         for (int col = 0; col < cells.size(); ++col)
             m_table->setItem(r, col, new QTableWidgetItem(cells[col]));
     }
@@ -136,10 +137,12 @@ void ResultsView::reload() {
                            "the Session panel (exp2 and smoke end with them); its human–agent "
                            "and human–human scores are compared here."));
     else
-        m_note->setText(tr("%n subject(s) with a completed session. Human–agent: the test trials "
-                           "of the last block; human–human: the expert on the agent's axis; p: "
-                           "Welch's t-test.",
-                           nullptr, static_cast<int>(rows.size())));
+        m_note->setText(
+            tr("%n subject(s) with a completed session. Human–agent: the test trials "
+               "of the last block; human–human: the session's human–human partner on the "
+               "agent's axis (last column); p: "
+               "Welch's t-test.",
+               nullptr, static_cast<int>(rows.size())));
 }
 
 QStringList ResultsView::exportCsv(const QString& directory) const {

@@ -81,6 +81,8 @@ QString settingLabel(const QString& field) {
     }
     if (field == QLatin1String("partner"))
         return QObject::tr("Partner input");
+    if (field == QLatin1String("hhPartner"))
+        return QObject::tr("Human–human partner");
     if (field == QLatin1String("preset") || field == QLatin1String("agent"))
         return QObject::tr("Agent preset");
     if (field == QLatin1String("layout"))
@@ -100,16 +102,18 @@ QString inLabels(const std::exception& e) {
 } // namespace
 
 app::RigSession SessionHost::makeRig(const robot::RigConnection& connection,
-                                     const app::PartnerChoice& partner,
-                                     const sim::Layout& layout) const {
+                                     const app::PartnerChoice& partner, const sim::Layout& layout,
+                                     app::HhPartner hh) const {
     const double timeoutS = m_rigConnectTimeoutS;
     const RigSettingsAdjuster adjust = m_adjustRig;
-    return app::makeRig(connection, partner, layout,
-                        [timeoutS, adjust](robot::RigEnvironmentSettings& s) {
-                            s.connectTimeoutS = timeoutS;
-                            if (adjust)
-                                adjust(s);
-                        });
+    return app::makeRig(
+        connection, partner, layout,
+        [timeoutS, adjust](robot::RigEnvironmentSettings& s) {
+            s.connectTimeoutS = timeoutS;
+            if (adjust)
+                adjust(s);
+        },
+        hh);
 }
 
 bool SessionHost::openPersonInput(const app::PartnerChoice& partner, QString* error) {
@@ -174,11 +178,13 @@ bool SessionHost::start(const SessionRequest& request, QString* error) {
     setup.preset = request.preset;
     setup.seed = request.seed;
     setup.partner = request.partner;
+    setup.hhPartner = request.hhPartner;
 
     std::optional<robot::RigEnvironmentSettings> rigSettings;
     if (rig) {
         try {
-            const app::RigSession r = makeRig(request.rig, request.partner, setup.layout);
+            const app::RigSession r =
+                makeRig(request.rig, request.partner, setup.layout, request.hhPartner);
             app::useRig(setup, r); // the world, its description, the hand tray
             rigSettings = r.settings;
         } catch (const app::SettingError& e) {
@@ -187,12 +193,14 @@ bool SessionHost::start(const SessionRequest& request, QString* error) {
     }
 
     QString why;
-    if (!openPersonInput(request.partner, &why))
+    if (!openPersonInput(request.partner, &why) || !openHhInput(request.hhPartner, &why))
         return fail(why);
     if (m_keyboard) {
         setup.person = m_keyboard;
         setup.realTime = true; // a person in the loop: 200 ms periods (the rig keeps its own)
     }
+    // The x axis's person in the human–human trials; those segments run in real time.
+    setup.hhPerson = m_hhKeyboard;
 
     m_backend = request.backend;
     m_rigFault.clear();
@@ -211,15 +219,14 @@ bool SessionHost::createSession(qint64 subjectId, const app::SessionSetup& setup
     try {
         m_sessionId = controller->prepareSession(subjectId, setup);
     } catch (const std::exception& e) {
-        m_keyboard.reset();
-        m_gamepad.reset();
+        closeInputs();
         if (error)
             *error = tr("The session could not be prepared: %1").arg(inLabels(e));
         return false;
     }
     m_layout = setup.layout;
     m_protocol = setup.protocol;
-    m_realTime = setup.realTime || setup.environmentFactory != nullptr;
+    m_realTime = setup.realTime || setup.hhPerson != nullptr || setup.environmentFactory != nullptr;
     return launch(std::move(controller), false, error);
 }
 
@@ -243,8 +250,7 @@ void SessionHost::checkRigThen(const robot::RigEnvironmentSettings& settings,
                 } else if (next(&err)) {
                     return; // launched: Running
                 }
-                m_gamepad.reset();
-                m_keyboard.reset();
+                closeInputs();
                 setState(State::Idle);
                 emit error(err);
             });
@@ -294,16 +300,20 @@ bool SessionHost::resumeSession(qint64 sessionId, QString* error,
     app::ControlLoop::EnvironmentFactory factory;
     QString rigConfig;
     std::optional<robot::RigEnvironmentSettings> rigSettings;
+    app::ControlLoop::EnvironmentFactory hhFactory;
     app::PartnerChoice partner;
+    app::HhPartner hh = app::HhPartner::SimulatedExpert;
     try {
         partner = app::PartnerChoice::parse(rec->partner);
+        hh = app::parseHhPartner(rec->hhPartner); // the session keeps its human–human partner
     } catch (const app::SettingError& e) {
         return fail(inLabels(e));
     }
     if (rig) {
         try {
-            const app::RigSession r = makeRig(rigConnection, partner, m_layout);
+            const app::RigSession r = makeRig(rigConnection, partner, m_layout, hh);
             factory = r.environmentFactory;
+            hhFactory = r.humanHumanEnvironmentFactory;
             rigConfig = r.description;
             rigSettings = r.settings;
         } catch (const app::SettingError& e) {
@@ -328,26 +338,26 @@ bool SessionHost::resumeSession(qint64 sessionId, QString* error,
     }
     // A person at this computer takes the same input again.
     QString why;
-    if (!openPersonInput(partner, &why))
+    if (!openPersonInput(partner, &why) || !openHhInput(hh, &why))
         return fail(why);
     std::shared_ptr<app::Partner> person = m_keyboard; // else the engine builds it (the hand tray)
 
-    auto prepare = [this, sessionId, person, factory, rigConfig,
+    auto prepare = [this, sessionId, person, factory, hhFactory, rigConfig,
                     acceptCalibrationChange](QString* err) {
         auto controller = std::make_unique<app::ExperimentController>(m_studyPath);
         try {
             if (factory)
                 controller->setResumeBackendConfig(rigConfig, acceptCalibrationChange);
+            controller->setResumeHumanHuman(m_hhKeyboard, hhFactory);
             m_sessionId = controller->prepareResume(sessionId, person, factory);
         } catch (const std::exception& e) {
-            m_gamepad.reset();
-            m_keyboard.reset();
+            closeInputs();
             if (err)
                 *err = tr("Session %1 cannot be resumed: %2").arg(sessionId).arg(inLabels(e));
             return false;
         }
         // A person here, or the rig (which keeps its own time): real time.
-        m_realTime = m_keyboard != nullptr || factory != nullptr;
+        m_realTime = m_keyboard != nullptr || m_hhKeyboard != nullptr || factory != nullptr;
         return launch(std::move(controller), true, err);
     };
     m_backend = rig ? app::Backend::Rig : app::Backend::Sim;
@@ -376,6 +386,12 @@ bool SessionHost::launch(std::unique_ptr<app::ExperimentController> controller, 
     connect(c, &app::ExperimentController::loopTiming, this, &SessionHost::onLoopTiming);
     connect(c, &app::ExperimentController::error, this, &SessionHost::error);
     connect(c, &app::ExperimentController::sessionFinished, this, &SessionHost::onFinished);
+    connect(c, &app::ExperimentController::handoverRequired, this, [this](const QString& prompt) {
+        m_waitingForHandover = true;
+        if (m_hhKeyboard) // nobody holds a key across the hand-over
+            m_hhKeyboard->setCommand(0.0);
+        emit handoverRequired(prompt);
+    });
     setState(State::Running);
     emit sessionStarted(m_sessionId, m_layout, m_protocol, resumed);
     c->start();
@@ -469,6 +485,8 @@ void SessionHost::emergencyStop() {
         return;
     if (m_keyboard)
         m_keyboard->setCommand(0.0);
+    if (m_hhKeyboard)
+        m_hhKeyboard->setCommand(0.0);
     m_estopPressed = true;
     m_controller->emergencyStop();
     if (m_state == State::Paused)
@@ -525,8 +543,15 @@ void SessionHost::onFinished(const app::SessionOutcome& outcome) {
     if (m_estopPressed)
         recordEmergencyStopIfMissing();
     m_gamepad.reset();
+    m_hhGamepad.reset();
     if (m_keyboard)
         m_keyboard->setCommand(0.0);
+    if (m_hhKeyboard)
+        m_hhKeyboard->setCommand(0.0);
+    if (m_waitingForHandover) {
+        m_waitingForHandover = false;
+        emit handoverDone();
+    }
     setState(State::Idle);
     emit sessionFinished(outcome);
     // The controller emitted from inside itself: delete it later.
@@ -543,15 +568,27 @@ bool SessionHost::eventFilter(QObject* watched, QEvent* event) {
                 emergencyStop();
             return true; // never a button click during a session
         }
+        if (hhKey(key->key(), type == QEvent::KeyPress))
+            return true;
         if (m_keyboard && !m_gamepad) {
             const bool press = type == QEvent::KeyPress;
+            // A / D are the subject's too, unless the expert has them.
+            const bool ad = !m_hhKeyboard || m_hhGamepad;
             switch (key->key()) {
             case Qt::Key_Left:
+                m_leftHeld = press;
+                break;
             case Qt::Key_A:
+                if (!ad)
+                    return QObject::eventFilter(watched, event);
                 m_leftHeld = press;
                 break;
             case Qt::Key_Right:
+                m_rightHeld = press;
+                break;
             case Qt::Key_D:
+                if (!ad)
+                    return QObject::eventFilter(watched, event);
                 m_rightHeld = press;
                 break;
             default:

@@ -51,7 +51,15 @@ struct SessionRequest {
     // A study design's subject: "after", "before" or "both" places the protocol's
     // human–human trials for the subject's order; empty: the protocol's own.
     QString humanHumanPlacement;
+    // Who holds the agent's axis in the human–human trials: keyboard-ad (keys
+    // A / D here), gamepad (a gamepad here: the second one when the subject
+    // has the first), mocap-expert (the rig: the expert's hand tray).
+    app::HhPartner hhPartner = app::HhPartner::SimulatedExpert;
 };
+
+// The human–human partner in the GUI's words ("Simulated expert", "Expert on
+// keys A / D"...).
+QString hhPartnerLabel(app::HhPartner partner);
 
 class SessionHost : public QObject {
     Q_OBJECT
@@ -84,6 +92,13 @@ public:
     void setRigSettingsAdjuster(RigSettingsAdjuster adjust) { m_adjustRig = std::move(adjust); }
     // The person's partner when one sits at this computer (keyboard or gamepad).
     std::shared_ptr<app::KeyboardPartner> personInput() const { return m_keyboard; }
+    // The x axis's partner in the human–human trials when a person at this
+    // computer holds it (keyboard-ad: the keys A / D; gamepad); else empty.
+    std::shared_ptr<app::KeyboardPartner> hhInput() const { return m_hhKeyboard; }
+    // The session's human–human partner (of the session in flight, or the last).
+    app::HhPartner hhPartner() const { return m_hhPartner; }
+    // The run waits for the experimenter's Continue (see handoverRequired).
+    bool waitingForHandover() const { return m_waitingForHandover; }
 
     // Start a new session / continue an interrupted one. On failure returns
     // false with the reason for the experimenter in *error (nothing runs). On
@@ -112,8 +127,15 @@ public slots:
     void resume();
     void abort();
     void emergencyStop();
+    // After handoverRequired: the x axis was handed over; the next stage starts.
+    void continueAfterHandover();
 
 signals:
+    // The run goes from the human–agent to the human–human trials or back and
+    // waits for continueAfterHandover(); `prompt` says what to hand over.
+    void handoverRequired(const QString& prompt);
+    // The wait is over (continued, or the session ended while waiting).
+    void handoverDone();
     void stateChanged(cotilt::ui::SessionHost::State state);
     // A session began (new or resumed): what to draw and plot.
     void sessionStarted(qint64 sessionId, const cotilt::sim::Layout& layout,
@@ -144,9 +166,15 @@ private:
     void checkRigThen(const robot::RigEnvironmentSettings& settings,
                       std::function<bool(QString*)> next);
     bool openPersonInput(const app::PartnerChoice& partner, QString* error);
+    // The human–human partner's input here (keyboard-ad, gamepad); after openPersonInput.
+    bool openHhInput(app::HhPartner partner, QString* error);
+    void closeInputs();
+    // A key for the human–human partner (A / D with keyboard-ad): true if taken.
+    bool hhKey(int key, bool press);
     // The session factory's rig, with this host's connect timeout and adjuster.
     app::RigSession makeRig(const robot::RigConnection& connection,
-                            const app::PartnerChoice& partner, const sim::Layout& layout) const;
+                            const app::PartnerChoice& partner, const sim::Layout& layout,
+                            app::HhPartner hh = app::HhPartner::SimulatedExpert) const;
     void onFinished(const app::SessionOutcome& outcome);
     void onEvent(const app::EventRecord& event);
     void onLoopTiming(const app::LoopTimingReport& report);
@@ -174,6 +202,11 @@ private:
     std::shared_ptr<app::KeyboardPartner> m_keyboard;
     std::unique_ptr<GamepadInput> m_gamepad;
     bool m_leftHeld = false, m_rightHeld = false;
+    app::HhPartner m_hhPartner = app::HhPartner::SimulatedExpert;
+    std::shared_ptr<app::KeyboardPartner> m_hhKeyboard;
+    std::unique_ptr<GamepadInput> m_hhGamepad;
+    bool m_aHeld = false, m_dHeld = false;
+    bool m_waitingForHandover = false;
 
     QElapsedTimer m_sessionClock; // since the session (or its resume) started
 };

@@ -127,6 +127,7 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     partnerBox->addWidget(m_partner);
     partnerBox->addWidget(m_partnerNote);
     form->addRow(tr("Partner input"), partnerBox);
+    form->addRow(tr("Human–human partner"), buildHhPartnerRow());
     form->addRow(tr("Agent preset"), m_preset);
     form->addRow(tr("Seed"), m_seed);
     m_setupGroup = new QGroupBox(tr("Setup"));
@@ -191,6 +192,7 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     auto* run = new QGroupBox(tr("Run"));
     auto* runLayout = new QVBoxLayout(run);
     runLayout->addLayout(buttons);
+    runLayout->addWidget(buildHandoverBox());
     runLayout->addWidget(m_phaseLabel);
     auto* bars = new QFormLayout;
     bars->addRow(tr("Session"), m_sessionBar);
@@ -235,6 +237,7 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     });
     connect(m_backend, &QComboBox::currentIndexChanged, this, &SessionPanel::updateBackend);
     connect(m_partner, &QComboBox::currentIndexChanged, this, &SessionPanel::updatePartnerNote);
+    connect(m_partner, &QComboBox::currentIndexChanged, this, &SessionPanel::updateHhPartner);
     connect(m_partner, &QComboBox::activated, this, [this] { m_partnerChosen = true; });
     connect(m_pause, &QPushButton::clicked, this, &SessionPanel::pauseRequested);
     connect(m_resume, &QPushButton::clicked, this, &SessionPanel::resumeRequested);
@@ -274,6 +277,7 @@ void SessionPanel::updateBackend() {
     else if (!rig && partnerChosen(m_partner).needsRig())
         selectData(m_partner, "intermediate");
     updatePartnerNote();
+    updateHhPartner();
 }
 
 bool SessionPanel::prepareRigResume(qint64 sessionId) {
@@ -373,6 +377,8 @@ SessionRequest SessionPanel::request() const {
     r.seed = static_cast<quint64>(m_seed->value());
     r.rig = m_rigForm->connection();
     r.rig.personFromMocap = r.partner.kind == app::PartnerKind::Mocap;
+    r.hhPartner = app::hhPartnerFromName(m_hhPartner->currentData().toString())
+                      .value_or(app::HhPartner::SimulatedExpert);
     // The design's subject as proposed: its order's placement of the human–human trials.
     if (m_designSubjectId != 0 && r.subjectId == m_designSubjectId &&
         r.protocol == m_designProtocol)

@@ -16,6 +16,7 @@
 class QComboBox;
 class QGroupBox;
 class QLabel;
+class QLayout;
 class QProgressBar;
 class QPushButton;
 class QSpinBox;
@@ -43,6 +44,9 @@ public:
     RigSetupForm* rigForm() const { return m_rigForm; }
     QLabel* partnerNote() const { return m_partnerNote; }
     QComboBox* partnerBox() const { return m_partner; }
+    // Who holds the agent's axis in the human–human trials (data: hhPartnerName).
+    QComboBox* hhPartnerBox() const { return m_hhPartner; }
+    QLabel* hhPartnerNote() const { return m_hhPartnerNote; }
     QComboBox* presetBox() const { return m_preset; }
     QSpinBox* seedBox() const { return m_seed; }
     QPushButton* startButton() const { return m_start; }
@@ -50,6 +54,10 @@ public:
     QPushButton* resumeButton() const { return m_resume; }
     QPushButton* abortButton() const { return m_abort; }
     QPushButton* emergencyStopButton() const { return m_estop; }
+    // The hand-over of the x axis (SessionHost::handoverRequired): its prompt and Continue.
+    QWidget* handoverBox() const { return m_handoverBox; }
+    QLabel* handoverLabel() const { return m_handoverLabel; }
+    QPushButton* continueButton() const { return m_continue; }
     QProgressBar* sessionProgressBar() const { return m_sessionBar; }
     QProgressBar* burstProgressBar() const { return m_burstBar; }
     QLabel* phaseLabel() const { return m_phaseLabel; }
@@ -87,6 +95,8 @@ public slots:
     void showProgress(const cotilt::app::SessionProgress& progress);
     void sessionFinished(const cotilt::app::SessionOutcome& outcome);
     void showMessage(const QString& text, bool isError);
+    void showHandover(const QString& prompt);
+    void hideHandover();
 
 signals:
     void startRequested(const cotilt::ui::SessionRequest& request);
@@ -95,6 +105,7 @@ signals:
     void resumeRequested();
     void abortRequested();
     void emergencyStopRequested();
+    void continueRequested();
 
 private:
     static QString formatDuration(double seconds);
@@ -105,6 +116,10 @@ private:
     // (false: the experimenter checks them first) or checked (false if bad).
     bool prepareRigResume(qint64 sessionId);
     QGroupBox* buildDesignGroup(); // session_panel_design.cpp
+    // The human–human partner's row, and its state for the backend (session_panel_partner.cpp).
+    QLayout* buildHhPartnerRow();
+    QWidget* buildHandoverBox();
+    void updateHhPartner();
     // The design's next subject (0-based; -1 when all have sessions), and the label saying so.
     int nextDesignSubject() const;
     void updateDesignLabel();
@@ -125,6 +140,11 @@ private:
     QComboBox* m_partner;
     QLabel* m_partnerNote;
     bool m_partnerChosen = false; // the experimenter picked a partner (not switched for them)
+    QComboBox* m_hhPartner;
+    QLabel* m_hhPartnerNote;
+    QWidget* m_handoverBox;
+    QLabel* m_handoverLabel;
+    QPushButton* m_continue;
     QComboBox* m_preset;
     QSpinBox* m_seed;
     QPushButton* m_start;

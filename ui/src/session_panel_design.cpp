@@ -167,11 +167,12 @@ bool SessionPanel::setUpNextDesignSubject() {
             selectData(m_preset, m_design->preset);
         }
         m_seed->setValue(static_cast<int>(m_design->seed + static_cast<quint64>(k)));
+        selectData(m_hhPartner, m_design->humanHumanPartner);
         m_designSubjectId = subjectId;
         m_designProtocol = protocol;
         m_designPlacement = app::humanHumanPlacementName(s.protocol.humanHumanPlacement);
-        showMessage(tr("%1 set up from the design: order %2. Check the partner input and "
-                       "press Start.")
+        showMessage(tr("%1 set up from the design: order %2. Check the partner input and the "
+                       "human–human partner, and press Start.")
                         .arg(code, order),
                     false);
     } catch (const std::exception& e) {

@@ -1,5 +1,7 @@
 #include "study_design_dialog.h"
 
+#include "session_host.h"
+
 #include "cotilt/sim/layout.h"
 
 #include <QComboBox>
@@ -41,8 +43,12 @@ StudyDesignDialog::StudyDesignDialog(const QString& resourcesDir, QWidget* paren
     m_preset = namesBox({QStringLiteral("paper"), QStringLiteral("sb3")}, QStringLiteral("paper"));
     m_preset->setToolTip(tr("The agent's preset, with overrides if wanted: paper+lr=0.001"));
     m_partner = new QComboBox;
-    for (const QString& p : app::kDesignHumanHumanPartners)
-        m_partner->addItem(p == QLatin1String("simulated-expert") ? tr("Simulated expert") : p, p);
+    for (app::HhPartner p : app::hhPartners())
+        m_partner->addItem(hhPartnerLabel(p), app::hhPartnerName(p));
+    m_partner->setToolTip(tr("Who holds the agent's axis in the human–human trials: a person at "
+                             "this computer's keys or gamepad, or on the rig the expert's hand "
+                             "tray, also need the GUI (cotilt-run --design runs the simulated "
+                             "expert, and on the rig the hand tray)."));
     m_subjects = new QSpinBox;
     m_subjects->setRange(1, 1000);
     m_subjects->setValue(10);

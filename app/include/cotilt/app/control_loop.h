@@ -75,6 +75,16 @@ struct SegmentPlan {
     // Non-zero with an environment factory: a fresh environment with this seed
     // for the segment (so a block run again after a resume sees the same tray).
     quint64 environmentSeed = 0;
+    // Who holds x, as each episode records it (EpisodeRecord::xPartner):
+    // "agent", or the human–human partner's name.
+    QString xPartner = QStringLiteral("agent");
+    // One step per period of wall time for this segment even when the loop's
+    // config has realTime off (a person at this computer holds x in the
+    // human–human trials only). Ignored when the environment keeps the time.
+    bool realTime = false;
+    // With a human–human environment factory (setEnvironmentFactory): build
+    // this segment's world with it (the rig with the expert's hand tray on x).
+    bool humanHumanWorld = false;
 };
 
 struct SegmentResult {
@@ -162,7 +172,12 @@ public:
     // Between segments only (not while one runs).
     void setEnvironment(std::unique_ptr<sim::Environment> environment);
     using EnvironmentFactory = std::function<std::unique_ptr<sim::Environment>(quint64 seed)>;
-    void setEnvironmentFactory(EnvironmentFactory factory) { m_factory = std::move(factory); }
+    // `humanHuman`, if given, builds the worlds of the segments planned with
+    // humanHumanWorld (the rig whose x axis follows the expert's hand tray).
+    void setEnvironmentFactory(EnvironmentFactory factory, EnvironmentFactory humanHuman = {}) {
+        m_factory = std::move(factory);
+        m_humanHumanFactory = std::move(humanHuman);
+    }
     sim::Environment* environment() const { return m_env.get(); }
     const ControlLoopConfig& config() const { return m_config; }
 
@@ -261,6 +276,9 @@ private:
     mutable std::mutex m_envMutex; // guards m_env (the pointer) against emergencyStop()
     std::unique_ptr<sim::Environment> m_env;
     EnvironmentFactory m_factory;
+    EnvironmentFactory m_humanHumanFactory;
+    // The running segment keeps real time (config.realTime or the plan's).
+    bool m_realTime = false;
     std::shared_ptr<PolicySlot> m_policy;
     ControlLoopConfig m_config;
     std::shared_ptr<LoopClock> m_clock; // m_config.clock, or the steady clock

@@ -80,6 +80,13 @@ struct SessionSetup {
     // "backend-config" event at the start of every attempt, and checked on
     // resume (see prepareResume).
     QString backendConfig;
+    // Who holds x in the human–human trials (sessions.hh_partner). KeyboardAd
+    // and Gamepad need `hhPerson` (the GUI's KeyboardPartner on x); MocapExpert
+    // needs the rig and `humanHumanEnvironmentFactory` (its worlds with the
+    // expert's hand tray on x: makeRig with that partner builds it).
+    HhPartner hhPartner = HhPartner::SimulatedExpert;
+    std::shared_ptr<Partner> hhPerson;
+    ControlLoop::EnvironmentFactory humanHumanEnvironmentFactory;
 };
 
 // Where a session is, for the GUI's progress bar and cotilt-run's line.
@@ -140,13 +147,31 @@ public:
         m_resumeBackendConfig = backendConfig;
         m_acceptCalibrationChange = acceptCalibrationChange;
     }
+    // Before prepareResume: what the session's human–human partner (its row's
+    // hh_partner, kept on resume) needs again: the GUI's KeyboardPartner on x
+    // for keyboard-ad and gamepad, the rig's human–human worlds for
+    // mocap-expert (SessionSetup::hhPerson, humanHumanEnvironmentFactory).
+    void setResumeHumanHuman(std::shared_ptr<Partner> hhPerson,
+                             ControlLoop::EnvironmentFactory humanHumanEnvironmentFactory = {}) {
+        m_resumeHhPerson = std::move(hhPerson);
+        m_resumeHhFactory = std::move(humanHumanEnvironmentFactory);
+    }
     // The rig the session last ran with: its row's rig_description (the
     // newest "backend-config" event that has a "calibrationSha256"), parsed
     // ({} if none).
     static QJsonObject recordedBackendConfig(const StudyDatabase& db, qint64 sessionId);
 
-    // Synchronous: runs the prepared session to its end in this thread.
+    // Synchronous: runs the prepared session to its end in this thread. A
+    // hand-over (see handoverRequired) does not wait here: it is recorded, and
+    // the handover hook, if set, is called (a test moves its partner there);
+    // then the run continues at once ("continue" event, detail "... (no
+    // experimenter: at once)").
     SessionOutcome run();
+    void setHandoverHook(std::function<void(const QString&)> hook) {
+        m_handoverHook = std::move(hook);
+    }
+    // Whether the run waits for continueAfterHandover().
+    bool isWaitingForHandover() const { return m_waitingForHandover; }
 
     const std::vector<LearningCurvePoint>& learningCurve() const { return m_curve; }
     qint64 sessionId() const { return m_sessionId; }
@@ -171,8 +196,17 @@ public slots:
     // Like abort, at once, with an "e-stop" event: the environment is told
     // first (the rig sends stopl now, not after the step in flight).
     void emergencyStop();
+    // After handoverRequired(): the experimenter has handed the x axis over;
+    // the next stage starts ("continue" event). Ignored when not waiting.
+    void continueAfterHandover();
 
 signals:
+    // Threaded: the next stage needs another person (or the expert's hand
+    // tray) on x, since the run goes from the human–agent to the human–human
+    // trials or back and the human–human partner is not the simulated expert.
+    // The run waits between stages (a "handover" event) until
+    // continueAfterHandover(). `prompt`: what to tell the experimenter.
+    void handoverRequired(QString prompt);
     void progress(cotilt::app::SessionProgress progress);
     void episodeFinished(cotilt::app::EpisodeRecord episode);
     void learningCurveUpdated(std::vector<cotilt::app::LearningCurvePoint> curve);
@@ -208,6 +242,14 @@ private:
     void finish(bool completed, const QString& message);
     void emitProgress(const QString& activity, int block, Phase phase, int step, int planned);
     SegmentPlan planFor(const Stage& stage);
+    // The experimenter's prompt when `stage` needs a hand-over of x first.
+    std::optional<QString> handoverPrompt(const Stage& stage) const;
+    // Records the hand-over before `stage`, if it needs one. Threaded: true,
+    // the run then waits for continueAfterHandover(). Synchronous: the hook,
+    // the "continue" event, false.
+    bool beginHandover(const Stage& stage);
+    // An abort or an e-stop while waiting for the hand-over: the run ends.
+    void endHandoverWait();
     QString checkpointPath(int block) const;
     void writeEngineState(int block, const QString& checkpointSha256);
     // The engine file of `block`'s checkpoint, after checking the checkpoint
@@ -235,7 +277,13 @@ private:
 
     std::shared_ptr<PolicySlot> m_slot;
     std::shared_ptr<Partner> m_person;
-    std::shared_ptr<Partner> m_expert;
+    std::shared_ptr<Partner> m_expert;    // the simulated expert (its random stream is saved)
+    std::shared_ptr<Partner> m_hhPartner; // x in the human–human trials (m_expert, or a person)
+    std::shared_ptr<Partner> m_resumeHhPerson;
+    ControlLoop::EnvironmentFactory m_resumeHhFactory;
+    std::function<void(const QString&)> m_handoverHook;
+    bool m_waitingForHandover = false;
+    int m_lastSegmentKind = -1;    // -1 none yet; 0 human–agent; 1 human–human
     ControlLoop* m_loop = nullptr; // owned here (sync) or by its thread (threaded)
     LearnerWorker* m_learner = nullptr;
     Recorder* m_recorder = nullptr;

@@ -7,14 +7,25 @@
 
 #include "cotilt/app/partner.h"
 
+#include <utility>
+
 namespace cotilt::app {
 
+// The same for the expert's hand tray on x in the human–human trials
+// (MocapHandPartner(TrayAxis::X, "mocap-expert")).
 class MocapHandPartner : public Partner {
 public:
-    QString name() const override { return QStringLiteral("mocap"); }
-    TrayAxis axis() const override { return TrayAxis::Y; }
+    explicit MocapHandPartner(TrayAxis axis = TrayAxis::Y, QString name = QStringLiteral("mocap"))
+        : m_axis(axis)
+        , m_name(std::move(name)) {}
+    QString name() const override { return m_name; }
+    TrayAxis axis() const override { return m_axis; }
     bool isPerson() const override { return true; }
     double command(const sim::Observation&, int) override { return 0.0; }
+
+private:
+    TrayAxis m_axis;
+    QString m_name;
 };
 
 } // namespace cotilt::app

@@ -55,6 +55,9 @@ struct SessionRecord {
     // set by each attempt's "backend-config" event that has a calibration
     // sha256; empty for a simulated session (schema step 4).
     QString rigDescription;
+    // Who holds the agent's axis in the human–human trials (hhPartnerName:
+    // "simulated-expert", "keyboard-ad", "gamepad", "mocap-expert"; schema step 5).
+    QString hhPartner = QStringLiteral("simulated-expert");
 };
 
 // One row per episode. Identified within a session by (attempt, seq): the
@@ -73,6 +76,10 @@ struct EpisodeRecord {
     EpisodeStatus status = EpisodeStatus::Running;
     QString partner;   // who held the person's axis
     QString agentMode; // "random", "stochastic", "mean", "expert" (human-human)
+    // Who held the agent's axis: "agent" (the agent, at random or its policy),
+    // or in a human–human episode the session's human–human partner
+    // ("simulated-expert", "keyboard-ad", "gamepad", "mocap-expert").
+    QString xPartner = QStringLiteral("agent");
     // Set by the database only (markAttemptInterrupted): the row belongs to a
     // block that was cut short and run again in a later attempt. Kept, never
     // deleted; statistics skip it. The recorder ignores this field on write.

@@ -13,6 +13,7 @@
 
 #include "cotilt/app/simulated_person.h"
 
+#include <QList>
 #include <QString>
 
 #include <optional>
@@ -75,5 +76,33 @@ struct PartnerChoice {
     }
     bool needsRig() const { return kind == PartnerKind::Mocap; }
 };
+
+// Who holds the agent's axis (x) in the human–human trials.
+enum class HhPartner {
+    SimulatedExpert, // ExpertPartner, simulated on this computer (the default)
+    KeyboardAd,      // a person at this computer on the keys A / D (the GUI's KeyboardPartner)
+    Gamepad,         // a person with a gamepad at this computer (the GUI's KeyboardPartner)
+    MocapExpert,     // the expert's own hand tray seen by Motive (the rig only)
+};
+
+// "simulated-expert", "keyboard-ad", "gamepad", "mocap-expert": the
+// sessions.hh_partner text, and episodes.x_partner of a human–human episode.
+QString hhPartnerName(HhPartner partner);
+// The human–human partner named `name`; a SettingError{"hhPartner"} for any other text.
+HhPartner parseHhPartner(const QString& name);
+// Without throwing: std::nullopt for an unknown name.
+std::optional<HhPartner> hhPartnerFromName(const QString& name);
+// Every human–human partner, in the order a form offers them.
+QList<HhPartner> hhPartners();
+// A person at this computer's keys or gamepad (needs the GUI).
+inline bool hhPartnerIsPersonHere(HhPartner p) {
+    return p == HhPartner::KeyboardAd || p == HhPartner::Gamepad;
+}
+// A change between the human–agent and the human–human trials hands the x
+// axis over to someone (the experimenter's Continue gate): every partner but
+// the simulated expert.
+inline bool hhPartnerNeedsHandover(HhPartner p) {
+    return p != HhPartner::SimulatedExpert;
+}
 
 } // namespace cotilt::app

@@ -42,17 +42,25 @@ struct RigSession {
     ControlLoop::EnvironmentFactory environmentFactory; // robot::rigEnvironmentFactory
     QString description;                                // robot::rigDescription (JSON text)
     std::shared_ptr<Partner> person; // the hand tray for a "mocap" partner; else empty
+    // The worlds of the human–human trials with the expert's hand tray on x
+    // (hh partner mocap-expert: agentFromExpertMocap on); else empty.
+    ControlLoop::EnvironmentFactory humanHumanEnvironmentFactory;
 };
 // Tests and tools: a last change to the settings before they are used.
 using RigSettingsAdjuster = std::function<void(robot::RigEnvironmentSettings&)>;
 
 // The rig for `partner` on `layout`, from the links as typed (their
 // personFromMocap is set from `partner`). Throws SettingError{"rig.<field>"}.
+// `hh` MocapExpert: also the human–human worlds, which need the calibration's
+// expert's hand tray (else SettingError{"hhPartner"} naming
+// mocap.expertHandTrayRigidBodyId).
 RigSession makeRig(robot::RigConnection connection, const PartnerChoice& partner,
-                   const sim::Layout& layout, const RigSettingsAdjuster& adjust = {});
+                   const sim::Layout& layout, const RigSettingsAdjuster& adjust = {},
+                   HhPartner hh = HhPartner::SimulatedExpert);
 
-// Puts a rig session into `setup`: backend Rig, its world, its description and,
-// for the hand tray, its person (unless setup.person is given).
+// Puts a rig session into `setup`: backend Rig, its world (and its
+// human–human worlds), its description and, for the hand tray, its person
+// (unless setup.person is given).
 void useRig(SessionSetup& setup, const RigSession& rig);
 
 // A new session's setup, checked before anything is written. Throws
@@ -62,6 +70,16 @@ void checkSetup(const SessionSetup& setup);
 // The agent's settings: setup.sacConfig, else the preset's. Throws
 // SettingError{"preset"}.
 agent::SacConfig sacConfigOf(const SessionSetup& setup);
+
+// What setup.hhPartner needs, there (a new session and a resume): keyboard-ad
+// and gamepad a person at this computer (setup.hhPerson), mocap-expert the
+// rig and its human–human worlds. Throws SettingError{"hhPartner"}.
+void checkHhPartner(const SessionSetup& setup);
+
+// Who holds x in the human–human trials: `expert` (the simulated expert),
+// setup.hhPerson, or the expert's hand tray (a MocapHandPartner on x named
+// "mocap-expert").
+std::shared_ptr<Partner> makeHhPartner(const SessionSetup& setup, std::shared_ptr<Partner> expert);
 
 // The person's partner: setup.person if given, else built from setup.partner
 // (a SimulatedPerson, RandomPartner, KeyboardPartner, or on the rig the hand

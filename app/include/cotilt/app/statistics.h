@@ -73,6 +73,9 @@ struct SubjectComparison {
     // learning; "HH-HA": before): the study design's (meta subject_order:<code>),
     // else the session's protocol's. compareSession fills it.
     QString order;
+    // Who held the agent's axis in the human–human trials (the session's
+    // hh_partner: "simulated-expert", "keyboard-ad"...). compareSession fills it.
+    QString hhPartner;
 };
 SubjectComparison compareConditions(const QVector<BlockScores>& testScores,
                                     const QVector<BlockScores>& humanHumanScores,

@@ -36,8 +36,9 @@ enum class Condition { HumanAgent, HumanHuman };
 QString conditionShortName(Condition c);
 QString orderLabel(const std::vector<Condition>& order);
 
-// The human–human partners a design may name; for now only the simulated expert.
-inline const QStringList kDesignHumanHumanPartners = {QStringLiteral("simulated-expert")};
+// The human–human partners a design may name: every hhPartnerName
+// (session_choice.h), in the order a form offers them.
+QStringList designHumanHumanPartners();
 
 struct StudyDesign {
     QString name;        // optional, for people
