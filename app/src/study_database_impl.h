@@ -254,14 +254,14 @@ struct StudyDatabase::Impl {
     }
 
     void writeSessionRow(const SessionRecord& s) const {
-        QSqlQuery q = exec(QStringLiteral("UPDATE sessions SET protocol_json = ?, layout_json = ?, "
-                                          "partner = ?, backend = ?, preset = ?, seed = ?, "
-                                          "started = ?, ended = ?, status = ?, "
-                                          "last_completed_block = ?, attempt = ?, hh_partner = ? WHERE id = ?"),
-                           {s.protocolJson, s.layoutJson, s.partner, s.backend, s.preset,
-                            QString::number(s.seed), timeValue(s.started), timeValue(s.ended),
-                            sessionStatusName(s.status), s.lastCompletedBlock, s.attempt,
-                            s.hhPartner, s.id});
+        QSqlQuery q = exec(
+            QStringLiteral("UPDATE sessions SET protocol_json = ?, layout_json = ?, "
+                           "partner = ?, backend = ?, preset = ?, seed = ?, "
+                           "started = ?, ended = ?, status = ?, "
+                           "last_completed_block = ?, attempt = ?, hh_partner = ? WHERE id = ?"),
+            {s.protocolJson, s.layoutJson, s.partner, s.backend, s.preset, QString::number(s.seed),
+             timeValue(s.started), timeValue(s.ended), sessionStatusName(s.status),
+             s.lastCompletedBlock, s.attempt, s.hhPartner, s.id});
         if (q.numRowsAffected() == 0)
             fail(QStringLiteral("no session with id %1").arg(s.id));
     }
