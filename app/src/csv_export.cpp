@@ -215,7 +215,7 @@ void CsvExport::exportSessions(const QString& path, const CsvExportOptions& opti
     std::map<qint64, QString> codes;
     out.row({"session", "subject", "subject_id", "protocol", "partner", "backend", "preset", "seed",
              "started", "ended", "status", "last_completed_block", "attempt", "protocol_json",
-             "layout_json"});
+             "layout_json", "hh_partner"});
     for (const SessionRecord& s : selectedSessions(m_db, options)) {
         const QString protocolName =
             QJsonDocument::fromJson(s.protocolJson.toUtf8()).object().value("name").toString();
@@ -225,7 +225,7 @@ void CsvExport::exportSessions(const QString& path, const CsvExportOptions& opti
                  s.started.isValid() ? s.started.toUTC().toString(Qt::ISODateWithMs) : QString(),
                  s.ended.isValid() ? s.ended.toUTC().toString(Qt::ISODateWithMs) : QString(),
                  sessionStatusName(s.status), QString::number(s.lastCompletedBlock),
-                 QString::number(s.attempt), s.protocolJson, s.layoutJson});
+                 QString::number(s.attempt), s.protocolJson, s.layoutJson, s.hhPartner});
     }
     out.commit();
 }

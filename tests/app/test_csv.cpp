@@ -187,10 +187,10 @@ void TestCsv::everyFileHasItsDocumentedColumns() {
         {"sessions.csv",
          {"session", "subject", "subject_id", "protocol", "partner", "backend", "preset", "seed",
           "started", "ended", "status", "last_completed_block", "attempt", "protocol_json",
-          "layout_json"}},
+          "layout_json", "hh_partner"}},
         {"episodes.csv",
          {"session", "subject", "attempt", "seq", "block", "phase", "index", "steps", "reached",
-          "score", "return", "status", "partner", "agent_mode", "interrupted"}},
+          "score", "return", "status", "partner", "agent_mode", "interrupted", "x_partner"}},
         {"transitions.csv",
          {"session",      "attempt",       "episode_seq", "block",  "phase",      "t",
           "s_x",          "s_y",           "s_vx",        "s_vy",   "s_tilt_x",   "s_tilt_y",
@@ -205,7 +205,7 @@ void TestCsv::everyFileHasItsDocumentedColumns() {
           "test_sem"}},
         {"comparison.csv",
          {"subject", "session", "condition", "n", "mean", "sem", "t", "df", "p",
-          "first_block_goals", "order"}},
+          "first_block_goals", "order", "x_partner"}},
         {"group_curve.csv",
          {"protocol", "series", "block", "interaction_steps", "subjects", "mean", "sd", "sem",
           "ci_low", "ci_high"}},
@@ -282,11 +282,12 @@ void TestCsv::statisticsFiles() {
     const double t = row.takeAt(6).toDouble();
     QVERIFY2(std::fabs(t + 5.0 / std::sqrt(50.0)) < 1e-12, qPrintable(comparison[1][6]));
     QVERIFY2(std::fabs(p - (1.0 - 1.0 / std::sqrt(5.0))) < 1e-12, qPrintable(comparison[1][8]));
-    // The last field: the subject's order, here the smoke protocol's own (no design).
+    // Then the subject's order, here the smoke protocol's own (no design), and
+    // who held the agent's axis: the agent, and the session's human-human partner.
     QCOMPARE(row, QStringList({"S01", QString::number(m_session), "human-agent", "2", "185", "5",
-                               "2", "1", "HA-HH"}));
+                               "2", "1", "HA-HH", "agent"}));
     QCOMPARE(comparison[2].mid(2, 4), QStringList({"human-human", "2", "190", "5"}));
-    QCOMPARE(comparison[2].back(), QString("HA-HH"));
+    QCOMPARE(comparison[2].mid(10), QStringList({"HA-HH", "simulated-expert"}));
 }
 
 void TestCsv::onlySelectedSessionsAreExported() {

@@ -124,12 +124,16 @@ private slots:
         // RFC 4180: lines end in CRLF.
         const QStringList lines =
             QString::fromUtf8(f.readAll()).split(QStringLiteral("\r\n"), Qt::SkipEmptyParts);
-        QVERIFY(lines.front().endsWith(",order"));
+        QVERIFY(lines.front().endsWith(",order,x_partner"));
         QCOMPARE(lines.size(), 1 + 2 * 10);
         for (const QString& line : lines.mid(1)) {
             const QStringList fields = line.split(',');
             const int k = fields[0].mid(1).toInt() - 1;
-            QCOMPARE(fields.back(), k % 2 == 1 ? QStringLiteral("HH-HA") : QStringLiteral("HA-HH"));
+            QCOMPARE(fields[fields.size() - 2],
+                     k % 2 == 1 ? QStringLiteral("HH-HA") : QStringLiteral("HA-HH"));
+            QCOMPARE(fields.back(), fields[2] == "human-agent"
+                                        ? QStringLiteral("agent")
+                                        : QStringLiteral("simulated-expert"));
         }
     }
 
