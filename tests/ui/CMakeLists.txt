@@ -19,6 +19,11 @@ cotilt_add_test(NAME test_ui_click_through_gl GL
   LIBS cotilt_ui TIMEOUT 120)
 target_compile_definitions(test_ui_click_through_gl PRIVATE COTILT_UI_TEST_GL)
 
+# The human-human trials with an expert on the keys A / D: the hand-over's
+# Continue, real time, x_partner, comparison.csv and the Results table.
+cotilt_add_test(NAME test_ui_hh_keyboard
+  SOURCES test_hh_keyboard.cpp gui_test_support.h
+  LIBS cotilt_ui TIMEOUT 90)
 # Closing mid-session and the Space-key emergency stop (widgets, offscreen).
 cotilt_add_test(NAME test_ui_close_mid_session
   SOURCES test_close_mid_session.cpp gui_test_support.h
