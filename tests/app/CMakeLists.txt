@@ -31,6 +31,8 @@ cotilt_add_test(NAME test_twin_rig SOURCES test_twin_rig.cpp test_twin_support.h
 cotilt_add_test(NAME test_twin_faults SOURCES test_twin_faults.cpp test_twin_support.h LIBS cotilt_twin TIMEOUT 60)
 # The twin's second person (issue 11): the expert's hand tray in the frames, tracked, occluded.
 cotilt_add_test(NAME test_twin_expert SOURCES test_twin_expert.cpp test_twin_support.h LIBS cotilt_twin TIMEOUT 60)
+# The human-human trials on the rig with the expert's hand tray, through the engine.
+cotilt_add_test(NAME test_twin_hh_partner SOURCES test_twin_hh_partner.cpp test_twin_session_support.h LIBS cotilt_twin TIMEOUT 90)
 cotilt_add_test(NAME test_cli SOURCES test_cli.cpp LIBS cotilt_app cotilt_robot TIMEOUT 120)
 target_compile_definitions(test_cli PRIVATE COTILT_RUN_BINARY="$<TARGET_FILE:cotilt-run>")
 add_dependencies(test_cli cotilt-run)
