@@ -57,8 +57,9 @@ private slots:
     void helpListsOptionsAndExitCodes() {
         const Run r = cotiltRun({"--help"});
         QCOMPARE(r.exitCode, 0);
-        for (const char* option : {"--protocol", "--layout", "--partner", "--preset", "--subjects",
-                                   "--seed", "--db", "--csv-dir", "--resume", "exit codes"})
+        for (const char* option :
+             {"--protocol", "--layout", "--partner", "--preset", "--subjects", "--seed", "--db",
+              "--csv-dir", "--resume", "--hh-partner", "exit codes"})
             QVERIFY2(r.out.contains(option), option);
     }
 
@@ -73,6 +74,16 @@ private slots:
         QTest::newRow("bad partner parameter")
             << QStringList{"--partner", "novice:delay=x"} << "delay";
         QTest::newRow("unknown preset") << QStringList{"--preset", "turbo"} << "turbo";
+        // The human-human partner: a person at the GUI, or the rig's hand tray, is refused.
+        QTest::newRow("unknown hh partner")
+            << QStringList{"--hh-partner", "expert"} << "--hh-partner: 'expert'";
+        QTest::newRow("hh partner at the keys")
+            << QStringList{"--hh-partner", "keyboard-ad"}
+            << "--hh-partner: 'keyboard-ad' is a person at the GUI";
+        QTest::newRow("hh partner gamepad")
+            << QStringList{"--hh-partner", "gamepad"} << "--hh-partner: 'gamepad'";
+        QTest::newRow("hh partner hand tray off the rig")
+            << QStringList{"--hh-partner", "mocap-expert"} << "needs --backend rig";
     }
     void badArgumentsExitTwoAndWriteNothing() {
         QFETCH(QStringList, args);

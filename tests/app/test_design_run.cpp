@@ -193,6 +193,16 @@ private slots:
         QTest::addColumn<QString>("message");
         QTest::newRow("partner") << QByteArray(design(2)).replace("simulated-expert", "keyboard")
                                  << QStringList() << 3 << "humanHumanPartner: \"keyboard\"";
+        // Names the design accepts, that a simulated run cannot play: refused, saying why.
+        QTest::newRow("partner at the keys")
+            << QByteArray(design(2)).replace("simulated-expert", "keyboard-ad") << QStringList()
+            << 2 << "humanHumanPartner \"keyboard-ad\" needs a person at the GUI";
+        QTest::newRow("partner's hand tray off the rig")
+            << QByteArray(design(2)).replace("simulated-expert", "mocap-expert") << QStringList()
+            << 2 << "humanHumanPartner \"mocap-expert\" needs the rig (--backend rig)";
+        QTest::newRow("with --hh-partner")
+            << design(2) << QStringList{"--hh-partner", "simulated-expert"} << 2
+            << "--hh-partner with --design";
         QTest::newRow("protocol") << QByteArray(design(2)).replace("\"smoke\"", "\"exp9\"")
                                   << QStringList() << 3 << "protocol: exp9: no such protocol";
         QTest::newRow("pre/post counterbalanced")

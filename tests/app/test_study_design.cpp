@@ -168,6 +168,19 @@ private slots:
         QCOMPARE(back.baseDir, dir.path());
     }
 
+    void everyHumanHumanPartnerIsAccepted() {
+        QCOMPARE(designHumanHumanPartners(),
+                 QStringList({"simulated-expert", "keyboard-ad", "gamepad", "mocap-expert"}));
+        for (const QString& partner : designHumanHumanPartners()) {
+            QByteArray json = validDesign();
+            json.replace(R"("simulated-expert")", ('"' + partner + '"').toUtf8());
+            const StudyDesign d = parseStudyDesign(json, QStringLiteral("d.json"));
+            QCOMPARE(d.humanHumanPartner, partner);
+            QCOMPARE(parseStudyDesign(d.toJson(), QStringLiteral("again")).humanHumanPartner,
+                     partner);
+        }
+    }
+
     void relativeProtocolFilesAreTheDesignFoldersOwn() {
         QTemporaryDir dir;
         QFile::copy(QStringLiteral(COTILT_RESOURCES_DIR "/protocols/smoke.json"),
