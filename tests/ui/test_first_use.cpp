@@ -261,8 +261,8 @@ void TestFirstUse::tabOrderThroughSubjectsAndSession() {
     SessionPanel* p = window.sessionPanel();
     QVERIFY(SessionPanel::selectData(p->backendBox(), "sim"));
     const QList<QWidget*> panel{p->subjectBox(), p->protocolBox(), p->layoutBox(),
-                                p->backendBox(), p->partnerBox(),  p->presetBox(),
-                                p->seedBox(),    p->startButton()};
+                                p->backendBox(), p->partnerBox(),  p->hhPartnerBox(),
+                                p->presetBox(),  p->seedBox(),     p->startButton()};
     const QList<QWidget*> panelChain = tabChain(p->subjectBox(), panel.size() - 1);
     for (int i = 0; i < panel.size(); ++i)
         QVERIFY2(holds(panel[i], panelChain[i]),
