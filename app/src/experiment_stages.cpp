@@ -78,7 +78,8 @@ bool ExperimentController::beginHandover(const Stage& stage) {
     event(QStringLiteral("handover"), *prompt);
     if (m_threaded) {
         // Between stages: the loop's thread idles as it does during an update
-        // burst (on the rig, the world of the last segment holds still).
+        // burst (on the rig the last segment's world stays up, its safety
+        // supervisor ramping the arm to rest without commands).
         m_waitingForHandover = true;
         emit handoverRequired(*prompt);
         return true;

@@ -17,19 +17,9 @@
 
 using namespace cotilt;
 using namespace cotilt::app;
+using testing::refusedField;
 
 namespace {
-
-QString refusedField(const std::function<void()>& f, QString* message = nullptr) {
-    try {
-        f();
-    } catch (const SettingError& e) {
-        if (message)
-            *message = QString::fromUtf8(e.what());
-        return e.field();
-    }
-    return {};
-}
 
 // Block 0: 2 tests; block 1: 40 random steps, 5 updates, 2 tests; then 2
 // human–human trials; episodes of 5 steps.

@@ -23,17 +23,7 @@ using namespace cotilt::app;
 
 namespace {
 
-// The field of the SettingError `f` throws ("" when it throws none).
-QString refusedField(const std::function<void()>& f, QString* message = nullptr) {
-    try {
-        f();
-    } catch (const SettingError& e) {
-        if (message)
-            *message = QString::fromUtf8(e.what());
-        return e.field();
-    }
-    return {};
-}
+using testing::refusedField;
 
 SessionSetup simSetup(const QString& partner = "intermediate") {
     SessionSetup s;

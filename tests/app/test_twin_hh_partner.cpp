@@ -22,17 +22,6 @@ using namespace cotilt::testing;
 
 namespace {
 
-QString refusedField(const std::function<void()>& f, QString* message = nullptr) {
-    try {
-        f();
-    } catch (const SettingError& e) {
-        if (message)
-            *message = QString::fromUtf8(e.what());
-        return e.field();
-    }
-    return {};
-}
-
 // Block 0: one test; block 1: 5 random training steps; then two human–human
 // trials; episodes of 12 steps (2.4 s).
 Protocol hhProtocol() {

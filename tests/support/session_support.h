@@ -5,6 +5,7 @@
 // COTILT_RESOURCES_DIR (every cotilt_add_test defines it).
 
 #include "cotilt/app/partner.h"
+#include "cotilt/app/session_choice.h"
 #include "cotilt/app/study_database.h"
 #include "cotilt/sim/layout.h"
 
@@ -27,6 +28,18 @@ inline qint64 addSubject(const QString& dbPath, const QString& code = QStringLit
     app::SubjectRecord r;
     r.code = code;
     return db.addSubject(r).id;
+}
+
+// The field of the SettingError `f` throws ("" when it throws none), and its what().
+inline QString refusedField(const std::function<void()>& f, QString* message = nullptr) {
+    try {
+        f();
+    } catch (const app::SettingError& e) {
+        if (message)
+            *message = QString::fromUtf8(e.what());
+        return e.field();
+    }
+    return {};
 }
 
 // A partner whose command the test writes: commandAt(call, step), where call
