@@ -46,6 +46,16 @@ QString hhPartnerWords(HhPartner p) {
     return QStringLiteral("the simulated expert");
 }
 
+EventRecord eventNow(qint64 sessionId, int attempt, const QString& type, const QString& detail) {
+    EventRecord e;
+    e.sessionId = sessionId;
+    e.attempt = attempt;
+    e.time = QDateTime::currentDateTimeUtc();
+    e.type = type;
+    e.detail = detail;
+    return e;
+}
+
 } // namespace
 
 std::optional<QString> ExperimentController::handoverPrompt(const Stage& stage) const {
@@ -66,16 +76,7 @@ bool ExperimentController::beginHandover(const Stage& stage) {
     const std::optional<QString> prompt = handoverPrompt(stage);
     if (!prompt)
         return false;
-    auto event = [&](const QString& type, const QString& detail) {
-        EventRecord e;
-        e.sessionId = m_sessionId;
-        e.attempt = m_attempt;
-        e.time = QDateTime::currentDateTimeUtc();
-        e.type = type;
-        e.detail = detail;
-        recordOwnEvent(e);
-    };
-    event(QStringLiteral("handover"), *prompt);
+    recordOwnEvent(eventNow(m_sessionId, m_attempt, QStringLiteral("handover"), *prompt));
     if (m_threaded) {
         // Between stages: the loop's thread idles as it does during an update
         // burst (on the rig the last segment's world stays up, its safety
@@ -86,8 +87,9 @@ bool ExperimentController::beginHandover(const Stage& stage) {
     }
     if (m_handoverHook)
         m_handoverHook(*prompt);
-    event(QStringLiteral("continue"),
-          QStringLiteral("next: %1 (no experimenter: at once)").arg(stageTitle(stage)));
+    recordOwnEvent(
+        eventNow(m_sessionId, m_attempt, QStringLiteral("continue"),
+                 QStringLiteral("next: %1 (no experimenter: at once)").arg(stageTitle(stage))));
     return false;
 }
 
@@ -100,13 +102,8 @@ void ExperimentController::continueAfterHandover() {
         return;
     }
     const Stage stage = m_plan[m_stage];
-    EventRecord e;
-    e.sessionId = m_sessionId;
-    e.attempt = m_attempt;
-    e.time = QDateTime::currentDateTimeUtc();
-    e.type = QStringLiteral("continue");
-    e.detail = QStringLiteral("next: %1").arg(stageTitle(stage));
-    recordOwnEvent(e);
+    recordOwnEvent(eventNow(m_sessionId, m_attempt, QStringLiteral("continue"),
+                            QStringLiteral("next: %1").arg(stageTitle(stage))));
     runStage(stage);
 }
 
