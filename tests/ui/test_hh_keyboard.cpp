@@ -8,6 +8,7 @@
 #include "results_view.h"
 
 #include "cotilt/app/csv_export.h"
+#include "cotilt/app/keyboard_partner.h"
 
 #include <QTableWidget>
 
@@ -45,6 +46,7 @@ private slots:
         QVERIFY(m_dir.isValid());
     }
     void anExpertOnTheKeysAD();
+    void aResumedSessionTakesTheKeysAgain();
 
 private:
     QTemporaryDir m_dir;
@@ -190,6 +192,50 @@ void TestHhKeyboard::anExpertOnTheKeysAD() {
              QString("Human–human partner"));
     QCOMPARE(table->item(0, table->columnCount() - 1)->text(),
              QString("human-human (keyboard-ad)"));
+    window.close();
+}
+
+// Interrupted during its training and resumed from the Session panel: the
+// session keeps its human–human partner and the GUI gives it the keys again.
+void TestHhKeyboard::aResumedSessionTakesTheKeysAgain() {
+    MainWindow window(COTILT_RESOURCES_DIR);
+    window.resize(1280, 960);
+    window.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&window));
+    const QString studyPath = m_dir.filePath("resume.db");
+    QString why;
+    QVERIFY2(window.openStudy(studyPath, true, &why), qPrintable(why));
+    test::addSubjectThroughForm(window.subjectManager(), "S01", 30);
+    SessionHost* host = window.sessionHost();
+    SessionPanel* panel = window.sessionPanel();
+    QVERIFY(SessionPanel::selectData(panel->hhPartnerBox(), "keyboard-ad"));
+    bool training = false;
+    connect(host, &SessionHost::progress, &window, [&](const app::SessionProgress& p) {
+        training |= p.activity == QLatin1String("train");
+    });
+    test::startFromPanel(panel, "S01", writeProtocol(m_dir.path()), "intermediate", "paper", 5);
+    QVERIFY(host->hhInput());
+    QCOMPARE(host->hhInput()->name(), QString("keyboard-ad"));
+    QVERIFY(QTest::qWaitFor([&] { return training; }, 15000));
+    QVERIFY(host->stopAndWait(15000));
+    const qint64 id = host->sessionId();
+    QCOMPARE(app::StudyDatabase(studyPath).session(id)->status, app::SessionStatus::Interrupted);
+
+    // The panel now offers a simulated expert again; the session keeps its own partner.
+    QVERIFY(SessionPanel::selectData(panel->hhPartnerBox(), "simulated-expert"));
+    panel->reloadInterruptedSessions();
+    QVERIFY(panel->hasInterruptedSessions());
+    QCOMPARE(panel->interruptedBox()->currentData().toLongLong(), id);
+    QTest::mouseClick(panel->resumeSessionButton(), Qt::LeftButton);
+    QVERIFY2(QTest::qWaitFor([&] { return host->isActive(); }, 5000),
+             qPrintable(panel->messageLabel()->text()));
+    QVERIFY(host->hhInput());
+    QCOMPARE(host->hhInput()->name(), QString("keyboard-ad"));
+    QCOMPARE(host->hhPartner(), app::HhPartner::KeyboardAd);
+    QVERIFY(host->stopAndWait(15000));
+    app::StudyDatabase db(studyPath);
+    QCOMPARE(db.session(id)->hhPartner, QString("keyboard-ad"));
+    QCOMPARE(db.session(id)->attempt, 1);
     window.close();
 }
 
