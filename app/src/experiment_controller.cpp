@@ -514,7 +514,9 @@ void ExperimentController::endHandoverWait() {
     if (!m_waitingForHandover)
         return;
     m_waitingForHandover = false;
-    dispatchStage(); // stopped: finishes the run
+    // Stopped: the run finishes, from the event loop as after any abort (the
+    // caller of abort() is not re-entered by sessionFinished).
+    QMetaObject::invokeMethod(this, &ExperimentController::dispatchStage, Qt::QueuedConnection);
 }
 
 void ExperimentController::emergencyStop() {

@@ -98,7 +98,7 @@ void ExperimentController::continueAfterHandover() {
         return;
     m_waitingForHandover = false;
     if (m_stopRequested) {
-        dispatchStage();
+        QMetaObject::invokeMethod(this, &ExperimentController::dispatchStage, Qt::QueuedConnection);
         return;
     }
     const Stage stage = m_plan[m_stage];

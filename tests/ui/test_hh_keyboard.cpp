@@ -47,6 +47,7 @@ private slots:
     }
     void anExpertOnTheKeysAD();
     void aResumedSessionTakesTheKeysAgain();
+    void abortWhileWaitingForTheHandOver();
 
 private:
     QTemporaryDir m_dir;
@@ -236,6 +237,35 @@ void TestHhKeyboard::aResumedSessionTakesTheKeysAgain() {
     app::StudyDatabase db(studyPath);
     QCOMPARE(db.session(id)->hhPartner, QString("keyboard-ad"));
     QCOMPARE(db.session(id)->attempt, 1);
+    window.close();
+}
+
+// Abort while the run waits for Continue: the session ends, resumable, and
+// the panel is ready for the next one.
+void TestHhKeyboard::abortWhileWaitingForTheHandOver() {
+    MainWindow window(COTILT_RESOURCES_DIR);
+    window.resize(1280, 960);
+    window.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&window));
+    const QString studyPath = m_dir.filePath("abort.db");
+    QString why;
+    QVERIFY2(window.openStudy(studyPath, true, &why), qPrintable(why));
+    test::addSubjectThroughForm(window.subjectManager(), "S01", 30);
+    SessionHost* host = window.sessionHost();
+    SessionPanel* panel = window.sessionPanel();
+    QVERIFY(SessionPanel::selectData(panel->hhPartnerBox(), "keyboard-ad"));
+    test::startFromPanel(panel, "S01", writeProtocol(m_dir.path()), "intermediate", "paper", 6);
+    QVERIFY(QTest::qWaitFor([&] { return panel->handoverBox()->isVisible(); }, 15000));
+    QVERIFY(panel->abortButton()->isEnabled());
+    QTest::mouseClick(panel->abortButton(), Qt::LeftButton);
+    QVERIFY(QTest::qWaitFor([&] { return host->state() == SessionHost::State::Idle; }, 5000));
+    QVERIFY(!panel->handoverBox()->isVisible());
+    QVERIFY(!host->waitingForHandover());
+    app::StudyDatabase db(studyPath);
+    QCOMPARE(db.session(host->sessionId())->status, app::SessionStatus::Interrupted);
+    for (const app::EpisodeRecord& e : db.episodes(host->sessionId()))
+        QVERIFY(e.phase != app::Phase::HumanHuman); // none began
+    QVERIFY(panel->startButton()->isEnabled());
     window.close();
 }
 
