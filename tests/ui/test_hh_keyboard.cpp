@@ -50,18 +50,24 @@ private slots:
     void abortWhileWaitingForTheHandOver();
 
 private:
+    // The window shown, a new study at `path` with subject S01.
+    static void openStudy(MainWindow& window, const QString& path) {
+        window.resize(1280, 960);
+        window.show();
+        QVERIFY(QTest::qWaitForWindowExposed(&window));
+        QString why;
+        QVERIFY2(window.openStudy(path, true, &why), qPrintable(why));
+        test::addSubjectThroughForm(window.subjectManager(), "S01", 30);
+    }
     QTemporaryDir m_dir;
 };
 
 void TestHhKeyboard::anExpertOnTheKeysAD() {
     MainWindow window(COTILT_RESOURCES_DIR);
-    window.resize(1280, 960);
-    window.show();
-    QVERIFY(QTest::qWaitForWindowExposed(&window));
     const QString studyPath = m_dir.filePath("hh.db");
-    QString why;
-    QVERIFY2(window.openStudy(studyPath, true, &why), qPrintable(why));
-    test::addSubjectThroughForm(window.subjectManager(), "S01", 30);
+    openStudy(window, studyPath);
+    if (QTest::currentTestFailed())
+        return;
     SessionHost* host = window.sessionHost();
     SessionPanel* panel = window.sessionPanel();
 
@@ -200,13 +206,10 @@ void TestHhKeyboard::anExpertOnTheKeysAD() {
 // session keeps its human–human partner and the GUI gives it the keys again.
 void TestHhKeyboard::aResumedSessionTakesTheKeysAgain() {
     MainWindow window(COTILT_RESOURCES_DIR);
-    window.resize(1280, 960);
-    window.show();
-    QVERIFY(QTest::qWaitForWindowExposed(&window));
     const QString studyPath = m_dir.filePath("resume.db");
-    QString why;
-    QVERIFY2(window.openStudy(studyPath, true, &why), qPrintable(why));
-    test::addSubjectThroughForm(window.subjectManager(), "S01", 30);
+    openStudy(window, studyPath);
+    if (QTest::currentTestFailed())
+        return;
     SessionHost* host = window.sessionHost();
     SessionPanel* panel = window.sessionPanel();
     QVERIFY(SessionPanel::selectData(panel->hhPartnerBox(), "keyboard-ad"));
@@ -244,13 +247,10 @@ void TestHhKeyboard::aResumedSessionTakesTheKeysAgain() {
 // the panel is ready for the next one.
 void TestHhKeyboard::abortWhileWaitingForTheHandOver() {
     MainWindow window(COTILT_RESOURCES_DIR);
-    window.resize(1280, 960);
-    window.show();
-    QVERIFY(QTest::qWaitForWindowExposed(&window));
     const QString studyPath = m_dir.filePath("abort.db");
-    QString why;
-    QVERIFY2(window.openStudy(studyPath, true, &why), qPrintable(why));
-    test::addSubjectThroughForm(window.subjectManager(), "S01", 30);
+    openStudy(window, studyPath);
+    if (QTest::currentTestFailed())
+        return;
     SessionHost* host = window.sessionHost();
     SessionPanel* panel = window.sessionPanel();
     QVERIFY(SessionPanel::selectData(panel->hhPartnerBox(), "keyboard-ad"));
