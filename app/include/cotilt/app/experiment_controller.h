@@ -9,8 +9,9 @@
 // checkpoint: the agent's file (SacAgent::saveCheckpoint, atomic), the
 // engine's state beside it (the partner's experience), then the database's
 // "block b completed". After the last block, the human–human trials with the
-// expert partner on the agent's axis, recorded as block blocks.size() (one
-// after the last), so a resume treats them like an unfinished block.
+// session's human–human partner on the agent's axis (SessionSetup::hhPartner),
+// recorded as block blocks.size() (one after the last), so a resume treats
+// them like an unfinished block.
 //
 // Resume (resumeSession): the session's protocol, layout, partner, preset and
 // seed come from its database row; the database marks the interrupted
