@@ -297,6 +297,7 @@ bool ExperimentController::runStage(const Stage& stage) {
 
 bool ExperimentController::runSegmentStage(const Stage& stage) {
     const SegmentPlan plan = planFor(stage);
+    m_lastSegmentKind = stage.phase == Phase::HumanHuman ? 1 : 0;
     const bool concurrent = stage.kind == Stage::ConcurrentTrain;
     const int block = stage.block;
     const double ratio = stage.updatesPerStep;
@@ -378,6 +379,8 @@ SessionOutcome ExperimentController::run() {
     });
     bool ok = true;
     for (; m_stage < m_plan.size(); ++m_stage) {
+        if (!m_stopRequested)
+            beginHandover(m_plan[m_stage]);
         if (m_stopRequested || !runStage(m_plan[m_stage])) {
             ok = false;
             break;
@@ -443,6 +446,8 @@ void ExperimentController::dispatchStage() {
         return;
     }
     const Stage stage = m_plan[m_stage];
+    if (beginHandover(stage))
+        return; // continueAfterHandover() runs it
     runStage(stage);
 }
 
@@ -528,6 +533,16 @@ void ExperimentController::abort() {
         m_loop->requestAbort();
     if (m_learner)
         m_learner->requestAbort();
+    endHandoverWait();
+}
+
+void ExperimentController::endHandoverWait() {
+    if (!m_waitingForHandover)
+        return;
+    m_waitingForHandover = false;
+    // Stopped: the run finishes, from the event loop as after any abort (the
+    // caller of abort() is not re-entered by sessionFinished).
+    QMetaObject::invokeMethod(this, &ExperimentController::dispatchStage, Qt::QueuedConnection);
 }
 
 void ExperimentController::emergencyStop() {
@@ -548,6 +563,7 @@ void ExperimentController::emergencyStop() {
                                   "stop and the session was ended");
         recordOwnEvent(e);
     }
+    endHandoverWait();
 }
 
 } // namespace cotilt::app

@@ -20,6 +20,8 @@ cotilt_add_test(NAME test_participant_guide SOURCES test_participant_guide.cpp L
 # Issue 14: the session factory (typed backend and partner, the rig in one call, refusals by field).
 cotilt_add_test(NAME test_session_factory SOURCES test_session_factory.cpp LIBS cotilt_app TIMEOUT 60)
 # Issue 14: the session plan (stages, seeds, ETA) without threads.
+# The human–human partner: names, refusals, a person on x, resume keeping it.
+cotilt_add_test(NAME test_hh_partner SOURCES test_hh_partner.cpp LIBS cotilt_app TIMEOUT 60)
 cotilt_add_test(NAME test_session_plan SOURCES test_session_plan.cpp LIBS cotilt_app TIMEOUT 30)
 # Issue 14: schema step 4, sessions.rig_description (migrated from events, written at start).
 cotilt_add_test(NAME test_rig_description SOURCES test_rig_description.cpp LIBS cotilt_app TIMEOUT 60)
@@ -32,6 +34,8 @@ cotilt_add_test(NAME test_twin_rig SOURCES test_twin_rig.cpp test_twin_support.h
 cotilt_add_test(NAME test_twin_faults SOURCES test_twin_faults.cpp test_twin_support.h LIBS cotilt_twin TIMEOUT 60)
 # The twin's second person (issue 11): the expert's hand tray in the frames, tracked, occluded.
 cotilt_add_test(NAME test_twin_expert SOURCES test_twin_expert.cpp test_twin_support.h LIBS cotilt_twin TIMEOUT 60)
+# The human-human trials on the rig with the expert's hand tray, through the engine.
+cotilt_add_test(NAME test_twin_hh_partner SOURCES test_twin_hh_partner.cpp test_twin_session_support.h LIBS cotilt_twin TIMEOUT 90)
 cotilt_add_test(NAME test_cli SOURCES test_cli.cpp LIBS cotilt_app cotilt_robot TIMEOUT 120)
 target_compile_definitions(test_cli PRIVATE COTILT_RUN_BINARY="$<TARGET_FILE:cotilt-run>")
 add_dependencies(test_cli cotilt-run)

@@ -124,12 +124,16 @@ private slots:
         // RFC 4180: lines end in CRLF.
         const QStringList lines =
             QString::fromUtf8(f.readAll()).split(QStringLiteral("\r\n"), Qt::SkipEmptyParts);
-        QVERIFY(lines.front().endsWith(",order"));
+        QVERIFY(lines.front().endsWith(",order,x_partner"));
         QCOMPARE(lines.size(), 1 + 2 * 10);
         for (const QString& line : lines.mid(1)) {
             const QStringList fields = line.split(',');
             const int k = fields[0].mid(1).toInt() - 1;
-            QCOMPARE(fields.back(), k % 2 == 1 ? QStringLiteral("HH-HA") : QStringLiteral("HA-HH"));
+            QCOMPARE(fields[fields.size() - 2],
+                     k % 2 == 1 ? QStringLiteral("HH-HA") : QStringLiteral("HA-HH"));
+            QCOMPARE(fields.back(), fields[2] == "human-agent"
+                                        ? QStringLiteral("agent")
+                                        : QStringLiteral("simulated-expert"));
         }
     }
 
@@ -189,6 +193,16 @@ private slots:
         QTest::addColumn<QString>("message");
         QTest::newRow("partner") << QByteArray(design(2)).replace("simulated-expert", "keyboard")
                                  << QStringList() << 3 << "humanHumanPartner: \"keyboard\"";
+        // Names the design accepts, that a simulated run cannot play: refused, saying why.
+        QTest::newRow("partner at the keys")
+            << QByteArray(design(2)).replace("simulated-expert", "keyboard-ad") << QStringList()
+            << 2 << "humanHumanPartner \"keyboard-ad\" needs a person at the GUI";
+        QTest::newRow("partner's hand tray off the rig")
+            << QByteArray(design(2)).replace("simulated-expert", "mocap-expert") << QStringList()
+            << 2 << "humanHumanPartner \"mocap-expert\" needs the rig (--backend rig)";
+        QTest::newRow("with --hh-partner")
+            << design(2) << QStringList{"--hh-partner", "simulated-expert"} << 2
+            << "--hh-partner with --design";
         QTest::newRow("protocol") << QByteArray(design(2)).replace("\"smoke\"", "\"exp9\"")
                                   << QStringList() << 3 << "protocol: exp9: no such protocol";
         QTest::newRow("pre/post counterbalanced")
