@@ -228,6 +228,11 @@ std::shared_ptr<const PolicySnapshot> SacAgent::snapshot() const {
                                                   d.actsRandomly(), d.updates);
 }
 
+void SacAgent::clearReplay() {
+    Impl& d = *m_impl;
+    d.replay = ReplayBuffer(d.config.obsDim, d.config.actDim, d.config.replayCapacity);
+}
+
 std::size_t SacAgent::replaySize() const {
     return m_impl->replay.size();
 }

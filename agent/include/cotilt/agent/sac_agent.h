@@ -78,6 +78,11 @@ public:
     // sizes or settings, unreadable); the agent is unchanged then.
     void loadCheckpoint(const std::string& path);
 
+    // Empties the replay buffer (an agent carried over to another subject
+    // without its experience). Everything else stays, the first-reward flag
+    // too: the policy has learned from rewards already.
+    void clearReplay();
+
     std::size_t replaySize() const;
     std::uint64_t updateCount() const;
     const SacConfig& config() const;
