@@ -50,9 +50,11 @@ SchemaMigration partnersAndTransferStep() {
             QStringLiteral("ALTER TABLE sessions ADD COLUMN init_source TEXT NOT NULL DEFAULT ''"),
             QStringLiteral(
                 "ALTER TABLE sessions ADD COLUMN init_session INTEGER NOT NULL DEFAULT -1"),
-            QStringLiteral("ALTER TABLE sessions ADD COLUMN init_block INTEGER NOT NULL DEFAULT -1"),
+            QStringLiteral(
+                "ALTER TABLE sessions ADD COLUMN init_block INTEGER NOT NULL DEFAULT -1"),
             QStringLiteral("ALTER TABLE sessions ADD COLUMN init_sha256 TEXT NOT NULL DEFAULT ''"),
-            QStringLiteral("ALTER TABLE sessions ADD COLUMN init_replay INTEGER NOT NULL DEFAULT 0"),
+            QStringLiteral(
+                "ALTER TABLE sessions ADD COLUMN init_replay INTEGER NOT NULL DEFAULT 0"),
         }};
 }
 
