@@ -53,9 +53,11 @@ list(APPEND COTILT_APP_SOURCES
   src/session_choice.cpp
   src/session_factory.cpp
   src/session_plan.cpp
+  src/agent_init.cpp
 )
 list(APPEND COTILT_APP_HEADERS
   include/cotilt/app/partner.h
+  include/cotilt/app/agent_init.h
   include/cotilt/app/simulated_person.h
   include/cotilt/app/random_partner.h
   include/cotilt/app/keyboard_partner.h

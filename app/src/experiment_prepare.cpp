@@ -4,6 +4,7 @@
 #include "experiment_internal.h"
 
 #include "cotilt/agent/sac_agent.h"
+#include "cotilt/app/agent_init.h"
 #include "cotilt/app/learner_worker.h"
 #include "cotilt/app/recorder.h"
 #include "cotilt/app/sac_spec.h"
@@ -93,6 +94,7 @@ qint64 ExperimentController::prepareSession(qint64 subjectId, const SessionSetup
 
     // Check everything that can be wrong before the session row exists.
     checkSetup(setup);
+    const ResolvedAgentInit init = resolveAgentInit(setup.init, sacConfigOf(setup));
 
     SessionRecord s;
     s.subjectId = subjectId;
@@ -106,7 +108,12 @@ qint64 ExperimentController::prepareSession(qint64 subjectId, const SessionSetup
     s.status = SessionStatus::Created;
     s.lastCompletedBlock = -1;
     s.attempt = 0;
-    s = m_db->createSession(s);
+    m_db->transaction([&] {
+        s = m_db->createSession(s);
+        if (!init.record.fromScratch())
+            m_db->setAgentInit(s.id, init.record);
+    });
+    m_init = init.record;
 
     m_checkpointDir = setup.checkpointDir.isEmpty()
                           ? QStringLiteral("%1.checkpoints/session-%2").arg(m_dbPath).arg(s.id)
@@ -117,6 +124,17 @@ qint64 ExperimentController::prepareSession(qint64 subjectId, const SessionSetup
                                .toStdString());
 
     buildObjects(setup, s);
+    if (!m_init.fromScratch()) {
+        // The session's own copy of where it started: a resume before block 0
+        // completed loads it, never the source again.
+        const QString copy = initCheckpointPath();
+        QFile::remove(copy);
+        if (!QFile::copy(init.checkpointPath, copy))
+            throw SessionError(QStringLiteral("cannot copy the checkpoint %1 to %2")
+                                   .arg(init.checkpointPath, copy)
+                                   .toStdString());
+        loadAgent(copy, m_init.replay);
+    }
     if (!setup.backendConfig.isEmpty()) {
         EventRecord e;
         e.sessionId = s.id;
@@ -247,6 +265,7 @@ qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Par
     if (setup.backend == Backend::Rig)
         startEvents = resumeCalibrationEvents(sessionId);
 
+    m_init = m_db->agentInit(sessionId);
     const int last = rec->lastCompletedBlock;
     QString checkpointFile;
     QJsonObject engineState;
@@ -267,15 +286,19 @@ qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Par
     next.attempt = rec->attempt + 1;
     buildObjects(setup, next);
     if (!checkpointFile.isEmpty()) {
-        QString failure;
-        auto c = connect(m_learner, &LearnerWorker::failed, this,
-                         [&failure](const QString& m) { failure = m; });
-        m_learner->loadCheckpoint(checkpointFile);
-        disconnect(c);
-        if (!failure.isEmpty())
-            throw SessionError(
-                QStringLiteral("session %1: %2").arg(sessionId).arg(failure).toStdString());
+        loadAgent(checkpointFile, true);
         applyEngineState(engineState, checkpointFile + QStringLiteral(".engine.json"));
+    } else if (!m_init.fromScratch()) {
+        // A transferred session interrupted in block 0: the agent it started with.
+        const QString copy = initCheckpointPath();
+        if (fileSha256(copy) != m_init.sha256)
+            throw SessionError(QStringLiteral("session %1 cannot be resumed: %2, the checkpoint "
+                                              "its agent started from, is missing or not the "
+                                              "one recorded (sha256 %3)")
+                                   .arg(sessionId)
+                                   .arg(copy, m_init.sha256)
+                                   .toStdString());
+        loadAgent(copy, m_init.replay);
     }
     const SessionRecord resumed = m_db->beginResume(sessionId);
     if (resumed.attempt != next.attempt)
@@ -295,6 +318,23 @@ qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Par
     buildStages(last + 1);
     m_prepared = true;
     return sessionId;
+}
+
+void ExperimentController::loadAgent(const QString& path, bool keepReplay) {
+    QString failure;
+    auto c = connect(m_learner, &LearnerWorker::failed, this,
+                     [&failure](const QString& m) { failure = m; });
+    m_learner->loadCheckpoint(path);
+    disconnect(c);
+    if (!failure.isEmpty())
+        throw SessionError(
+            QStringLiteral("session %1: %2").arg(m_sessionId).arg(failure).toStdString());
+    if (!keepReplay)
+        m_learner->agent().clearReplay();
+}
+
+QString ExperimentController::initCheckpointPath() const {
+    return QDir(m_checkpointDir).filePath(QStringLiteral("init.ckpt"));
 }
 
 void ExperimentController::writeEngineState(int block, const QString& checkpointSha256) {

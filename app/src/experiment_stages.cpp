@@ -7,7 +7,7 @@
 namespace cotilt::app {
 
 void ExperimentController::buildStages(int fromBlock) {
-    m_plan = SessionPlan(m_setup.protocol, m_session.seed, fromBlock);
+    m_plan = SessionPlan(m_setup.protocol, m_session.seed, fromBlock, !m_init.fromScratch());
     m_stage = 0;
 }
 

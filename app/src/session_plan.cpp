@@ -73,7 +73,7 @@ double RateEstimate::updateSeconds() const {
     return m_updateSeconds > 0 ? m_updateSeconds : 4e-4;
 }
 
-SessionPlan::SessionPlan(const Protocol& p, quint64 seed, int fromBlock)
+SessionPlan::SessionPlan(const Protocol& p, quint64 seed, int fromBlock, bool transferred)
     : m_seeds(seed)
     , m_episodeStepCap(p.episodeStepCap) {
     const int n = static_cast<int>(p.blocks.size());
@@ -93,7 +93,7 @@ SessionPlan::SessionPlan(const Protocol& p, quint64 seed, int fromBlock)
             PlannedStage s;
             s.block = b;
             s.phase = Phase::Train;
-            s.mode = blk.randomAgent ? AgentMode::Random : AgentMode::Stochastic;
+            s.mode = blk.randomAgent && !transferred ? AgentMode::Random : AgentMode::Stochastic;
             s.steps = blk.interactionSteps;
             if (p.schedule == Schedule::Concurrent) {
                 s.kind = PlannedStage::ConcurrentTrain;
@@ -108,8 +108,9 @@ SessionPlan::SessionPlan(const Protocol& p, quint64 seed, int fromBlock)
             s.updates = blk.offlineUpdates;
             m_stages.push_back(s);
         }
-        // Before any learning the agent has no policy: it acts at random.
-        const AgentMode testMode = b == 0 ? AgentMode::Random : AgentMode::Mean;
+        // Before any learning the agent has no policy: it acts at random (a
+        // transferred agent has one: its mean action).
+        const AgentMode testMode = b == 0 && !transferred ? AgentMode::Random : AgentMode::Mean;
         for (const auto& [phase, trials] :
              {std::pair{Phase::Test, blk.testTrials}, std::pair{Phase::Probe, blk.probeTrials}}) {
             if (trials <= 0)

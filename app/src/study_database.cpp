@@ -509,6 +509,16 @@ void StudyDatabase::setProvenance(const SessionProvenance& p) {
              timeValue(p.merged.isValid() ? p.merged : QDateTime::currentDateTimeUtc())});
 }
 
+void StudyDatabase::setAgentInit(qint64 sessionId, const AgentInit& init) {
+    QSqlQuery q = d->exec(
+        QStringLiteral("UPDATE sessions SET init_source = ?, init_session = ?, "
+                       "init_block = ?, init_sha256 = ?, init_replay = ? WHERE "
+                       "id = ?"),
+        {init.source, init.session, init.block, init.sha256, init.replay ? 1 : 0, sessionId});
+    if (q.numRowsAffected() == 0)
+        d->fail(QStringLiteral("no session with id %1").arg(sessionId));
+}
+
 void StudyDatabase::transaction(const std::function<void()>& body) {
     d->inTransaction([&] { body(); });
 }

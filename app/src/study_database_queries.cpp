@@ -16,6 +16,21 @@ std::optional<SessionProvenance> StudyDatabase::provenance(qint64 sessionId) con
     return provenanceFrom(q);
 }
 
+AgentInit StudyDatabase::agentInit(qint64 sessionId) const {
+    QSqlQuery q = d->exec(QStringLiteral("SELECT init_source, init_session, init_block, "
+                                         "init_sha256, init_replay FROM sessions WHERE id = ?"),
+                          {sessionId});
+    if (!d->next(q))
+        d->fail(QStringLiteral("no session with id %1").arg(sessionId));
+    AgentInit init;
+    init.source = q.value(0).toString();
+    init.session = q.value(1).toLongLong();
+    init.block = q.value(2).toInt();
+    init.sha256 = q.value(3).toString();
+    init.replay = q.value(4).toInt() != 0;
+    return init;
+}
+
 QVector<SessionProvenance> StudyDatabase::provenances() const {
     QSqlQuery q = d->exec(QStringLiteral("SELECT %1 FROM session_provenance ORDER BY session_id")
                               .arg(QLatin1String(kProvenanceColumns)));

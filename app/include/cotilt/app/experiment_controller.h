@@ -27,6 +27,7 @@
 // calls; its signals are for the GUI.
 
 #include "cotilt/agent/sac_config.h"
+#include "cotilt/app/agent_init.h"
 #include "cotilt/app/control_loop.h"
 #include "cotilt/app/partner.h"
 #include "cotilt/app/protocol.h"
@@ -80,6 +81,10 @@ struct SessionSetup {
     // "backend-config" event at the start of every attempt, and checked on
     // resume (see prepareResume).
     QString backendConfig;
+    // Where the agent starts (agent_init.h, docs/transfer.md): from scratch, or
+    // loaded from an earlier session's checkpoint before block 0. Checked
+    // before anything is recorded (SettingError{"init"}).
+    AgentInitChoice init;
 };
 
 // Where a session is, for the GUI's progress bar and cotilt-run's line.
@@ -215,6 +220,11 @@ private:
     static QJsonObject checkedEngineState(const StudyDatabase& db, qint64 sessionId, int block,
                                           QString* checkpointFile);
     void applyEngineState(const QJsonObject& state, const QString& enginePath);
+    // Loads a checkpoint into the learner (a transferred agent's: its replay
+    // buffer emptied unless `keepReplay`); throws SessionError.
+    void loadAgent(const QString& path, bool keepReplay);
+    // Where a transferred session keeps the checkpoint it started from.
+    QString initCheckpointPath() const;
     void onLearnerFailed(const QString& message);
     double etaSeconds(int stepsLeftInSegment) const;
 
@@ -249,6 +259,7 @@ private:
     bool m_segmentInFlight = false; // the loop runs a segment (it records its own e-stop)
     QString m_failure;              // set by a failing component, ends the run
 
+    AgentInit m_init; // where the agent started (sessions.init_*)
     SessionPlan m_plan;
     std::size_t m_stage = 0; // in m_plan
     std::vector<LearningCurvePoint> m_curve;

@@ -139,6 +139,20 @@ struct SessionProvenance {
     QDateTime merged;
 };
 
+// Where a session's agent started (sessions.init_*, docs/transfer.md): from
+// scratch (source empty), or loaded before block 0 from a checkpoint of an
+// earlier session (source: that study database; session and block set) or
+// from a checkpoint file (source: the file; session and block −1).
+struct AgentInit {
+    QString source;
+    qint64 session = -1;
+    int block = -1;
+    QString sha256;      // the checkpoint's
+    bool replay = false; // its replay buffer was carried over
+    bool fromScratch() const { return source.isEmpty(); }
+    bool operator==(const AgentInit&) const = default;
+};
+
 // Registers every record type (and the QVector batches) with the meta-type
 // system, for queued connections and QMetaObject::invokeMethod. Call once at
 // start-up, before the first cross-thread call; repeated calls are harmless.

@@ -76,8 +76,12 @@ class SessionPlan {
 public:
     SessionPlan() = default;
     // The stages of `protocol` from block `fromBlock` (a resume: the
-    // interrupted block) to the end.
-    SessionPlan(const Protocol& protocol, quint64 seed, int fromBlock = 0);
+    // interrupted block) to the end. `transferred`: the agent was loaded
+    // from an earlier session's checkpoint, so it has a policy from the start:
+    // block 0's tests use its mean action and blocks marked randomAgent its
+    // stochastic policy, instead of random actions.
+    SessionPlan(const Protocol& protocol, quint64 seed, int fromBlock = 0,
+                bool transferred = false);
 
     const std::vector<PlannedStage>& stages() const { return m_stages; }
     std::size_t size() const { return m_stages.size(); }

@@ -148,6 +148,11 @@ public:
     // Sweep provenance (cotilt-sweep merge); a session has at most one.
     void setProvenance(const SessionProvenance& provenance);
     std::optional<SessionProvenance> provenance(qint64 sessionId) const;
+    // Where a session's agent started (sessions.init_*): set once, when the
+    // session is created (in the same transaction); a session without it
+    // started from scratch. Throws StorageError for an unknown session.
+    void setAgentInit(qint64 sessionId, const AgentInit& init);
+    AgentInit agentInit(qint64 sessionId) const;
     QVector<SessionProvenance> provenances() const; // by session id
 
     // Runs `body` in one transaction: all of its writes or none. Nests (the
