@@ -60,7 +60,10 @@ int main(int argc, char** argv) {
         QString protocolName = in.protocol.name;
         QElapsedTimer total;
         total.start();
-        for (const Job& job : plan.jobs) {
+        qint64 previousSession = 0; // --init-chain: this run's last completed session
+        for (Job job : plan.jobs) {
+            if (job.resumeSessionId == 0)
+                job.init = initFor(o, in, previousSession);
             protocolName = job.plan.protocol.name;
             ExperimentController controller(o.db);
             controller.setRecorderCommitIntervalMs(o.commitIntervalMs);
@@ -71,6 +74,7 @@ int main(int argc, char** argv) {
                              qPrintable(job.code), static_cast<long long>(outcome.sessionId),
                              qPrintable(formatDuration(outcome.wallSeconds)));
                 reportSessions.push_back(outcome.sessionId);
+                previousSession = outcome.sessionId;
             } else {
                 std::fprintf(
                     stderr,

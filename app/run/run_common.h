@@ -3,6 +3,7 @@
 // a run (which subjects, resumed or new), one session, the summary. Each part
 // reports a refusal by throwing Failure; main() prints it and exits with its code.
 
+#include "cotilt/app/agent_init.h"
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/session_factory.h"
@@ -67,6 +68,9 @@ struct Options {
     QString calibration;
     bool acceptCalibrationChange = false;
     int commitIntervalMs = 1000;
+    QString initFrom;          // --init-from DB:SESSION[:BLOCK] | FILE; empty: from scratch
+    QString initReplay = "no"; // --init-replay yes|no
+    bool initChain = false;    // --init-chain: each new session from the previous one's end
     QString design; // --design FILE: the study's design (protocol, layout, preset, subjects, order)
     QStringList given;    // the options given, for refusing those a design settles
     bool help = false;    // --help: print kUsage and exit
@@ -83,6 +87,7 @@ struct Inputs {
     app::Protocol protocol;
     sim::Layout layout;
     std::optional<app::StudyDesign> design; // --design
+    app::AgentInitChoice init;              // --init-from, --init-replay (checked)
 };
 Inputs checkInputs(Options& o);
 // --design: reads the design into o (protocol, layout, preset, subjects, seed)
@@ -128,7 +133,11 @@ struct Job {
     QString code;
     qint64 resumeSessionId = 0;
     SubjectPlan plan;
+    app::AgentInitChoice init; // a new session's starting agent (--init-from, --init-chain)
 };
+// A new session's starting agent: --init-from's, or with --init-chain the end
+// of `previousSession` (this run's last completed session, 0: none).
+app::AgentInitChoice initFor(const Options& o, const Inputs& in, qint64 previousSession);
 struct RunPlan {
     std::vector<Job> jobs;              // by subject code
     std::vector<qint64> reportSessions; // completed before this run (resume)

@@ -38,6 +38,12 @@ const char* const kUsage =
     "  --subjects N          a simulated study of N subjects [1]\n"
     "  --design FILE         a study design (docs/study-design.md): its protocol, layout,\n"
     "                        preset, subjects, seed and each subject's order of conditions\n"
+    "  --init-from DB:SESSION[:BLOCK] | FILE  start the agent from an earlier session's\n"
+    "                        checkpoint (its last completed block unless BLOCK is given) or\n"
+    "                        from a checkpoint file, instead of from scratch (docs/transfer.md)\n"
+    "  --init-replay yes|no  with --init-from: carry its replay buffer over [no]\n"
+    "  --init-chain          a study: each new session starts from the previous session's\n"
+    "                        final checkpoint (the first from --init-from, else from scratch)\n"
     "  --seed S              seed of everything random; subject k (0-based) uses S + k [1]\n"
     "  --db FILE             the study database [<data dir>/cotilt/study.sqlite]\n"
     "  --csv-dir DIR         export every table as CSV there at the end\n"
@@ -80,6 +86,8 @@ QString flagOf(const QString& field) {
         {"layout", "--layout"},
         {"backend", "--backend"},
         {"agent", "--sac"},
+        {"init", "--init-from"},
+        {"init.replay", "--init-replay"},
         {"rig.robotHost", "--robot"},
         {"rig.mocapServer", "--mocap"},
         {"rig.calibration", "--calibration"},
@@ -129,17 +137,25 @@ Options parseArguments(const QStringList& args) {
             o.resume = true;
         } else if (a == "--accept-calibration-change") {
             o.acceptCalibrationChange = true;
+        } else if (a == "--init-chain") {
+            o.initChain = true;
+            o.given << a;
         } else if (a == "--protocol" || a == "--layout" || a == "--partner" || a == "--preset" ||
                    a == "--sac" || a == "--db" || a == "--csv-dir" || a == "--subjects" ||
                    a == "--seed" || a == "--commit-interval-ms" || a == "--backend" ||
                    a == "--robot" || a == "--mocap" || a == "--calibration" ||
-                   a == "--salvage-csv" || a == "--design") {
+                   a == "--salvage-csv" || a == "--design" || a == "--init-from" ||
+                   a == "--init-replay") {
             if (!value(&v))
                 throw Failure(kExitBadArguments,
                               QStringLiteral("%1 needs a value (see --help)").arg(a));
             o.given << a;
             if (a == "--design")
                 o.design = v;
+            else if (a == "--init-from")
+                o.initFrom = v;
+            else if (a == "--init-replay")
+                o.initReplay = v;
             else if (a == "--protocol")
                 o.protocol = v;
             else if (a == "--layout")
@@ -199,6 +215,33 @@ Options parseArguments(const QStringList& args) {
     return o;
 }
 
+// --init-from and --init-replay, resolved and trial-loaded for the run's
+// agent before the database is touched.
+AgentInitChoice checkedInit(const Options& o) {
+    try {
+        AgentInitChoice c = AgentInitChoice::parse(o.initFrom);
+        c.replay = parseInitReplay(o.initReplay);
+        if (c.fromScratch() && !o.initChain && o.given.contains("--init-replay"))
+            throw SettingError(QStringLiteral("init.replay"),
+                               QStringLiteral("needs --init-from or --init-chain"));
+        if (!c.fromScratch())
+            (void)resolveAgentInit(c, sacConfigFromPresetSpec(presetSpec(o.preset, o.sac)));
+        return c;
+    } catch (const SettingError& e) {
+        throw Failure(kExitBadArguments, inFlags(e));
+    }
+}
+
+AgentInitChoice initFor(const Options& o, const Inputs& in, qint64 previousSession) {
+    if (!o.initChain || previousSession <= 0)
+        return in.init;
+    AgentInitChoice c;
+    c.database = o.db;
+    c.session = previousSession;
+    c.replay = in.init.replay;
+    return c;
+}
+
 Inputs checkInputs(Options& o) {
     PartnerChoice partner;
     try {
@@ -250,6 +293,7 @@ Inputs checkInputs(Options& o) {
         throw Failure(kExitBadFiles, QStringLiteral("layout: %1").arg(e.what()));
     }
     checkDesignOrders(in, o);
+    in.init = checkedInit(o);
     if (o.dbGiven && o.db.trimmed().isEmpty())
         throw Failure(kExitBadArguments, QStringLiteral("--db '': give the study database's file"));
     if (o.db.isEmpty()) {

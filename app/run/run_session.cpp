@@ -87,6 +87,7 @@ void prepareJob(ExperimentController& controller, const Job& job, const Options&
             setup.partner = PartnerChoice::parse(plan.partner);
             setup.preset = plan.preset;
             setup.seed = plan.seed;
+            setup.init = job.init;
             if (plan.backend == Backend::Rig && o.backend != Backend::Rig)
                 throw Failure(kExitBadArguments,
                               QStringLiteral("%1: the study runs it on the rig: give --backend "
