@@ -212,19 +212,35 @@ void CsvExport::exportSubjects(const QString& path) const {
 void CsvExport::exportSessions(const QString& path, const CsvExportOptions& options) const {
     CsvFile out(path);
     std::map<qint64, QString> codes;
-    out.row({"session", "subject", "subject_id", "protocol", "partner", "backend", "preset", "seed",
-             "started", "ended", "status", "last_completed_block", "attempt", "protocol_json",
-             "layout_json"});
+    out.row({"session",      "subject",       "subject_id",  "protocol",
+             "partner",      "backend",       "preset",      "seed",
+             "started",      "ended",         "status",      "last_completed_block",
+             "attempt",      "protocol_json", "layout_json", "init_source",
+             "init_session", "init_block",    "init_sha256", "init_replay"});
     for (const SessionRecord& s : selectedSessions(m_db, options)) {
+        const AgentInit init = m_db.agentInit(s.id);
         const QString protocolName =
             QJsonDocument::fromJson(s.protocolJson.toUtf8()).object().value("name").toString();
-        out.row({QString::number(s.id), subjectCode(m_db, s.subjectId, codes),
-                 QString::number(s.subjectId), protocolName, s.partner, s.backend, s.preset,
+        out.row({QString::number(s.id),
+                 subjectCode(m_db, s.subjectId, codes),
+                 QString::number(s.subjectId),
+                 protocolName,
+                 s.partner,
+                 s.backend,
+                 s.preset,
                  QString::number(s.seed),
                  s.started.isValid() ? s.started.toUTC().toString(Qt::ISODateWithMs) : QString(),
                  s.ended.isValid() ? s.ended.toUTC().toString(Qt::ISODateWithMs) : QString(),
-                 sessionStatusName(s.status), QString::number(s.lastCompletedBlock),
-                 QString::number(s.attempt), s.protocolJson, s.layoutJson});
+                 sessionStatusName(s.status),
+                 QString::number(s.lastCompletedBlock),
+                 QString::number(s.attempt),
+                 s.protocolJson,
+                 s.layoutJson,
+                 init.source,
+                 QString::number(init.session),
+                 QString::number(init.block),
+                 init.sha256,
+                 init.replay ? "1" : "0"});
     }
     out.commit();
 }
