@@ -24,6 +24,8 @@ add_library(cotilt_ui STATIC
   src/session_panel.h
   src/session_panel.cpp
   src/session_panel_design.cpp
+  src/session_panel_transfer.h
+  src/session_panel_transfer.cpp
   src/study_design_dialog.h
   src/study_design_dialog.cpp
   src/plots_panel.h

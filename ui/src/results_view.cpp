@@ -2,6 +2,7 @@
 
 #include "comparison_chart.h"
 
+#include "cotilt/app/agent_init.h"
 #include "cotilt/app/csv_export.h"
 #include "cotilt/app/study_database.h"
 
@@ -34,6 +35,14 @@ QString meanSem(const app::Summary& s) {
 
 QString number(double v, int decimals) {
     return std::isfinite(v) ? QString::number(v, 'f', decimals) : QStringLiteral("—");
+}
+
+// "3", or "3 (agent from session 1, block 4 (study.sqlite))" for a transferred agent.
+QString sessionCell(const app::StudyDatabase& db, qint64 sessionId) {
+    const app::AgentInit init = db.agentInit(sessionId);
+    if (init.fromScratch())
+        return QString::number(sessionId);
+    return QObject::tr("%1 (agent %2)").arg(sessionId).arg(app::describeAgentInit(init));
 }
 
 } // namespace
@@ -115,7 +124,7 @@ void ResultsView::reload() {
     for (int r = 0; r < static_cast<int>(rows.size()); ++r) {
         const app::SubjectComparison& c = rows[static_cast<std::size_t>(r)];
         const QStringList cells = {c.subjectCode,
-                                   QString::number(c.sessionId),
+                                   sessionCell(*m_db, c.sessionId),
                                    meanSem(c.humanAgent),
                                    meanSem(c.humanHuman),
                                    number(c.test.t, 2),

@@ -3,6 +3,7 @@
 #include "chart_widget.h"
 #include "episode_replay.h"
 
+#include "cotilt/app/agent_init.h"
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/statistics.h"
 
@@ -54,6 +55,13 @@ QVector<QPointF> thinned(const QVector<QPointF>& points, int limit = 1500) {
         out << QPointF(x / n, y / n);
     }
     return out;
+}
+
+// " · agent from session 3, block 4 (study.sqlite)"; nothing for an agent from scratch.
+QString agentNote(const app::AgentInit& init) {
+    return init.fromScratch()
+               ? QString()
+               : QObject::tr(" · agent %1").arg(app::describeAgentInit(init)).toHtmlEscaped();
 }
 
 } // namespace
@@ -267,7 +275,8 @@ void SessionBrowser::showDetails(qint64 sessionId) {
                 .arg(s.seed)
                 .arg(app::sessionStatusName(s.status))
                 .arg(s.attempt)
-                .arg(s.lastCompletedBlock));
+                .arg(s.lastCompletedBlock) +
+            agentNote(m_db->agentInit(s.id)));
 
         // Learning curve (test and probe).
         report::ChartSpec curve;

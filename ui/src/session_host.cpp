@@ -87,6 +87,8 @@ QString settingLabel(const QString& field) {
         return QObject::tr("Layout");
     if (field == QLatin1String("backend"))
         return QObject::tr("Backend");
+    if (field == QLatin1String("init") || field == QLatin1String("init.replay"))
+        return QObject::tr("Agent");
     return field;
 }
 
@@ -174,6 +176,7 @@ bool SessionHost::start(const SessionRequest& request, QString* error) {
     setup.preset = request.preset;
     setup.seed = request.seed;
     setup.partner = request.partner;
+    setup.init = request.init;
 
     std::optional<robot::RigEnvironmentSettings> rigSettings;
     if (rig) {

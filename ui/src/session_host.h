@@ -51,6 +51,7 @@ struct SessionRequest {
     // A study design's subject: "after", "before" or "both" places the protocol's
     // human–human trials for the subject's order; empty: the protocol's own.
     QString humanHumanPlacement;
+    app::AgentInitChoice init; // where the agent starts (docs/transfer.md)
 };
 
 class SessionHost : public QObject {

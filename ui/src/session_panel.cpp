@@ -1,6 +1,7 @@
 #include "session_panel.h"
 
 #include "rig_setup_form.h"
+#include "session_panel_transfer.h"
 
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/study_database.h"
@@ -129,6 +130,8 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     form->addRow(tr("Partner input"), partnerBox);
     form->addRow(tr("Agent preset"), m_preset);
     form->addRow(tr("Seed"), m_seed);
+    m_agentInit = new AgentInitForm;
+    form->addRow(tr("Agent"), m_agentInit);
     m_setupGroup = new QGroupBox(tr("Setup"));
     m_setupGroup->setLayout(form);
 
@@ -359,6 +362,7 @@ void SessionPanel::setDatabase(app::StudyDatabase* db) {
         m_rigForm->setStudyPath(db->path());
     reloadSubjects();
     reloadInterruptedSessions();
+    m_agentInit->setDatabase(db);
     setHostState(m_state);
 }
 
@@ -373,6 +377,7 @@ SessionRequest SessionPanel::request() const {
     r.seed = static_cast<quint64>(m_seed->value());
     r.rig = m_rigForm->connection();
     r.rig.personFromMocap = r.partner.kind == app::PartnerKind::Mocap;
+    r.init = m_agentInit->choice();
     // The design's subject as proposed: its order's placement of the human–human trials.
     if (m_designSubjectId != 0 && r.subjectId == m_designSubjectId &&
         r.protocol == m_designProtocol)
@@ -585,6 +590,7 @@ void SessionPanel::sessionFinished(const app::SessionOutcome& outcome) {
     m_burstBar->setRange(0, 1);
     m_burstBar->setValue(0);
     m_burstBar->setFormat(tr("after each block"));
+    m_agentInit->reload(); // a completed session is a new source
     if (outcome.completed) {
         m_sessionBar->setValue(m_sessionBar->maximum());
         m_sessionBar->setFormat(tr("completed in %1").arg(formatDuration(outcome.wallSeconds)));

@@ -26,6 +26,7 @@ class StudyDatabase;
 
 namespace cotilt::ui {
 
+class AgentInitForm;
 class RigSetupForm;
 
 class SessionPanel : public QWidget {
@@ -45,6 +46,7 @@ public:
     QComboBox* partnerBox() const { return m_partner; }
     QComboBox* presetBox() const { return m_preset; }
     QSpinBox* seedBox() const { return m_seed; }
+    AgentInitForm* agentInitForm() const { return m_agentInit; } // session_panel_transfer.h
     QPushButton* startButton() const { return m_start; }
     QPushButton* pauseButton() const { return m_pause; }
     QPushButton* resumeButton() const { return m_resume; }
@@ -127,6 +129,7 @@ private:
     bool m_partnerChosen = false; // the experimenter picked a partner (not switched for them)
     QComboBox* m_preset;
     QSpinBox* m_seed;
+    AgentInitForm* m_agentInit;
     QPushButton* m_start;
     QPushButton* m_pause;
     QPushButton* m_resume;
