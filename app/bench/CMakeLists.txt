@@ -17,7 +17,7 @@ target_link_libraries(cotilt-bench PRIVATE cotilt_sim)
 
 # The engine's benchmarks (study, loop).
 target_sources(cotilt-bench PRIVATE bench_session.cpp bench_study.cpp bench_loop.cpp bench_layouts.cpp
-  bench_robustness.cpp bench_studydb.cpp)
+  bench_robustness.cpp bench_studydb.cpp bench_transfer.cpp)
 target_link_libraries(cotilt-bench PRIVATE cotilt_app)
 
 # cotilt-sweep's figures (plan, merge, run -j 2 against -j 1); runs cotilt-run beside it.

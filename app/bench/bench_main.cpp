@@ -23,6 +23,7 @@ int benchSweep(const Args& args);
 int benchLayouts(const Args& args);
 int benchRobustness(const Args& args);
 int benchStudyDb(const Args& args);
+int benchTransfer(const Args& args);
 QString resourcesDir() {
     const base::ResourceLocation located = base::locateResources();
     if (!located.found()) {
@@ -52,6 +53,8 @@ const std::vector<Subcommand>& subcommands() {
          cotilt::bench::benchLayouts},
         {"robustness", "the learner over generated layouts x partners x seeds (exp1, HH baseline)",
          cotilt::bench::benchRobustness},
+        {"transfer", "agents started from the previous subject's checkpoint vs from scratch",
+         cotilt::bench::benchTransfer},
         {"studydb", "a big study database: browser list, replay start, report (--db, --build)",
          cotilt::bench::benchStudyDb},
         {"loop", "control loop at 200 ms with the learner busy: p50/p99/max period error",
