@@ -68,3 +68,9 @@ cotilt_add_test(NAME test_twin_memory SOURCES test_twin_memory.cpp test_twin_sup
 cotilt_add_test(NAME test_design_run SOURCES test_design_run.cpp LIBS cotilt_app TIMEOUT 240)
 target_compile_definitions(test_design_run PRIVATE COTILT_RUN_BINARY="$<TARGET_FILE:cotilt-run>")
 add_dependencies(test_design_run cotilt-run)
+# Transfer of an agent between subjects (docs/transfer.md): the engine, cotilt-run and cotilt-bench.
+cotilt_add_test(NAME test_transfer SOURCES test_transfer.cpp LIBS cotilt_app TIMEOUT 120)
+cotilt_add_test(NAME test_transfer_cli SOURCES test_transfer_cli.cpp LIBS cotilt_app TIMEOUT 180)
+target_compile_definitions(test_transfer_cli PRIVATE COTILT_RUN_BINARY="$<TARGET_FILE:cotilt-run>"
+  COTILT_BENCH_BINARY="$<TARGET_FILE:cotilt-bench>")
+add_dependencies(test_transfer_cli cotilt-run cotilt-bench)

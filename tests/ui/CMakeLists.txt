@@ -70,3 +70,7 @@ cotilt_add_test(NAME test_ui_scaling_200 GL
 cotilt_add_test(NAME test_ui_study_design
   SOURCES test_study_design_gui.cpp gui_test_support.h
   LIBS cotilt_ui TIMEOUT 120)
+# The Session panel's agent choice: an earlier session's block or a checkpoint file (offscreen).
+cotilt_add_test(NAME test_ui_agent_transfer
+  SOURCES test_agent_transfer_gui.cpp gui_test_support.h
+  LIBS cotilt_ui TIMEOUT 120)
