@@ -30,10 +30,9 @@ namespace {
 // The paper preset acting on its policy from the first step (the smoke
 // protocol's 50 random steps may see no reward), so that the source agent's
 // actions are its networks'.
-agent::SacConfig sacConfig(std::vector<int> hidden = {32, 32}) {
+agent::SacConfig sacConfig() {
     agent::SacConfig c = agent::SacConfig::preset("paper");
     c.randomUntilFirstReward = false;
-    c.hidden = std::move(hidden);
     return c;
 }
 
@@ -42,7 +41,7 @@ SessionSetup smokeSetup(quint64 seed) {
     s.protocol = loadProtocol("smoke", COTILT_RESOURCES_DIR);
     s.layout = testing::paperLayout();
     s.partner = PartnerChoice::parse("intermediate");
-    s.sacConfig = sacConfig();
+    s.preset = QStringLiteral("paper+randomUntilFirstReward=0"); // as sacConfig(), resumable
     s.seed = seed;
     return s;
 }
@@ -252,7 +251,7 @@ private slots:
         // Another network size: both named.
         {
             SessionSetup s = smokeSetup(15);
-            s.sacConfig = sacConfig({64, 64});
+            s.preset = QStringLiteral("paper+randomUntilFirstReward=0,hidden=64x64");
             s.init.database = m_source;
             s.init.session = m_sourceSession;
             ExperimentController c(db);

@@ -54,7 +54,12 @@ private slots:
         const auto first = finished.takeFirst().first().value<app::SessionOutcome>();
         QVERIFY2(first.completed, qPrintable(first.message));
 
-        // The completed session's blocks are offered, its last first.
+        // The completed session's blocks are offered, its last first (the
+        // panel reloads the list when a session ends; again here, once the
+        // recorder has surely committed the session's end).
+        QTRY_COMPARE_WITH_TIMEOUT(app::StudyDatabase(study).session(first.sessionId)->status,
+                                  app::SessionStatus::Completed, 5000);
+        agent->reload();
         QStringList texts;
         for (int i = 0; i < agent->sourceBox()->count(); ++i)
             texts << agent->sourceBox()->itemText(i);
