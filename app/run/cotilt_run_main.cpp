@@ -61,13 +61,11 @@ int main(int argc, char** argv) {
         QElapsedTimer total;
         total.start();
         qint64 previousSession = 0; // --init-chain: this run's last completed session
-        for (Job job : plan.jobs) {
-            if (job.resumeSessionId == 0)
-                job.init = initFor(o, in, previousSession);
+        for (const Job& job : plan.jobs) {
             protocolName = job.plan.protocol.name;
             ExperimentController controller(o.db);
             controller.setRecorderCommitIntervalMs(o.commitIntervalMs);
-            prepareJob(controller, job, o, *db, protocolName);
+            prepareJob(controller, job, o, *db, protocolName, initFor(o, in, previousSession));
             const SessionOutcome outcome = runJob(app, controller, job, o, protocolName);
             if (outcome.completed) {
                 std::fprintf(stderr, "cotilt-run: %s: session %lld completed in %s\n",

@@ -133,7 +133,6 @@ struct Job {
     QString code;
     qint64 resumeSessionId = 0;
     SubjectPlan plan;
-    app::AgentInitChoice init; // a new session's starting agent (--init-from, --init-chain)
 };
 // A new session's starting agent: --init-from's, or with --init-chain the end
 // of `previousSession` (this run's last completed session, 0: none).
@@ -148,8 +147,10 @@ RunPlan planRun(const Options& o, app::StudyDatabase& db, const Inputs& in);
 
 // Prepares `controller` for the job (a resume, or a new session). Updates
 // protocolName to the session's own protocol. Throws Failure.
+// `init`: a new session's starting agent (initFor).
 void prepareJob(app::ExperimentController& controller, const Job& job, const Options& o,
-                const app::StudyDatabase& db, QString& protocolName);
+                const app::StudyDatabase& db, QString& protocolName,
+                const app::AgentInitChoice& init);
 // Runs the prepared session to its end, printing progress; a signal aborts it
 // (on the rig: an emergency stop).
 app::SessionOutcome runJob(QCoreApplication& app, app::ExperimentController& controller,

@@ -17,7 +17,7 @@ namespace cotilt::run {
 using namespace cotilt::app;
 
 void prepareJob(ExperimentController& controller, const Job& job, const Options& o,
-                const StudyDatabase& db, QString& protocolName) {
+                const StudyDatabase& db, QString& protocolName, const AgentInitChoice& init) {
     try {
         if (job.resumeSessionId != 0) {
             const auto rec = db.session(job.resumeSessionId);
@@ -87,7 +87,7 @@ void prepareJob(ExperimentController& controller, const Job& job, const Options&
             setup.partner = PartnerChoice::parse(plan.partner);
             setup.preset = plan.preset;
             setup.seed = plan.seed;
-            setup.init = job.init;
+            setup.init = init;
             if (plan.backend == Backend::Rig && o.backend != Backend::Rig)
                 throw Failure(kExitBadArguments,
                               QStringLiteral("%1: the study runs it on the rig: give --backend "
