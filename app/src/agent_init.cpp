@@ -96,7 +96,7 @@ AgentInitChoice AgentInitChoice::parse(const QString& spec) {
         c.file = t;
         return c;
     }
-    static const QRegularExpression re(QStringLiteral("^(.+):(\\d+)(?::(\\d+))?$"));
+    static const QRegularExpression re(QStringLiteral("^(.+?):(\\d+)(?::(\\d+))?$"));
     const QRegularExpressionMatch m = re.match(t);
     if (!m.hasMatch())
         throw refuse(QStringLiteral("'%1' is neither a checkpoint file nor DB:SESSION[:BLOCK] "

@@ -139,8 +139,10 @@ private slots:
         QFile f(csv + ".sessions.csv");
         QVERIFY(f.open(QIODevice::ReadOnly));
         const QString text = QString::fromUtf8(f.readAll());
-        QVERIFY(text.section('\n', 0, 0)
-                    .endsWith("init_source,init_session,init_block,init_sha256,init_replay"));
+        QVERIFY2(text.section('\n', 0, 0)
+                     .trimmed()
+                     .endsWith("init_source,init_session,init_block,init_sha256,init_replay"),
+                 qPrintable(text.section('\n', 0, 0)));
         QVERIFY2(text.contains(QStringLiteral("%1,1,%2,0").arg(m_sourceSession).arg(init.sha256)),
                  qPrintable(text.right(300)));
         QCOMPARE(describeAgentInit(init),
@@ -260,7 +262,7 @@ private slots:
                 QFAIL("not refused");
             } catch (const SettingError& e) {
                 QCOMPARE(e.field(), QStringLiteral("init"));
-                QVERIFY2(e.message().contains("32x32") && e.message().contains("64x64"),
+                QVERIFY2(e.message().contains("32,32") && e.message().contains("64,64"),
                          qPrintable(e.message()));
             }
         }

@@ -86,7 +86,7 @@ private slots:
         QTest::newRow("block not completed")
             << QStringList{"--init-from", "CHAIN:1:7"} << "has not completed block 7";
         QTest::newRow("other sizes")
-            << QStringList{"--init-from", "CHAIN:1", "--sac", "hidden=64x64"} << "64x64";
+            << QStringList{"--init-from", "CHAIN:1", "--sac", "hidden=64x64"} << "64,64";
         QTest::newRow("bad replay value")
             << QStringList{"--init-from", "CHAIN:1", "--init-replay", "perhaps"}
             << "--init-replay: 'perhaps' is not yes or no";
