@@ -70,6 +70,20 @@ int sessionCount(const QString& db) {
     return StudyDatabase(db).sessions().size();
 }
 
+// The message of prepareSession's refusal of `setup` for the "init" field;
+// empty (and a failure) if it was not refused so.
+QString initRefusal(const QString& db, qint64 subject, const SessionSetup& setup) {
+    try {
+        ExperimentController c(db);
+        c.prepareSession(subject, setup);
+    } catch (const SettingError& e) {
+        if (e.field() == QLatin1String("init"))
+            return e.message();
+        qWarning("refused for %s, not init: %s", qPrintable(e.field()), qPrintable(e.message()));
+    }
+    return QString();
+}
+
 } // namespace
 
 class TestTransfer : public QObject {
@@ -233,16 +247,16 @@ private slots:
         const QString db = m_dir.filePath("refused.sqlite");
         const qint64 subject = testing::addSubject(db, QString("R%1").arg(qHash(spec)));
         const int sessions = sessionCount(db);
+        QString message;
         try {
             SessionSetup s = smokeSetup(14);
             s.init = AgentInitChoice::parse(spec);
-            ExperimentController c(db);
-            c.prepareSession(subject, s);
-            QFAIL("not refused");
-        } catch (const SettingError& e) {
+            message = initRefusal(db, subject, s);
+        } catch (const SettingError& e) { // refused by the parse already
             QCOMPARE(e.field(), QStringLiteral("init"));
-            QVERIFY2(e.message().contains(expected), qPrintable(e.message()));
+            message = e.message();
         }
+        QVERIFY2(message.contains(expected), qPrintable(message));
         QCOMPARE(sessionCount(db), sessions);
         QVERIFY(!QFileInfo::exists(db + ".checkpoints"));
     }
@@ -256,15 +270,8 @@ private slots:
             s.preset = QStringLiteral("paper+randomUntilFirstReward=0,hidden=64x64");
             s.init.database = m_source;
             s.init.session = m_sourceSession;
-            ExperimentController c(db);
-            try {
-                c.prepareSession(subject, s);
-                QFAIL("not refused");
-            } catch (const SettingError& e) {
-                QCOMPARE(e.field(), QStringLiteral("init"));
-                QVERIFY2(e.message().contains("32,32") && e.message().contains("64,64"),
-                         qPrintable(e.message()));
-            }
+            const QString message = initRefusal(db, subject, s);
+            QVERIFY2(message.contains("32,32") && message.contains("64,64"), qPrintable(message));
         }
         // The checkpoint file replaced: its sha256 no longer matches the row.
         const QString other = m_dir.filePath("other.sqlite");
@@ -277,14 +284,8 @@ private slots:
             SessionSetup s = smokeSetup(16);
             s.init.database = other;
             s.init.session = otherSession;
-            ExperimentController c(db);
-            try {
-                c.prepareSession(subject, s);
-                QFAIL("not refused");
-            } catch (const SettingError& e) {
-                QCOMPARE(e.field(), QStringLiteral("init"));
-                QVERIFY2(e.message().contains("replaced or damaged"), qPrintable(e.message()));
-            }
+            const QString message = initRefusal(db, subject, s);
+            QVERIFY2(message.contains("replaced or damaged"), qPrintable(message));
         }
         QCOMPARE(sessionCount(db), 0);
         QVERIFY(!QFileInfo::exists(db + ".checkpoints"));
