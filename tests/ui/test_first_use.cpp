@@ -5,6 +5,7 @@
 // Session panel. Widgets, offscreen.
 
 #include "gui_test_support.h"
+#include "session_panel_transfer.h"
 
 #include "plots_panel.h"
 
@@ -260,9 +261,10 @@ void TestFirstUse::tabOrderThroughSubjectsAndSession() {
     // The Session panel top to bottom (simulated backend: no rig fields), then Start.
     SessionPanel* p = window.sessionPanel();
     QVERIFY(SessionPanel::selectData(p->backendBox(), "sim"));
-    const QList<QWidget*> panel{p->subjectBox(), p->protocolBox(), p->layoutBox(),
-                                p->backendBox(), p->partnerBox(),  p->presetBox(),
-                                p->seedBox(),    p->startButton()};
+    const QList<QWidget*> panel{
+        p->subjectBox(), p->protocolBox(), p->layoutBox(), p->backendBox(),
+        p->partnerBox(), p->presetBox(),   p->seedBox(),   p->agentInitForm()->sourceBox(),
+        p->startButton()};
     const QList<QWidget*> panelChain = tabChain(p->subjectBox(), panel.size() - 1);
     for (int i = 0; i < panel.size(); ++i)
         QVERIFY2(holds(panel[i], panelChain[i]),
