@@ -60,17 +60,19 @@ int main(int argc, char** argv) {
         QString protocolName = in.protocol.name;
         QElapsedTimer total;
         total.start();
+        qint64 previousSession = 0; // --init-chain: this run's last completed session
         for (const Job& job : plan.jobs) {
             protocolName = job.plan.protocol.name;
             ExperimentController controller(o.db);
             controller.setRecorderCommitIntervalMs(o.commitIntervalMs);
-            prepareJob(controller, job, o, *db, protocolName);
+            prepareJob(controller, job, o, *db, protocolName, initFor(o, in, previousSession));
             const SessionOutcome outcome = runJob(app, controller, job, o, protocolName);
             if (outcome.completed) {
                 std::fprintf(stderr, "cotilt-run: %s: session %lld completed in %s\n",
                              qPrintable(job.code), static_cast<long long>(outcome.sessionId),
                              qPrintable(formatDuration(outcome.wallSeconds)));
                 reportSessions.push_back(outcome.sessionId);
+                previousSession = outcome.sessionId;
             } else {
                 std::fprintf(
                     stderr,

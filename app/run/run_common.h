@@ -3,6 +3,7 @@
 // a run (which subjects, resumed or new), one session, the summary. Each part
 // reports a refusal by throwing Failure; main() prints it and exits with its code.
 
+#include "cotilt/app/agent_init.h"
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/session_factory.h"
@@ -68,6 +69,9 @@ struct Options {
     QString calibration;
     bool acceptCalibrationChange = false;
     int commitIntervalMs = 1000;
+    QString initFrom;          // --init-from DB:SESSION[:BLOCK] | FILE; empty: from scratch
+    QString initReplay = "no"; // --init-replay yes|no
+    bool initChain = false;    // --init-chain: each new session from the previous one's end
     QString design; // --design FILE: the study's design (protocol, layout, preset, subjects, order)
     QStringList given;    // the options given, for refusing those a design settles
     bool help = false;    // --help: print kUsage and exit
@@ -84,6 +88,7 @@ struct Inputs {
     app::Protocol protocol;
     sim::Layout layout;
     std::optional<app::StudyDesign> design; // --design
+    app::AgentInitChoice init;              // --init-from, --init-replay (checked)
 };
 Inputs checkInputs(Options& o);
 // --design: reads the design into o (protocol, layout, preset, subjects, seed)
@@ -133,6 +138,9 @@ struct Job {
     qint64 resumeSessionId = 0;
     SubjectPlan plan;
 };
+// A new session's starting agent: --init-from's, or with --init-chain the end
+// of `previousSession` (this run's last completed session, 0: none).
+app::AgentInitChoice initFor(const Options& o, const Inputs& in, qint64 previousSession);
 struct RunPlan {
     std::vector<Job> jobs;              // by subject code
     std::vector<qint64> reportSessions; // completed before this run (resume)
@@ -143,8 +151,10 @@ RunPlan planRun(const Options& o, app::StudyDatabase& db, const Inputs& in);
 
 // Prepares `controller` for the job (a resume, or a new session). Updates
 // protocolName to the session's own protocol. Throws Failure.
+// `init`: a new session's starting agent (initFor).
 void prepareJob(app::ExperimentController& controller, const Job& job, const Options& o,
-                const app::StudyDatabase& db, QString& protocolName);
+                const app::StudyDatabase& db, QString& protocolName,
+                const app::AgentInitChoice& init);
 // Runs the prepared session to its end, printing progress; a signal aborts it
 // (on the rig: an emergency stop).
 app::SessionOutcome runJob(QCoreApplication& app, app::ExperimentController& controller,

@@ -117,7 +117,7 @@ void ExperimentController::continueAfterHandover() {
 }
 
 void ExperimentController::buildStages(int fromBlock) {
-    m_plan = SessionPlan(m_setup.protocol, m_session.seed, fromBlock);
+    m_plan = SessionPlan(m_setup.protocol, m_session.seed, fromBlock, !m_init.fromScratch());
     m_stage = 0;
 }
 

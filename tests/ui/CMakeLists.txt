@@ -82,3 +82,8 @@ cotilt_add_test(NAME test_ui_study_design
 cotilt_add_test(NAME test_ui_participant_view GL
   SOURCES test_participant_view.cpp gui_test_support.h
   LIBS cotilt_ui TIMEOUT 120)
+
+# The Session panel's agent choice: an earlier session's block or a checkpoint file (offscreen).
+cotilt_add_test(NAME test_ui_agent_transfer
+  SOURCES test_agent_transfer_gui.cpp gui_test_support.h
+  LIBS cotilt_ui TIMEOUT 120)

@@ -5,6 +5,7 @@
 // Session panel. Widgets, offscreen.
 
 #include "gui_test_support.h"
+#include "session_panel_transfer.h"
 
 #include "plots_panel.h"
 
@@ -262,7 +263,8 @@ void TestFirstUse::tabOrderThroughSubjectsAndSession() {
     QVERIFY(SessionPanel::selectData(p->backendBox(), "sim"));
     const QList<QWidget*> panel{p->subjectBox(), p->protocolBox(), p->layoutBox(),
                                 p->backendBox(), p->partnerBox(),  p->hhPartnerBox(),
-                                p->presetBox(),  p->seedBox(),     p->startButton()};
+                                p->presetBox(),  p->seedBox(),     p->agentInitForm()->sourceBox(),
+                                p->startButton()};
     const QList<QWidget*> panelChain = tabChain(p->subjectBox(), panel.size() - 1);
     for (int i = 0; i < panel.size(); ++i)
         QVERIFY2(holds(panel[i], panelChain[i]),

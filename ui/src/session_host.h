@@ -55,6 +55,7 @@ struct SessionRequest {
     // A / D here), gamepad (a gamepad here: the second one when the subject
     // has the first), mocap-expert (the rig: the expert's hand tray).
     app::HhPartner hhPartner = app::HhPartner::SimulatedExpert;
+    app::AgentInitChoice init; // where the agent starts (docs/transfer.md)
 };
 
 // The human–human partner in the GUI's words ("Simulated expert", "Expert on

@@ -1,6 +1,7 @@
 #include "session_panel.h"
 
 #include "rig_setup_form.h"
+#include "session_panel_transfer.h"
 
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/study_database.h"
@@ -130,6 +131,8 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     form->addRow(tr("Human–human partner"), buildHhPartnerRow());
     form->addRow(tr("Agent preset"), m_preset);
     form->addRow(tr("Seed"), m_seed);
+    m_agentInit = new AgentInitForm;
+    form->addRow(tr("Agent"), m_agentInit);
     m_setupGroup = new QGroupBox(tr("Setup"));
     m_setupGroup->setLayout(form);
 
@@ -363,6 +366,7 @@ void SessionPanel::setDatabase(app::StudyDatabase* db) {
         m_rigForm->setStudyPath(db->path());
     reloadSubjects();
     reloadInterruptedSessions();
+    m_agentInit->setDatabase(db);
     setHostState(m_state);
 }
 
@@ -379,6 +383,7 @@ SessionRequest SessionPanel::request() const {
     r.rig.personFromMocap = r.partner.kind == app::PartnerKind::Mocap;
     r.hhPartner = app::hhPartnerFromName(m_hhPartner->currentData().toString())
                       .value_or(app::HhPartner::SimulatedExpert);
+    r.init = m_agentInit->choice();
     // The design's subject as proposed: its order's placement of the human–human trials.
     if (m_designSubjectId != 0 && r.subjectId == m_designSubjectId &&
         r.protocol == m_designProtocol)
@@ -591,6 +596,7 @@ void SessionPanel::sessionFinished(const app::SessionOutcome& outcome) {
     m_burstBar->setRange(0, 1);
     m_burstBar->setValue(0);
     m_burstBar->setFormat(tr("after each block"));
+    m_agentInit->reload(); // a completed session is a new source
     if (outcome.completed) {
         m_sessionBar->setValue(m_sessionBar->maximum());
         m_sessionBar->setFormat(tr("completed in %1").arg(formatDuration(outcome.wallSeconds)));

@@ -27,6 +27,7 @@ class StudyDatabase;
 
 namespace cotilt::ui {
 
+class AgentInitForm;
 class RigSetupForm;
 
 class SessionPanel : public QWidget {
@@ -49,6 +50,7 @@ public:
     QLabel* hhPartnerNote() const { return m_hhPartnerNote; }
     QComboBox* presetBox() const { return m_preset; }
     QSpinBox* seedBox() const { return m_seed; }
+    AgentInitForm* agentInitForm() const { return m_agentInit; } // session_panel_transfer.h
     QPushButton* startButton() const { return m_start; }
     QPushButton* pauseButton() const { return m_pause; }
     QPushButton* resumeButton() const { return m_resume; }
@@ -147,6 +149,7 @@ private:
     QPushButton* m_continue;
     QComboBox* m_preset;
     QSpinBox* m_seed;
+    AgentInitForm* m_agentInit;
     QPushButton* m_start;
     QPushButton* m_pause;
     QPushButton* m_resume;
