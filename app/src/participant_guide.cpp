@@ -30,6 +30,10 @@ QString sessionOverText() {
     return QStringLiteral("Thank you — the session is over");
 }
 
+QString handoverWaitText() {
+    return QStringLiteral("Please wait — the experimenter is changing your partner");
+}
+
 QString participantStageText(const PlannedStage& stage, int blocks) {
     switch (stage.kind) {
     case PlannedStage::Burst:

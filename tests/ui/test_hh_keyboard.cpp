@@ -5,10 +5,12 @@
 
 #include "gui_test_support.h"
 
+#include "participant_window.h"
 #include "results_view.h"
 
 #include "cotilt/app/csv_export.h"
 #include "cotilt/app/keyboard_partner.h"
+#include "cotilt/app/participant_guide.h"
 
 #include <QTableWidget>
 
@@ -103,11 +105,18 @@ void TestHhKeyboard::anExpertOnTheKeysAD() {
                  panel->handoverLabel()->text().contains("Continue"),
              qPrintable(panel->handoverLabel()->text()));
     QVERIFY(host->waitingForHandover());
+    // The subject's window, opened now, tells them to wait (not the experimenter's words).
+    window.setParticipantViewVisible(true);
+    ParticipantWindow* subject = window.participantWindow();
+    QVERIFY(subject);
+    QCOMPARE(subject->promptLabel()->text(), app::handoverWaitText());
     QTest::qWait(300); // nothing runs meanwhile
     QCOMPARE(hhFinished, 0);
     QVERIFY(!finished);
     QTest::mouseClick(panel->continueButton(), Qt::LeftButton);
     QVERIFY(!panel->handoverBox()->isVisible());
+    QVERIFY(subject->promptLabel()->text() != app::handoverWaitText());
+    window.setParticipantViewVisible(false);
 
     // D held for the first trial, then A until the end; ← → stay the subject's.
     QTest::keyPress(&window, Qt::Key_D);

@@ -12,6 +12,7 @@
 #include "subject_manager.h"
 #include "tray_view.h"
 
+#include "cotilt/app/participant_guide.h"
 #include "cotilt/app/study_database.h"
 
 #include <QAction>
@@ -412,14 +413,22 @@ void MainWindow::setParticipantViewVisible(bool visible) {
                 &ParticipantWindow::showEpisode);
         connect(m_host, &SessionHost::progress, m_participant, &ParticipantWindow::showProgress);
         connect(m_host, &SessionHost::countdown, m_participant, &ParticipantWindow::showCountdown);
+        // The Continue gate: the subject is told to wait, not what the experimenter is told.
+        connect(m_host, &SessionHost::handoverRequired, m_participant,
+                [this] { m_participant->showWaiting(app::handoverWaitText()); });
+        connect(m_host, &SessionHost::handoverDone, m_participant,
+                &ParticipantWindow::clearWaiting);
         connect(m_host, &SessionHost::sessionStarted, m_participant,
                 [this](qint64, const sim::Layout&, const app::Protocol& protocol, bool) {
                     m_participant->setPlan(m_host->plan(),
                                            static_cast<int>(protocol.blocks.size()));
                 });
-        if (m_host->isActive()) // opened during a session: the stage follows with its progress
+        if (m_host->isActive()) { // opened during a session: the stage follows with its progress
             m_participant->setPlan(m_host->plan(),
                                    static_cast<int>(m_host->protocol().blocks.size()));
+            if (m_host->waitingForHandover())
+                m_participant->showWaiting(app::handoverWaitText());
+        }
     }
     if (!m_participant)
         return;

@@ -32,6 +32,9 @@ QString participantStageText(const PlannedStage& stage, int blocks);
 // How the subject is told a stage comes next ("Next: 10 test games — block 3 of 6").
 QString participantNextText(const PlannedStage& stage, int blocks);
 QString sessionOverText(); // "Thank you — the session is over"
+// While the experimenter hands the other axis over (the Continue gate):
+// "Please wait — the experimenter is changing your partner".
+QString handoverWaitText();
 
 // "m:ss" (or "h:mm:ss" from an hour); negative seconds count as 0.
 QString clockText(double seconds);
