@@ -7,31 +7,16 @@
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/session_plan.h"
 
+#include "support/protocol_support.h"
+
 #include <QtTest>
 
 using namespace cotilt::app;
 
 namespace {
 
-ProtocolBlock block(int steps, int updates, int tests, int probes = 0, bool random = false) {
-    ProtocolBlock b;
-    b.interactionSteps = steps;
-    b.offlineUpdates = updates;
-    b.testTrials = tests;
-    b.probeTrials = probes;
-    b.randomAgent = random;
-    return b;
-}
-
-// Block 0 (10 test games, random agent), then two training blocks of
-// interaction, an offline burst and 10 test games.
-Protocol exp1Like() {
-    Protocol p;
-    p.name = "exp1-like";
-    p.episodeStepCap = 200;
-    p.blocks = {block(0, 0, 10, 0, true), block(500, 20000, 10, 0, true), block(500, 20000, 10)};
-    return p;
-}
+using cotilt::testing::block;
+using cotilt::testing::exp1Like;
 
 // Every stage's prompt in order, from before the first to after the last,
 // as "now | next".

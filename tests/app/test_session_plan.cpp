@@ -6,6 +6,8 @@
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/session_plan.h"
 
+#include "support/protocol_support.h"
+
 #include <QSet>
 #include <QtTest>
 
@@ -13,25 +15,8 @@ using namespace cotilt::app;
 
 namespace {
 
-ProtocolBlock block(int steps, int updates, int tests, int probes = 0, bool random = false) {
-    ProtocolBlock b;
-    b.interactionSteps = steps;
-    b.offlineUpdates = updates;
-    b.testTrials = tests;
-    b.probeTrials = probes;
-    b.randomAgent = random;
-    return b;
-}
-
-// exp1's shape, shortened: block 0 (tests, random), then blocks of
-// interaction, offline updates and tests; the first training block random.
-Protocol exp1Like() {
-    Protocol p;
-    p.name = "exp1-like";
-    p.episodeStepCap = 200;
-    p.blocks = {block(0, 0, 10, 0, true), block(500, 20000, 10, 0, true), block(500, 20000, 10)};
-    return p;
-}
+using cotilt::testing::block;
+using cotilt::testing::exp1Like;
 
 // exp2's shape: probe trials with the fixed partner, human–human trials at the end.
 Protocol exp2Like() {
