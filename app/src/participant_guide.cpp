@@ -1,5 +1,7 @@
 #include "cotilt/app/participant_guide.h"
 
+#include "cotilt/app/duration.h"
+
 #include <QStringList>
 
 #include <algorithm>
@@ -114,13 +116,8 @@ ParticipantPrompt participantPrompt(const SessionPlan& plan, int stage, int bloc
 }
 
 QString clockText(double seconds) {
-    const qint64 s = seconds > 0 ? static_cast<qint64>(std::floor(seconds)) : 0;
-    if (s >= 3600)
-        return QStringLiteral("%1:%2:%3")
-            .arg(s / 3600)
-            .arg((s / 60) % 60, 2, 10, QLatin1Char('0'))
-            .arg(s % 60, 2, 10, QLatin1Char('0'));
-    return QStringLiteral("%1:%2").arg(s / 60).arg(s % 60, 2, 10, QLatin1Char('0'));
+    // A timer counts whole seconds up: floor, and 0:00 for nothing yet.
+    return formatDuration(seconds > 0 ? std::floor(seconds) : 0.0);
 }
 
 QString learningText(double elapsedSeconds, double secondsLeft) {
