@@ -27,6 +27,14 @@ SacConfig SacConfig::preset(std::string_view name) {
         c.obsScale = {5.f, 5.f, 4.f, 4.f, 10.f, 10.f};
         return c;
     }
+    if (name == "robust") {
+        // paper's learner with the settings that removed its collapses on the
+        // robustness suite (docs/learner-robustness.md).
+        c = preset("paper");
+        c.actorWaitsForFirstReward = true;
+        c.nStep = 3;
+        return c;
+    }
     if (name == "sb3") {
         c.hidden = {256, 256};
         c.activation = Activation::ReLU;
@@ -39,7 +47,19 @@ SacConfig SacConfig::preset(std::string_view name) {
         return c;
     }
     throw std::invalid_argument("unknown SAC preset '" + std::string(name) +
-                                "' (known presets: paper, sb3)");
+                                "' (known presets: " + presetNamesText() + ")");
+}
+
+const std::vector<std::string_view>& SacConfig::presetNames() {
+    static const std::vector<std::string_view> names = {"paper", "robust", "sb3"};
+    return names;
+}
+
+std::string SacConfig::presetNamesText() {
+    std::string text;
+    for (std::string_view n : presetNames())
+        text += (text.empty() ? "" : ", ") + std::string(n);
+    return text;
 }
 
 void SacConfig::validate() const {

@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
     try {
         Options o = parseArguments(app.arguments().mid(1));
         if (o.help) {
-            std::fputs(kUsage, stdout);
+            std::fputs(qPrintable(usageText()), stdout);
             return kExitCompleted;
         }
         if (o.version) {

@@ -6,6 +6,7 @@
 #include "cotilt/app/agent_init.h"
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/protocol.h"
+#include "cotilt/app/sac_spec.h"
 #include "cotilt/app/session_factory.h"
 #include "cotilt/app/study_database.h"
 #include "cotilt/app/study_design.h"
@@ -43,7 +44,7 @@ struct Failure {
     QString message;
 };
 
-extern const char* const kUsage;
+QString usageText();              // --help
 extern std::atomic<int> g_signal; // the last SIGINT/SIGTERM, 0 before any
 
 struct Options {
@@ -52,7 +53,7 @@ struct Options {
     QString partner = "intermediate";
     bool partnerGiven = false;
     QString hhPartner = "simulated-expert"; // --hh-partner
-    QString preset = "paper";
+    QString preset = app::defaultPresetName();
     QString sac; // SacConfig overrides, "field=value,..."
     int subjects = 1;
     bool subjectsGiven = false;
@@ -74,7 +75,7 @@ struct Options {
     bool initChain = false;    // --init-chain: each new session from the previous one's end
     QString design; // --design FILE: the study's design (protocol, layout, preset, subjects, order)
     QStringList given;    // the options given, for refusing those a design settles
-    bool help = false;    // --help: print kUsage and exit
+    bool help = false;    // --help: print usageText() and exit
     bool version = false; // --version: print the version line and exit
 };
 

@@ -19,7 +19,8 @@ namespace cotilt::run {
 
 using namespace cotilt::app;
 
-const char* const kUsage =
+namespace {
+const char* const kUsageTemplate =
     "usage: cotilt-run [options]\n"
     "Runs a protocol headless with simulated partners and records it.\n\n"
     "  --protocol NAME|FILE  a shipped protocol (exp1, exp2, concurrent, smoke) or a JSON file "
@@ -29,7 +30,7 @@ const char* const kUsage =
     "                        e.g. intermediate:delay=2,noise=0.03 (keys: delay noise corr kp vmax\n"
     "                        kv teleop skill learn) [intermediate; with --subjects N > 1: a\n"
     "                        spread from novice to expert]\n"
-    "  --preset NAME         agent hyper-parameters: paper | sb3 [paper]\n"
+    "  --preset NAME         agent hyper-parameters: @PRESETS@\n"
     "  --sac F=V,...         SacConfig fields on top of the preset, e.g. lr=0.0003,batchSize=64\n"
     "                        (lr alphaLr alphaMin initialAlpha learnAlpha targetEntropy batchSize\n"
     "                        gamma tau normalizeObservations obsClip obsScale=5:5:4:4:10:10\n"
@@ -71,6 +72,15 @@ const char* const kUsage =
     "exit codes: 0 completed, 1 a session did not complete, 2 bad arguments, 3 bad protocol or\n"
     "layout file, 4 database cannot be created/opened/written (or has a newer schema), 5 CSV\n"
     "folder cannot be written, 6 stopped by a signal (resume with --resume)\n";
+} // namespace
+
+QString usageText() {
+    QString names = QString::fromStdString(agent::SacConfig::presetNamesText());
+    names.replace(QStringLiteral(", "), QStringLiteral(" | "));
+    return QString::fromUtf8(kUsageTemplate)
+        .replace(QStringLiteral("@PRESETS@"),
+                 QStringLiteral("%1 [%2]").arg(names, defaultPresetName()));
+}
 
 QString fmt(double v, int decimals) {
     return std::isfinite(v) ? QString::number(v, 'f', decimals) : QStringLiteral("—");
@@ -276,8 +286,7 @@ Inputs checkInputs(Options& o) {
     try {
         (void)agent::SacConfig::preset(o.preset.section('+', 0, 0).toStdString());
     } catch (const std::exception& e) {
-        throw Failure(kExitBadArguments,
-                      QStringLiteral("--preset: %1 (known: paper, sb3)").arg(e.what()));
+        throw Failure(kExitBadArguments, QStringLiteral("--preset: %1").arg(e.what()));
     }
     try {
         (void)sacConfigFromPresetSpec(presetSpec(o.preset, o.sac));

@@ -175,4 +175,16 @@ QString presetSpec(const QString& preset, const QString& overrides) {
            overrides;
 }
 
+QStringList presetNames() {
+    QStringList names;
+    for (std::string_view n : agent::SacConfig::presetNames())
+        names << QString::fromUtf8(n.data(), static_cast<qsizetype>(n.size()));
+    return names;
+}
+
+QString defaultPresetName() {
+    const std::string_view n = agent::SacConfig::kDefaultPreset;
+    return QString::fromUtf8(n.data(), static_cast<qsizetype>(n.size()));
+}
+
 } // namespace cotilt::app

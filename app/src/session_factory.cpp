@@ -101,9 +101,8 @@ agent::SacConfig sacConfigOf(const SessionSetup& setup) {
     try {
         return sacConfigFromPresetSpec(setup.preset);
     } catch (const std::exception& e) {
-        throw SettingError(
-            QStringLiteral("preset"),
-            QStringLiteral("'%1': %2 (known: paper, sb3)").arg(setup.preset, e.what()));
+        throw SettingError(QStringLiteral("preset"),
+                           QStringLiteral("'%1': %2").arg(setup.preset, e.what()));
     }
 }
 

@@ -125,9 +125,8 @@ StudyDesign parseStudyDesign(const QByteArray& json, const QString& sourceName,
         (void)sacConfigFromPresetSpec(d.preset);
     } catch (const std::exception& e) {
         r.fail(QStringLiteral("preset"),
-               QStringLiteral("\"%1\" is not an agent preset: %2 (e.g. paper, sb3, "
-                              "paper+lr=0.001)")
-                   .arg(d.preset, QString::fromUtf8(e.what())));
+               QStringLiteral("\"%1\" is not an agent preset: %2 (e.g. %3, paper+lr=0.001)")
+                   .arg(d.preset, QString::fromUtf8(e.what()), presetNames().join(", ")));
     }
     d.humanHumanPartner = nonEmpty(r, root, QStringLiteral("humanHumanPartner"));
     if (!hhPartnerFromName(d.humanHumanPartner))

@@ -410,7 +410,7 @@ Manifest parseSpec(const QByteArray& json, const QString& specPath, const QStrin
                 throw std::invalid_argument("put SacConfig fields in grid.sac");
             (void)agent::SacConfig::preset(value.toStdString());
         } catch (const std::exception& e) {
-            r.fail(field, QStringLiteral("%1 (known: paper, sb3)").arg(e.what()));
+            r.fail(field, QString::fromUtf8(e.what()));
         }
         presets.push_back(value);
     }

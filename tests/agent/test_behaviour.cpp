@@ -7,6 +7,7 @@
 
 #include <QtTest>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <thread>
@@ -41,6 +42,7 @@ class TestBehaviour : public QObject {
 private slots:
     void presetsHaveTheIssuesValues();
     void unknownPresetAndBadSettingsAreNamed();
+    void robustIsPaperWithItsSettings();
     void sameSeedSameRun();
     void twoThreadsGiveTheSameResultAsOne();
     void valueNetworkVariantLearnsWithoutError();
@@ -85,6 +87,7 @@ void TestBehaviour::unknownPresetAndBadSettingsAreNamed() {
         QFAIL("unknown preset accepted");
     } catch (const std::invalid_argument& e) {
         QVERIFY2(QString(e.what()).contains("'papr'"), e.what());
+        QVERIFY2(QString(e.what()).contains("known presets: paper, robust, sb3"), e.what());
     }
     SacConfig c = SacConfig::preset("paper");
     c.tau = 1.5f;
@@ -100,6 +103,34 @@ void TestBehaviour::unknownPresetAndBadSettingsAreNamed() {
     c = SacConfig::preset("paper");
     c.threads = 3;
     QVERIFY_THROWS_EXCEPTION(std::invalid_argument, c.validate());
+}
+
+void TestBehaviour::robustIsPaperWithItsSettings() {
+    // Every listed name is a preset, and the default is one of them.
+    for (std::string_view name : SacConfig::presetNames())
+        SacConfig::preset(name).validate();
+    const auto& names = SacConfig::presetNames();
+    QVERIFY(std::find(names.begin(), names.end(), SacConfig::kDefaultPreset) != names.end());
+    const SacConfig p = SacConfig::preset("paper");
+    const SacConfig r = SacConfig::preset("robust");
+    // paper's networks, optimiser and safeguards ...
+    QCOMPARE(r.hidden, p.hidden);
+    QVERIFY(r.activation == p.activation);
+    QCOMPARE(r.lr, p.lr);
+    QCOMPARE(r.batchSize, p.batchSize);
+    QCOMPARE(r.replayCapacity, p.replayCapacity);
+    QCOMPARE(r.alphaMin, p.alphaMin);
+    QCOMPARE(r.obsScale, p.obsScale);
+    QVERIFY(r.randomUntilFirstReward);
+    // ... with the settings the robustness suite chose (docs/learner-robustness.md).
+    QVERIFY(!p.actorWaitsForFirstReward);
+    QVERIFY(r.actorWaitsForFirstReward);
+    QCOMPARE(p.nStep, 1);
+    QCOMPARE(r.nStep, 3);
+    QCOMPARE(r.criticLayerNorm, p.criticLayerNorm);
+    QCOMPARE(r.criticDropout, p.criticDropout);
+    QCOMPARE(r.criticEnsemble, p.criticEnsemble);
+    QCOMPARE(r.resetInterval, p.resetInterval);
 }
 
 void TestBehaviour::sameSeedSameRun() {

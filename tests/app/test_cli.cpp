@@ -61,6 +61,10 @@ private slots:
              {"--protocol", "--layout", "--partner", "--preset", "--subjects", "--seed", "--db",
               "--csv-dir", "--resume", "--hh-partner", "exit codes"})
             QVERIFY2(r.out.contains(option), option);
+        // The presets and the default come from agent::SacConfig, not from a copy.
+        const QString presets = QStringLiteral("agent hyper-parameters: paper | robust | sb3 [%1]")
+                                    .arg(app::defaultPresetName());
+        QVERIFY2(r.out.contains(presets), qPrintable(r.out));
     }
 
     void badArgumentsExitTwoAndWriteNothing_data() {

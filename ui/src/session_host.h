@@ -45,7 +45,7 @@ struct SessionRequest {
     // "novice", "intermediate", "expert" (simulated), "keyboard" or "gamepad" (a person
     // here), "mocap" (the rig only: the person's hand tray seen by Motive)
     app::PartnerChoice partner;
-    QString preset = "paper";
+    QString preset = app::defaultPresetName();
     quint64 seed = 1;
     robot::RigConnection rig; // backend "rig": the links and the calibration
     // A study design's subject: "after", "before" or "both" places the protocol's

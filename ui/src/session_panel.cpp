@@ -13,6 +13,7 @@
 #include <QGridLayout>
 #include <QGroupBox>
 #include <QHBoxLayout>
+#include <QHash>
 #include <QJsonObject>
 #include <QLabel>
 #include <QProgressBar>
@@ -94,8 +95,13 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     m_partnerNote->setWordWrap(true);
     m_partnerNote->setStyleSheet("color: palette(mid);");
     m_preset = new QComboBox;
-    m_preset->addItem(tr("paper (2×32 tanh, SAC as in the paper)"), "paper");
-    m_preset->addItem(tr("sb3 (2×256 ReLU, Stable-Baselines3)"), "sb3");
+    const QHash<QString, QString> presetWords = {
+        {"paper", tr("paper (2×32 tanh, SAC as in the paper)")},
+        {"robust", tr("robust (paper with 3-step returns; learns on every tray of the suite)")},
+        {"sb3", tr("sb3 (2×256 ReLU, Stable-Baselines3)")}};
+    for (const QString& name : app::presetNames())
+        m_preset->addItem(presetWords.value(name, name), name);
+    selectData(m_preset, app::defaultPresetName());
     m_seed = new QSpinBox;
     m_seed->setRange(1, 2'000'000'000);
     m_seed->setValue(1);

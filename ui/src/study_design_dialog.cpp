@@ -40,7 +40,7 @@ StudyDesignDialog::StudyDesignDialog(const QString& resourcesDir, QWidget* paren
     for (const std::string& n : sim::shippedLayoutNames(resourcesDir.toStdString()))
         layouts << QString::fromStdString(n);
     m_layout = namesBox(layouts, QStringLiteral("paper"));
-    m_preset = namesBox({QStringLiteral("paper"), QStringLiteral("sb3")}, QStringLiteral("paper"));
+    m_preset = namesBox(app::presetNames(), app::defaultPresetName());
     m_preset->setToolTip(tr("The agent's preset, with overrides if wanted: paper+lr=0.001"));
     m_partner = new QComboBox;
     for (app::HhPartner p : app::hhPartners())

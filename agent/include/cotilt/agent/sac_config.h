@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -149,10 +150,21 @@ struct SacConfig {
     //          code the paper built on), α lr 3e-4, α ≥ 0.01, random until the first
     //          reward > 0, obsScale {5, 5, 4, 4, 10, 10} (the tray state's range to
     //          about ±1; clear it for another obsDim).
+    // "robust": paper with actorWaitsForFirstReward and nStep 3: the settings
+    //          that removed paper's collapses on the robustness suite
+    //          (docs/learner-robustness.md).
     // "sb3":   2×256 ReLU, lr 3e-4, batch 256, γ 0.99, τ 0.005, replay 1,000,000,
     //          α lr 3e-4, no floor, no random phase (Stable-Baselines3's SAC).
     // Throws std::invalid_argument naming an unknown preset.
     static SacConfig preset(std::string_view name);
+    // The presets preset() knows, in the order the GUI lists them.
+    static const std::vector<std::string_view>& presetNames();
+    // presetNames() joined by ", ", for messages.
+    static std::string presetNamesText();
+    // The preset of a session or study design that names none: the GUI's and
+    // cotilt-run's default. The benchmarks default to "paper", whose figures
+    // they reproduce.
+    static constexpr std::string_view kDefaultPreset = "paper";
 
     // Throws std::invalid_argument naming the first field that is out of range.
     void validate() const;

@@ -33,6 +33,7 @@
 #include "cotilt/app/partner.h"
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/records.h"
+#include "cotilt/app/sac_spec.h"
 #include "cotilt/app/session_choice.h"
 #include "cotilt/app/session_plan.h"
 #include "cotilt/app/simulated_person.h"
@@ -66,7 +67,7 @@ struct SessionSetup {
     // The person's partner; empty: built from `partner` (makePerson in
     // session_factory.h). The GUI passes its KeyboardPartner here.
     std::shared_ptr<Partner> person;
-    QString preset = "paper";                  // agent::SacConfig::preset name
+    QString preset = defaultPresetName();      // agent::SacConfig::preset name
     std::optional<agent::SacConfig> sacConfig; // overrides the preset (its seed is replaced)
     quint64 seed = 1;
     TiltStart tiltStart = TiltStart::Level;

@@ -25,5 +25,8 @@ QStringList sacOverrideFields();
 agent::SacConfig sacConfigFromPresetSpec(const QString& spec);
 // The spec of `preset` with `overrides` ("" for none).
 QString presetSpec(const QString& preset, const QString& overrides);
+// agent::SacConfig's preset names and its default preset, as QStrings.
+QStringList presetNames();
+QString defaultPresetName();
 
 } // namespace cotilt::app

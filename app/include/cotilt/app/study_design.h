@@ -7,6 +7,7 @@
 // panel proposes the next subject's session from it.
 
 #include "cotilt/app/protocol.h"
+#include "cotilt/app/sac_spec.h"
 
 #include <QByteArray>
 #include <QString>
@@ -45,7 +46,7 @@ struct StudyDesign {
     QString description; // optional
     QString protocol;    // a shipped protocol's name or a file (relative: to the design's folder)
     QString layout = QStringLiteral("paper");
-    QString preset = QStringLiteral("paper"); // an agent preset spec ("paper", "sb3+lr=0.001")
+    QString preset = defaultPresetName(); // an agent preset spec ("paper", "sb3+lr=0.001")
     QString humanHumanPartner = QStringLiteral("simulated-expert");
     int subjects = 1;
     ConditionOrder order = ConditionOrder::Counterbalanced;
