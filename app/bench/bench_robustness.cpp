@@ -10,7 +10,10 @@
 // block 2, collapse (a test block after block 2 below 20, or a block more than
 // 100 below the best earlier one), the interaction steps until the test mean
 // first reaches 150 (null: never), the human–human mean and the ratio final /
-// human–human. Summary lines for the tuning part, the held-out part and all.
+// human–human, and the training block of the first goal (a collapse in a block
+// before it, or in the test just after its burst, is one of a learner that had
+// no goal to learn from yet). Summary lines for the tuning part, the held-out
+// part and all.
 
 #include "bench_options.h"
 #include "bench_registry.h"
@@ -79,7 +82,8 @@ struct RunFigures {
     QString message;
     double finalMean = 0, worstAfter2 = 0, hhMean = 0, ratio = 0, wall = 0;
     bool collapse = false;
-    int stepsTo150 = -1; // -1: never
+    int stepsTo150 = -1;    // -1: never
+    int firstGoalBlock = -1; // the training block of the first goal; -1: none
 };
 
 RunFigures figuresOf(const Job& job, const RunResult& r, const StudyDatabase& db) {
@@ -106,6 +110,12 @@ RunFigures figuresOf(const Job& job, const RunResult& r, const StudyDatabase& db
             best = std::max(best, p.test.mean);
     }
     f.stepsTo150 = stepsUntilTestMean(curve, 150.0);
+    EpisodeQuery training;
+    training.phase = Phase::Train;
+    training.completedOnly = true;
+    for (const EpisodeRecord& e : db.episodes(r.sessionId, training))
+        if (e.reached && (f.firstGoalBlock < 0 || e.block < f.firstGoalBlock))
+            f.firstGoalBlock = e.block;
     const SubjectComparison c = compareSession(db, r.sessionId);
     f.hhMean = c.humanHuman.n > 0 ? c.humanHuman.mean : std::numeric_limits<double>::quiet_NaN();
     f.ratio = f.hhMean > 0 ? f.finalMean / f.hhMean : std::numeric_limits<double>::quiet_NaN();
@@ -185,13 +195,14 @@ void printRun(const Job& job, const sim::Layout& layout, const RunFigures& f, co
     std::printf("{\"figure\":\"robustness_run\",\"layout\":%s,\"held_out\":%s,\"partner\":\"%s\","
                 "\"seed\":%llu,\"completed\":%s,\"final_mean\":%s,\"worst_after_block2\":%s,"
                 "\"collapse\":%s,\"steps_to_150\":%s,\"hh_mean\":%s,\"ratio_to_hh\":%s,"
-                "\"curve\":[",
+                "\"first_goal_block\":%s,\"curve\":[",
                 jsonString(layout.name).c_str(), job.layout % 4 == 3 ? "true" : "false",
                 job.partner.c_str(), static_cast<unsigned long long>(job.seed),
                 f.completed ? "true" : "false", jsonNumber(f.finalMean, 1).c_str(),
                 jsonNumber(f.worstAfter2, 1).c_str(), f.collapse ? "true" : "false",
                 f.stepsTo150 < 0 ? "null" : std::to_string(f.stepsTo150).c_str(),
-                jsonNumber(f.hhMean, 1).c_str(), jsonNumber(f.ratio, 3).c_str());
+                jsonNumber(f.hhMean, 1).c_str(), jsonNumber(f.ratio, 3).c_str(),
+                f.firstGoalBlock < 0 ? "null" : std::to_string(f.firstGoalBlock).c_str());
     for (std::size_t b = 0; b < r.outcome.learningCurve.size(); ++b)
         std::printf("%s%s", b ? "," : "",
                     jsonNumber(r.outcome.learningCurve[b].test.mean, 1).c_str());

@@ -4,10 +4,11 @@
 // protocol with two jobs, then the held-out layout alone with one job. Every
 // run completes, a run's figures do not depend on the job or on what ran
 // beside it, the held-out layout is reported on its own, and bad options are
-// refused with exit code 2.
+// refused with exit code 2. The first goal's training block is reported.
 
 #include "support/run_program.h"
 
+#include <QFile>
 #include <QJsonArray>
 #include <QJsonDocument>
 #include <QJsonObject>
@@ -68,6 +69,10 @@ private slots:
         for (const auto& [name, o] : a) {
             QVERIFY(o.value("completed").toBool());
             QVERIFY(o.value("hh_mean").isDouble());
+            // The one training block is block 1; no goal in it is null.
+            const QJsonValue firstGoal = o.value("first_goal_block");
+            QVERIFY2(firstGoal.isNull() || firstGoal.toInt(-1) == 1,
+                     qPrintable(QString::number(firstGoal.toDouble())));
             QVERIFY(o.value("curve").isArray());
             QCOMPARE(o.value("curve").toArray().size(), 2); // block 0 and the one training block
             heldOut += o.value("held_out").toBool() ? 1 : 0;
@@ -80,6 +85,31 @@ private slots:
         QCOMPARE(summaries[0].value("runs").toInt(), 3);
         QCOMPARE(summaries[1].value("part").toString(), QString("heldout"));
         QCOMPARE(summaries[1].value("runs").toInt(), 1);
+    }
+
+    void theFirstGoalsBlockIsReported() {
+        // One training block of 600 steps without updates: the expert and the
+        // random agent reach the goal of the first two layouts in it, so the
+        // first goal's block is 1 (the smoke above, with 50 steps and the weak
+        // partner, has none: null).
+        QTemporaryDir dir;
+        QFile f(dir.filePath("goal.json"));
+        QVERIFY(f.open(QIODevice::WriteOnly));
+        f.write(R"({"name": "goal", "schedule": "offline", "episodeStepCap": 200,
+            "blocks": [
+              {"interactionSteps": 0, "offlineUpdates": 0, "testTrials": 1, "probeTrials": 0,
+               "randomAgent": true},
+              {"interactionSteps": 600, "offlineUpdates": 0, "testTrials": 1, "probeTrials": 0,
+               "randomAgent": true}],
+            "humanHumanTrials": 1, "probePartner": "intermediate"})");
+        f.close();
+        const Run r = bench({"robustness", "--layouts", "2", "--partners", "expert", "--seeds", "1",
+                             "--protocol", f.fileName(), "--hh-trials", "1", "--jobs", "1"});
+        QVERIFY2(r.exitCode == 0, qPrintable(r.err));
+        const auto runs = records(r.out, "robustness_run");
+        QCOMPARE(int(runs.size()), 2);
+        for (const QJsonObject& o : runs)
+            QCOMPARE(o.value("first_goal_block").toInt(-1), 1);
     }
 
     void layoutsWritesValidFiles() {
