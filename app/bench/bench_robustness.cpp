@@ -82,7 +82,7 @@ struct RunFigures {
     QString message;
     double finalMean = 0, worstAfter2 = 0, hhMean = 0, ratio = 0, wall = 0;
     bool collapse = false;
-    int stepsTo150 = -1;    // -1: never
+    int stepsTo150 = -1;     // -1: never
     int firstGoalBlock = -1; // the training block of the first goal; -1: none
 };
 
