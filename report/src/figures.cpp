@@ -7,6 +7,7 @@
 #include <QPageSize>
 #include <QPainterPath>
 #include <QPdfWriter>
+#include <QStringList>
 #include <QSvgGenerator>
 
 #include <algorithm>
@@ -325,6 +326,16 @@ void paintGroupLearningCurve(QPainter& painter, const QRectF& rect, const app::P
     painter.restore();
 }
 
+QString humanHumanLegend(const std::vector<app::SubjectComparison>& rows) {
+    QStringList partners;
+    for (const app::SubjectComparison& c : rows)
+        if (!c.hhPartner.isEmpty() && !partners.contains(c.hhPartner))
+            partners << c.hhPartner;
+    if (partners.isEmpty())
+        return QStringLiteral("human–human");
+    return QStringLiteral("human–human (%1)").arg(partners.join(QStringLiteral(", ")));
+}
+
 void paintComparison(QPainter& painter, const QRectF& rect,
                      const std::vector<app::SubjectComparison>& rows, const FigureStyle& style) {
     painter.save();
@@ -399,7 +410,7 @@ void paintComparison(QPainter& painter, const QRectF& rect,
     double lx = a.plot.left();
     for (const auto& [colour, label] :
          {std::pair{style.humanAgent, QStringLiteral("human–agent (last block's tests)")},
-          std::pair{style.humanHuman, QStringLiteral("human–human (expert partner)")}}) {
+          std::pair{style.humanHuman, humanHumanLegend(rows)}}) {
         painter.fillRect(QRectF(lx, ly + fm.height() * 0.2, fm.height() * 0.8, fm.height() * 0.8),
                          colour);
         painter.setPen(style.text);

@@ -154,6 +154,7 @@ private slots:
     void studyWithoutTestTrialsSaysSo();
     void emptyStudySaysSo();
     void badInputIsRefused();
+    void humanHumanLegendNamesThePartner();
 
 private:
     QTemporaryDir m_dir;
@@ -531,6 +532,17 @@ void TestReport::badInputIsRefused() {
     QVERIFY(err.contains(".pdf or .html"));
     QCOMPARE(runReport({m_study.path, "-o", m_dir.filePath("no/such/folder/x.pdf")}, &err), 5);
     QVERIFY2(err.contains("no/such/folder/x.pdf"), qPrintable(err));
+}
+
+void TestReport::humanHumanLegendNamesThePartner() {
+    std::vector<app::SubjectComparison> rows(3);
+    QCOMPARE(report::humanHumanLegend(rows), QString("human–human"));
+    rows[0].hhPartner = "simulated-expert";
+    rows[2].hhPartner = "simulated-expert";
+    QCOMPARE(report::humanHumanLegend(rows), QString("human–human (simulated-expert)"));
+    rows[1].hhPartner = "keyboard-ad";
+    QCOMPARE(report::humanHumanLegend(rows),
+             QString("human–human (simulated-expert, keyboard-ad)"));
 }
 
 QTEST_MAIN(TestReport)

@@ -42,6 +42,10 @@ void paintGroupLearningCurve(QPainter& painter, const QRectF& rect, const app::P
 void paintComparison(QPainter& painter, const QRectF& rect,
                      const std::vector<app::SubjectComparison>& rows,
                      const FigureStyle& style = {});
+// The human–human bars' legend: who held the agent's axis in those trials, from
+// the rows' hhPartner ("human–human (simulated-expert)"; several partners are
+// listed in order of first appearance; none recorded: "human–human").
+QString humanHumanLegend(const std::vector<app::SubjectComparison>& rows);
 // A grid of small panels, one per subject (columns chosen from the rectangle's shape).
 void paintSubjectCurves(QPainter& painter, const QRectF& rect, const app::ProtocolGroup& group,
                         const FigureStyle& style = {});
