@@ -71,6 +71,8 @@ void ExperimentController::buildObjects(const SessionSetup& setup, const Session
     cc.startTiltsRad = setup.layout.startTiltsRad;
     m_loop = new ControlLoop(nullptr, m_slot, cc);
     m_rates = RateEstimate(cc.realTime); // the ETA's guess before a step is measured
+    m_rates.setHumanHumanRealTime(!cc.realTime && !setup.environmentFactory &&
+                                  m_hhPartner->isPerson());
     const sim::Layout layout = setup.layout;
     m_loop->setEnvironmentFactory([layout](quint64 s) -> std::unique_ptr<sim::Environment> {
         return std::make_unique<sim::TrayWorld>(layout, s);

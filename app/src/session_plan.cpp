@@ -74,7 +74,7 @@ void RateEstimate::updatesDone(qint64 updates, double seconds) {
 }
 
 double RateEstimate::stepSeconds() const {
-    return m_stepSeconds > 0 ? m_stepSeconds : (m_realTime ? 0.2 : 2e-4);
+    return m_stepSeconds > 0 ? m_stepSeconds : (m_realTime ? kPeriodSeconds : 2e-4);
 }
 
 double RateEstimate::updateSeconds() const {
@@ -147,11 +147,12 @@ SessionPlan::SessionPlan(const Protocol& p, quint64 seed, int fromBlock, bool tr
     }
 }
 
-SessionPlan::Work SessionPlan::workAfter(std::size_t current) const {
+SessionPlan::Work SessionPlan::workAfter(std::size_t current, bool humanHumanRealTime) const {
     Work w;
     for (std::size_t i = current + 1; i < m_stages.size(); ++i) {
         const PlannedStage& s = m_stages[i];
-        w.steps += s.steps + static_cast<qint64>(s.episodes) * m_episodeStepCap / 2;
+        const qint64 steps = s.steps + static_cast<qint64>(s.episodes) * m_episodeStepCap / 2;
+        (humanHumanRealTime && s.phase == Phase::HumanHuman ? w.realTimeSteps : w.steps) += steps;
         w.updates += s.updates + static_cast<qint64>(std::llround(s.updatesPerStep * s.steps));
     }
     return w;
@@ -159,8 +160,14 @@ SessionPlan::Work SessionPlan::workAfter(std::size_t current) const {
 
 double SessionPlan::etaSeconds(std::size_t current, qint64 stepsLeft, qint64 updatesLeft,
                                const RateEstimate& rates) const {
-    const Work w = workAfter(current);
-    return static_cast<double>(stepsLeft + w.steps) * rates.stepSeconds() +
+    const bool realTime = rates.humanHumanRealTime();
+    const Work w = workAfter(current, realTime);
+    const bool nowRealTime =
+        realTime && current < m_stages.size() && m_stages[current].phase == Phase::HumanHuman;
+    const double nowStep = nowRealTime ? RateEstimate::kPeriodSeconds : rates.stepSeconds();
+    return static_cast<double>(stepsLeft) * nowStep +
+           static_cast<double>(w.steps) * rates.stepSeconds() +
+           static_cast<double>(w.realTimeSteps) * RateEstimate::kPeriodSeconds +
            static_cast<double>(updatesLeft + w.updates) * rates.updateSeconds();
 }
 

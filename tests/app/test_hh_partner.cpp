@@ -124,8 +124,15 @@ private slots:
             ExperimentController c(db);
             id = c.prepareSession(subject, setupWith(HhPartner::KeyboardAd, keys));
             c.setHandoverHook([&](const QString& p) { prompts << p; });
+            QVector<double> etas;
+            QObject::connect(&c, &ExperimentController::progress,
+                             [&](const SessionProgress& p) { etas << p.etaSeconds; });
             const SessionOutcome out = c.run();
             QVERIFY2(out.completed, qPrintable(out.message));
+            // The ETA counts the real-time trials at 0.2 s a step from the start
+            // (2 trials at half the 5-step cap), however fast the rest runs.
+            QVERIFY(!etas.isEmpty());
+            QVERIFY2(etas.first() >= 2 * 2.5 * 0.2, qPrintable(QString::number(etas.first())));
         }
         // The hand-over before the human–human trials (the session ends after them).
         QCOMPARE(prompts.size(), 1);

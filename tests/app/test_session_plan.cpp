@@ -232,6 +232,31 @@ private slots:
                  5000 * 2e-3 + (1000 + 500 + 1000) * step + 20000 * 2e-3);
         QCOMPARE(plan.etaSeconds(plan.size() - 1, 0, 0, r), 0.0);
     }
+
+    void realTimeHumanHumanStagesCountAtThePeriod() {
+        // A keyboard expert on x in a simulated session: the human-human
+        // trials take 0.2 s a step however fast the rest ran.
+        Protocol p = exp1Like();
+        p.humanHumanTrials = 4;
+        const SessionPlan plan(p, 1);
+        std::size_t hh = plan.size();
+        for (std::size_t i = 0; i < plan.size(); ++i)
+            if (plan[i].phase == Phase::HumanHuman)
+                hh = i;
+        QVERIFY(hh < plan.size());
+        QCOMPARE(plan.workAfter(0, true).realTimeSteps, 4 * 100);
+        QCOMPARE(plan.workAfter(0, true).steps + plan.workAfter(0, true).realTimeSteps,
+                 plan.workAfter(0).steps);
+        RateEstimate r;
+        r.stepsTaken(100, 0.1); // 1 ms a step
+        const double fast = plan.etaSeconds(0, 0, 0, r);
+        r.setHumanHumanRealTime(true);
+        QCOMPARE(plan.etaSeconds(0, 0, 0, r), fast - 400 * 1e-3 + 400 * 0.2);
+        // In the human-human stage itself, its steps left at the period.
+        QCOMPARE(plan.etaSeconds(hh, 150, 0, r), 150 * 0.2 + plan.workAfter(hh, true).steps * 1e-3 +
+                                                     plan.workAfter(hh, true).realTimeSteps * 0.2 +
+                                                     plan.workAfter(hh, true).updates * 4e-4);
+    }
 };
 
 QTEST_GUILESS_MAIN(TestSessionPlan)

@@ -71,9 +71,17 @@ public:
     double stepSeconds() const;
     double updateSeconds() const;
     bool measuredSteps() const { return m_stepSeconds > 0; }
+    // Human–human stages with a person at this computer on the agent's axis
+    // (the keyboard or gamepad expert) run one step per period even in a
+    // session that otherwise runs as fast as it can: their steps are counted at
+    // the period, and their rate is not blended into the measured one.
+    void setHumanHumanRealTime(bool on) { m_humanHumanRealTime = on; }
+    bool humanHumanRealTime() const { return m_humanHumanRealTime; }
+    static constexpr double kPeriodSeconds = 0.2; // a real-time step: the task's period
 
 private:
     bool m_realTime = false;
+    bool m_humanHumanRealTime = false;
     double m_stepSeconds = 0.0;
     double m_updateSeconds = 0.0;
 };
@@ -96,11 +104,14 @@ public:
 
     // The work of the stages after `current` (excluded): an episode is
     // counted at half the step cap; a concurrent stage's updates at its ratio.
+    // With `humanHumanRealTime` the human–human stages' steps are counted in
+    // realTimeSteps instead of steps.
     struct Work {
         qint64 steps = 0;
+        qint64 realTimeSteps = 0;
         qint64 updates = 0;
     };
-    Work workAfter(std::size_t current) const;
+    Work workAfter(std::size_t current, bool humanHumanRealTime = false) const;
     // Seconds still to go while stage `current` runs, with `stepsLeft` steps
     // and `updatesLeft` updates left in it.
     double etaSeconds(std::size_t current, qint64 stepsLeft, qint64 updatesLeft,
