@@ -55,6 +55,7 @@ list(APPEND COTILT_APP_SOURCES
   src/session_plan.cpp
   src/participant_guide.cpp
   src/agent_init.cpp
+  src/handover_gate.cpp
 )
 list(APPEND COTILT_APP_HEADERS
   include/cotilt/app/partner.h
@@ -71,6 +72,7 @@ list(APPEND COTILT_APP_HEADERS
   include/cotilt/app/session_factory.h
   include/cotilt/app/session_plan.h
   include/cotilt/app/participant_guide.h
+  include/cotilt/app/handover_gate.h
 )
 
 add_library(cotilt_app STATIC ${COTILT_APP_SOURCES} ${COTILT_APP_HEADERS})

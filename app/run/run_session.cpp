@@ -4,6 +4,7 @@
 #include "run_common.h"
 
 #include "cotilt/app/duration.h"
+#include "cotilt/app/handover_gate.h"
 
 #include <QEventLoop>
 #include <QJsonObject>
@@ -153,6 +154,14 @@ SessionOutcome runJob(QCoreApplication& app, ExperimentController& controller, c
                      qPrintable(job.code), qPrintable(m));
         printedLine = false;
     });
+    // The Continue gate (the expert's hand tray on the rig): the prompt on
+    // stderr, the experimenter's Enter on stdin.
+    QObject::connect(&controller, &ExperimentController::handoverRequired, &app, [&] {
+        if (printedLine)
+            std::fprintf(stderr, "\n");
+        printedLine = false;
+    });
+    HandoverGate gate(controller, QStringLiteral("cotilt-run: %1").arg(job.code));
     QObject::connect(&controller, &ExperimentController::sessionFinished, &loop,
                      [&](const SessionOutcome& out) {
                          outcome = out;

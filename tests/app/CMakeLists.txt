@@ -22,6 +22,8 @@ cotilt_add_test(NAME test_session_factory SOURCES test_session_factory.cpp LIBS 
 # Issue 14: the session plan (stages, seeds, ETA) without threads.
 # The human–human partner: names, refusals, a person on x, resume keeping it.
 cotilt_add_test(NAME test_hh_partner SOURCES test_hh_partner.cpp LIBS cotilt_app TIMEOUT 60)
+# The Continue gate without the GUI (cotilt-run): a line on stdin continues, a closed stdin stops.
+cotilt_add_test(NAME test_handover_gate SOURCES test_handover_gate.cpp LIBS cotilt_app TIMEOUT 60)
 cotilt_add_test(NAME test_session_plan SOURCES test_session_plan.cpp LIBS cotilt_app TIMEOUT 30)
 # Issue 14: schema step 4, sessions.rig_description (migrated from events, written at start).
 cotilt_add_test(NAME test_rig_description SOURCES test_rig_description.cpp LIBS cotilt_app TIMEOUT 60)

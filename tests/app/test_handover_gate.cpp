@@ -1,0 +1,159 @@
+// The Continue gate without the GUI (handover_gate.h, as cotilt-run uses it):
+// a session whose human–human trials need a hand-over waits for a line on a
+// descriptor (here a pipe standing in for standard input); a line continues
+// it, half a line does not, and a closed input stops it, interrupted, naming
+// standard input.
+
+#include "cotilt/app/experiment_controller.h"
+#include "cotilt/app/handover_gate.h"
+#include "cotilt/app/keyboard_partner.h"
+#include "cotilt/app/protocol.h"
+#include "cotilt/app/study_database.h"
+#include "support/session_support.h"
+
+#include <QSignalSpy>
+#include <QTemporaryDir>
+#include <QtTest>
+
+#include <cstdio>
+#include <cstring>
+#include <unistd.h>
+
+using namespace cotilt;
+using namespace cotilt::app;
+
+namespace {
+
+// Block 0: 1 test; block 1: 20 random steps, 5 updates, 1 test; then 2
+// human–human trials; episodes of 5 steps.
+SessionSetup keyboardExpertSetup() {
+    SessionSetup s;
+    s.protocol = parseProtocol(R"({"name": "gate-test", "schedule": "offline", "episodeStepCap": 5,
+        "blocks": [{"interactionSteps": 0, "offlineUpdates": 0, "testTrials": 1,
+                    "probeTrials": 0, "randomAgent": true},
+                   {"interactionSteps": 20, "offlineUpdates": 5, "testTrials": 1,
+                    "probeTrials": 0, "randomAgent": true}],
+        "humanHumanTrials": 2, "probePartner": "intermediate"})",
+                               "gate-test");
+    s.layout = testing::paperLayout();
+    s.seed = 5;
+    s.hhPartner = HhPartner::KeyboardAd;
+    s.hhPerson = std::make_shared<KeyboardPartner>(TrayAxis::X, "keyboard-ad");
+    return s;
+}
+
+struct Pipe {
+    int fd[2] = {-1, -1};
+    Pipe() { QVERIFY(::pipe(fd) == 0); }
+    ~Pipe() {
+        for (int f : fd)
+            if (f >= 0)
+                ::close(f);
+    }
+    void write(const char* s) { QVERIFY(::write(fd[1], s, std::strlen(s)) > 0); }
+    void closeWriteEnd() {
+        ::close(fd[1]);
+        fd[1] = -1;
+    }
+};
+
+QStringList eventTypes(const QString& db, qint64 id) {
+    QStringList types;
+    for (const EventRecord& e : StudyDatabase(db).events(id))
+        types << e.type;
+    return types;
+}
+
+QString readAll(std::FILE* f) {
+    std::rewind(f);
+    QByteArray all;
+    char buf[512];
+    while (const std::size_t n = std::fread(buf, 1, sizeof buf, f))
+        all.append(buf, static_cast<qsizetype>(n));
+    return QString::fromUtf8(all);
+}
+
+} // namespace
+
+class TestHandoverGate : public QObject {
+    Q_OBJECT
+private slots:
+    void aLineContinuesHalfALineDoesNot() {
+        QTemporaryDir dir;
+        const QString db = dir.filePath("study.sqlite");
+        const qint64 subject = testing::addSubject(db);
+        Pipe in;
+        std::FILE* out = std::tmpfile();
+        QVERIFY(out);
+        qint64 id = 0;
+        {
+            ExperimentController c(db);
+            id = c.prepareSession(subject, keyboardExpertSetup());
+            HandoverGate gate(c, QStringLiteral("cotilt-run: S01"), in.fd[0], out);
+            QSignalSpy waiting(&gate, &HandoverGate::waiting);
+            QSignalSpy finished(&c, &ExperimentController::sessionFinished);
+            c.start();
+            QVERIFY(waiting.wait(30000));
+            QVERIFY(c.isWaitingForHandover());
+            in.write("ok"); // no Enter yet: still waiting
+            QTest::qWait(300);
+            QVERIFY(c.isWaitingForHandover());
+            QCOMPARE(finished.count(), 0);
+            in.write("\n");
+            QVERIFY(finished.wait(30000));
+            const auto outcome = finished.at(0).at(0).value<SessionOutcome>();
+            QVERIFY2(outcome.completed, qPrintable(outcome.message));
+            QCOMPARE(gate.handovers(), 1);
+            QVERIFY(gate.reason().isEmpty());
+        }
+        const QString printed = readAll(out);
+        std::fclose(out);
+        QVERIFY2(printed.contains("cotilt-run: S01: Hand over the x axis") &&
+                     printed.contains("press Enter"),
+                 qPrintable(printed));
+        const QStringList types = eventTypes(db, id);
+        QCOMPARE(types.count("handover"), 1);
+        QCOMPARE(types.count("continue"), 1);
+        QCOMPARE(StudyDatabase(db).session(id)->status, SessionStatus::Completed);
+        int hh = 0;
+        for (const EpisodeRecord& e : StudyDatabase(db).episodes(id))
+            hh += e.phase == Phase::HumanHuman ? 1 : 0;
+        QCOMPARE(hh, 2);
+    }
+
+    void aClosedInputStopsTheSessionResumably() {
+        QTemporaryDir dir;
+        const QString db = dir.filePath("study.sqlite");
+        const qint64 subject = testing::addSubject(db);
+        Pipe in;
+        std::FILE* out = std::tmpfile();
+        QVERIFY(out);
+        qint64 id = 0;
+        QString reason;
+        {
+            ExperimentController c(db);
+            id = c.prepareSession(subject, keyboardExpertSetup());
+            HandoverGate gate(c, QStringLiteral("cotilt-run: S01"), in.fd[0], out);
+            QSignalSpy waiting(&gate, &HandoverGate::waiting);
+            QSignalSpy finished(&c, &ExperimentController::sessionFinished);
+            c.start();
+            QVERIFY(waiting.wait(30000));
+            in.closeWriteEnd(); // a script's input at its end
+            QVERIFY(finished.wait(30000));
+            QVERIFY(!finished.at(0).at(0).value<SessionOutcome>().completed);
+            reason = gate.reason();
+        }
+        std::fclose(out);
+        QVERIFY2(reason.contains("standard input is closed") && reason.contains("--resume"),
+                 qPrintable(reason));
+        const QStringList types = eventTypes(db, id);
+        QCOMPARE(types.count("handover"), 1);
+        QCOMPARE(types.count("continue"), 0);
+        QCOMPARE(StudyDatabase(db).session(id)->status, SessionStatus::Interrupted);
+        for (const EpisodeRecord& e : StudyDatabase(db).episodes(id))
+            QVERIFY(e.phase != Phase::HumanHuman); // nothing of the trials ran
+    }
+};
+
+QTEST_GUILESS_MAIN(TestHandoverGate)
+#include "test_handover_gate.moc"
