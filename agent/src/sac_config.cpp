@@ -55,6 +55,10 @@ const std::vector<std::string_view>& SacConfig::presetNames() {
     return names;
 }
 
+std::string_view SacConfig::defaultPreset() {
+    return "paper";
+}
+
 std::string SacConfig::presetNamesText() {
     std::string text;
     for (std::string_view n : presetNames())

@@ -183,7 +183,7 @@ QStringList presetNames() {
 }
 
 QString defaultPresetName() {
-    const std::string_view n = agent::SacConfig::kDefaultPreset;
+    const std::string_view n = agent::SacConfig::defaultPreset();
     return QString::fromUtf8(n.data(), static_cast<qsizetype>(n.size()));
 }
 

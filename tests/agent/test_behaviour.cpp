@@ -110,7 +110,7 @@ void TestBehaviour::robustIsPaperWithItsSettings() {
     for (std::string_view name : SacConfig::presetNames())
         SacConfig::preset(name).validate();
     const auto& names = SacConfig::presetNames();
-    QVERIFY(std::find(names.begin(), names.end(), SacConfig::kDefaultPreset) != names.end());
+    QVERIFY(std::find(names.begin(), names.end(), SacConfig::defaultPreset()) != names.end());
     const SacConfig p = SacConfig::preset("paper");
     const SacConfig r = SacConfig::preset("robust");
     // paper's networks, optimiser and safeguards ...

@@ -164,7 +164,7 @@ struct SacConfig {
     // The preset of a session or study design that names none: the GUI's and
     // cotilt-run's default. The benchmarks default to "paper", whose figures
     // they reproduce.
-    static constexpr std::string_view kDefaultPreset = "paper";
+    static std::string_view defaultPreset();
 
     // Throws std::invalid_argument naming the first field that is out of range.
     void validate() const;
