@@ -10,6 +10,7 @@
 #include "test_sweep_support.h"
 
 #include "cotilt/app/csv_export.h"
+#include "cotilt/app/sac_spec.h"
 #include "cotilt/app/schema.h"
 #include "cotilt/app/study_database.h"
 #include "cotilt/sim/layout.h"
@@ -210,7 +211,9 @@ private slots:
         QVERIFY(good.waitForFinished(60000));
         QCOMPARE(good.exitCode(), 0);
         app::StudyDatabase db(tmp.filePath("good.sqlite"));
-        QCOMPARE(db.sessions().front().preset, QString("paper+lr=0.0005,hidden=16x16"));
+        // No --preset: cotilt-run's default preset, with the overrides on top.
+        QCOMPARE(db.sessions().front().preset,
+                 app::defaultPresetName() + "+lr=0.0005,hidden=16x16");
     }
 
     // Schema step 3 (session_provenance): a version-2 file gains the table and keeps its
