@@ -17,6 +17,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <unistd.h>
 
 using namespace cotilt;
@@ -73,6 +74,41 @@ QString readAll(std::FILE* f) {
     return QString::fromUtf8(all);
 }
 
+struct GateRun {
+    qint64 id = 0;
+    bool completed = false;
+    QString message, reason, printed;
+    int handovers = 0;
+};
+
+// Runs the keyboard-expert session threaded with the gate reading `in`, calls
+// `atGate` once the gate waits, then waits for the session's end.
+void runWithGate(const QString& db, Pipe& in,
+                 const std::function<void(ExperimentController&)>& atGate, GateRun& r) {
+    const qint64 subject = testing::addSubject(db);
+    std::FILE* out = std::tmpfile();
+    QVERIFY(out);
+    {
+        ExperimentController c(db);
+        r.id = c.prepareSession(subject, keyboardExpertSetup());
+        HandoverGate gate(c, QStringLiteral("cotilt-run: S01"), in.fd[0], out);
+        QSignalSpy waiting(&gate, &HandoverGate::waiting);
+        QSignalSpy finished(&c, &ExperimentController::sessionFinished);
+        c.start();
+        QVERIFY(waiting.wait(30000));
+        QVERIFY(c.isWaitingForHandover());
+        atGate(c);
+        QVERIFY(finished.wait(30000));
+        const auto outcome = finished.at(0).at(0).value<SessionOutcome>();
+        r.completed = outcome.completed;
+        r.message = outcome.message;
+        r.reason = gate.reason();
+        r.handovers = gate.handovers();
+    }
+    r.printed = readAll(out);
+    std::fclose(out);
+}
+
 } // namespace
 
 class TestHandoverGate : public QObject {
@@ -81,42 +117,30 @@ private slots:
     void aLineContinuesHalfALineDoesNot() {
         QTemporaryDir dir;
         const QString db = dir.filePath("study.sqlite");
-        const qint64 subject = testing::addSubject(db);
         Pipe in;
-        std::FILE* out = std::tmpfile();
-        QVERIFY(out);
-        qint64 id = 0;
-        {
-            ExperimentController c(db);
-            id = c.prepareSession(subject, keyboardExpertSetup());
-            HandoverGate gate(c, QStringLiteral("cotilt-run: S01"), in.fd[0], out);
-            QSignalSpy waiting(&gate, &HandoverGate::waiting);
-            QSignalSpy finished(&c, &ExperimentController::sessionFinished);
-            c.start();
-            QVERIFY(waiting.wait(30000));
-            QVERIFY(c.isWaitingForHandover());
-            in.write("ok"); // no Enter yet: still waiting
-            QTest::qWait(300);
-            QVERIFY(c.isWaitingForHandover());
-            QCOMPARE(finished.count(), 0);
-            in.write("\n");
-            QVERIFY(finished.wait(30000));
-            const auto outcome = finished.at(0).at(0).value<SessionOutcome>();
-            QVERIFY2(outcome.completed, qPrintable(outcome.message));
-            QCOMPARE(gate.handovers(), 1);
-            QVERIFY(gate.reason().isEmpty());
-        }
-        const QString printed = readAll(out);
-        std::fclose(out);
-        QVERIFY2(printed.contains("cotilt-run: S01: Hand over the x axis") &&
-                     printed.contains("press Enter"),
-                 qPrintable(printed));
-        const QStringList types = eventTypes(db, id);
+        GateRun r;
+        runWithGate(
+            db, in,
+            [&](ExperimentController& c) {
+                in.write("ok"); // no Enter yet: still waiting
+                QTest::qWait(300);
+                QVERIFY(c.isWaitingForHandover());
+                in.write("\n");
+            },
+            r);
+        QVERIFY(!QTest::currentTestFailed());
+        QVERIFY2(r.completed, qPrintable(r.message));
+        QCOMPARE(r.handovers, 1);
+        QVERIFY(r.reason.isEmpty());
+        QVERIFY2(r.printed.contains("cotilt-run: S01: Hand over the x axis") &&
+                     r.printed.contains("press Enter"),
+                 qPrintable(r.printed));
+        const QStringList types = eventTypes(db, r.id);
         QCOMPARE(types.count("handover"), 1);
         QCOMPARE(types.count("continue"), 1);
-        QCOMPARE(StudyDatabase(db).session(id)->status, SessionStatus::Completed);
+        QCOMPARE(StudyDatabase(db).session(r.id)->status, SessionStatus::Completed);
         int hh = 0;
-        for (const EpisodeRecord& e : StudyDatabase(db).episodes(id))
+        for (const EpisodeRecord& e : StudyDatabase(db).episodes(r.id))
             hh += e.phase == Phase::HumanHuman ? 1 : 0;
         QCOMPARE(hh, 2);
     }
@@ -124,33 +148,21 @@ private slots:
     void aClosedInputStopsTheSessionResumably() {
         QTemporaryDir dir;
         const QString db = dir.filePath("study.sqlite");
-        const qint64 subject = testing::addSubject(db);
         Pipe in;
-        std::FILE* out = std::tmpfile();
-        QVERIFY(out);
-        qint64 id = 0;
-        QString reason;
-        {
-            ExperimentController c(db);
-            id = c.prepareSession(subject, keyboardExpertSetup());
-            HandoverGate gate(c, QStringLiteral("cotilt-run: S01"), in.fd[0], out);
-            QSignalSpy waiting(&gate, &HandoverGate::waiting);
-            QSignalSpy finished(&c, &ExperimentController::sessionFinished);
-            c.start();
-            QVERIFY(waiting.wait(30000));
-            in.closeWriteEnd(); // a script's input at its end
-            QVERIFY(finished.wait(30000));
-            QVERIFY(!finished.at(0).at(0).value<SessionOutcome>().completed);
-            reason = gate.reason();
-        }
-        std::fclose(out);
-        QVERIFY2(reason.contains("standard input is closed") && reason.contains("--resume"),
-                 qPrintable(reason));
-        const QStringList types = eventTypes(db, id);
+        GateRun r;
+        // A script's input at its end.
+        runWithGate(
+            db, in, [&](ExperimentController&) { in.closeWriteEnd(); }, r);
+        QVERIFY(!QTest::currentTestFailed());
+        QVERIFY(!r.completed);
+        QVERIFY2(r.reason.contains("standard input is closed") && r.reason.contains("--resume"),
+                 qPrintable(r.reason));
+        QVERIFY2(r.printed.contains(r.reason), qPrintable(r.printed));
+        const QStringList types = eventTypes(db, r.id);
         QCOMPARE(types.count("handover"), 1);
         QCOMPARE(types.count("continue"), 0);
-        QCOMPARE(StudyDatabase(db).session(id)->status, SessionStatus::Interrupted);
-        for (const EpisodeRecord& e : StudyDatabase(db).episodes(id))
+        QCOMPARE(StudyDatabase(db).session(r.id)->status, SessionStatus::Interrupted);
+        for (const EpisodeRecord& e : StudyDatabase(db).episodes(r.id))
             QVERIFY(e.phase != Phase::HumanHuman); // nothing of the trials ran
     }
 };
