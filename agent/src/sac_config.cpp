@@ -27,9 +27,11 @@ SacConfig SacConfig::preset(std::string_view name) {
         c.obsScale = {5.f, 5.f, 4.f, 4.f, 10.f, 10.f};
         return c;
     }
-    if (name == "robust") {
-        // paper's learner with the settings that removed its collapses on the
-        // robustness suite (docs/learner-robustness.md).
+    if (name == "paper-n3") {
+        // paper's learner with the actor waiting for the first goal and 3-step
+        // returns: fewer collapses than paper on the robustness suite, a few
+        // more runs below 0.9 of the human-human baseline
+        // (docs/learner-robustness.md).
         c = preset("paper");
         c.actorWaitsForFirstReward = true;
         c.nStep = 3;
@@ -51,7 +53,7 @@ SacConfig SacConfig::preset(std::string_view name) {
 }
 
 const std::vector<std::string_view>& SacConfig::presetNames() {
-    static const std::vector<std::string_view> names = {"paper", "robust", "sb3"};
+    static const std::vector<std::string_view> names = {"paper", "paper-n3", "sb3"};
     return names;
 }
 

@@ -112,12 +112,13 @@ int benchLearnPendulum(const Args& args) {
                     seconds, updateSeconds);
         return 0;
     } catch (const BenchOptions::HelpRequested&) {
-        std::printf("usage: cotilt-bench learn-pendulum [--steps 20000] [--seed 1] [--preset "
-                    "paper|sb3]\n"
+        std::printf("usage: cotilt-bench learn-pendulum [--steps 20000] [--seed 1] [--preset P]\n"
                     "       [--warmup 1000] [--eval-episodes 10] [--eval-every 0] [--threads 1]\n"
                     "       [--variant twinq|value]\n"
+                    "  P: %s (default paper)\n"
                     "Trains SAC on Pendulum (one update per step after --warmup random steps)\n"
-                    "and prints the mean return of deterministic evaluation episodes.\n");
+                    "and prints the mean return of deterministic evaluation episodes.\n",
+                    agent::SacConfig::presetNamesText().c_str());
         return 0;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "cotilt-bench learn-pendulum: %s\n", e.what());

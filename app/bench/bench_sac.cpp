@@ -286,12 +286,13 @@ int benchSac(const Args& args) {
         return finite ? 0 : 1;
     } catch (const BenchOptions::HelpRequested&) {
         std::printf(
-            "usage: cotilt-bench sac [--preset paper|sb3] [--hidden H] [--batch B] [--threads "
-            "1|2]\n"
+            "usage: cotilt-bench sac [--preset P] [--hidden H] [--batch B] [--threads 1|2]\n"
             "       [--seconds 5] [--variant twinq|value] [--bound-seconds 2]\n"
             "       [--sac field=value,...] (the preset's overrides, as the study benches)\n"
+            "  P: %s (default paper)\n"
             "Updates per second of the learner on 100,000 random transitions, µs per\n"
-            "single-state inference, and the rate of the update's matrix products alone.\n");
+            "single-state inference, and the rate of the update's matrix products alone.\n",
+            agent::SacConfig::presetNamesText().c_str());
         return 0;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "cotilt-bench sac: %s\n", e.what());

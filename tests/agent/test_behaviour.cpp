@@ -42,7 +42,7 @@ class TestBehaviour : public QObject {
 private slots:
     void presetsHaveTheIssuesValues();
     void unknownPresetAndBadSettingsAreNamed();
-    void robustIsPaperWithItsSettings();
+    void paperN3IsPaperWithItsSettings();
     void sameSeedSameRun();
     void twoThreadsGiveTheSameResultAsOne();
     void valueNetworkVariantLearnsWithoutError();
@@ -87,7 +87,7 @@ void TestBehaviour::unknownPresetAndBadSettingsAreNamed() {
         QFAIL("unknown preset accepted");
     } catch (const std::invalid_argument& e) {
         QVERIFY2(QString(e.what()).contains("'papr'"), e.what());
-        QVERIFY2(QString(e.what()).contains("known presets: paper, robust, sb3"), e.what());
+        QVERIFY2(QString(e.what()).contains("known presets: paper, paper-n3, sb3"), e.what());
     }
     SacConfig c = SacConfig::preset("paper");
     c.tau = 1.5f;
@@ -105,14 +105,14 @@ void TestBehaviour::unknownPresetAndBadSettingsAreNamed() {
     QVERIFY_THROWS_EXCEPTION(std::invalid_argument, c.validate());
 }
 
-void TestBehaviour::robustIsPaperWithItsSettings() {
+void TestBehaviour::paperN3IsPaperWithItsSettings() {
     // Every listed name is a preset, and the default is one of them.
     for (std::string_view name : SacConfig::presetNames())
         SacConfig::preset(name).validate();
     const auto& names = SacConfig::presetNames();
     QVERIFY(std::find(names.begin(), names.end(), SacConfig::defaultPreset()) != names.end());
     const SacConfig p = SacConfig::preset("paper");
-    const SacConfig r = SacConfig::preset("robust");
+    const SacConfig r = SacConfig::preset("paper-n3");
     // paper's networks, optimiser and safeguards ...
     QCOMPARE(r.hidden, p.hidden);
     QVERIFY(r.activation == p.activation);
@@ -122,7 +122,7 @@ void TestBehaviour::robustIsPaperWithItsSettings() {
     QCOMPARE(r.alphaMin, p.alphaMin);
     QCOMPARE(r.obsScale, p.obsScale);
     QVERIFY(r.randomUntilFirstReward);
-    // ... with the settings the robustness suite chose (docs/learner-robustness.md).
+    // ... with the waiting actor and 3-step returns (docs/learner-robustness.md).
     QVERIFY(!p.actorWaitsForFirstReward);
     QVERIFY(r.actorWaitsForFirstReward);
     QCOMPARE(p.nStep, 1);

@@ -180,7 +180,8 @@ private slots:
         s = simSetup();
         s.preset = "fastest";
         QCOMPARE(refusedField([&] { checkSetup(s); }, &why), QString("preset"));
-        QVERIFY2(why.contains("'fastest'") && why.contains("paper, robust, sb3"), qPrintable(why));
+        QVERIFY2(why.contains("'fastest'") && why.contains("paper, paper-n3, sb3"),
+                 qPrintable(why));
         QCOMPARE(refusedField([&] { (void)sacConfigOf(s); }), QString("preset"));
         s = simSetup();
         s.layout.periodS = -1.0;

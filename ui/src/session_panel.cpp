@@ -97,7 +97,7 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     m_preset = new QComboBox;
     const QHash<QString, QString> presetWords = {
         {"paper", tr("paper (2×32 tanh, SAC as in the paper)")},
-        {"robust", tr("robust (paper with 3-step returns; learns on every tray of the suite)")},
+        {"paper-n3", tr("paper-n3 (paper with 3-step returns, the actor waiting for a goal)")},
         {"sb3", tr("sb3 (2×256 ReLU, Stable-Baselines3)")}};
     for (const QString& name : app::presetNames())
         m_preset->addItem(presetWords.value(name, name), name);
