@@ -152,7 +152,7 @@ struct SacConfig {
     //          about ±1; clear it for another obsDim).
     // "paper-n3": paper with actorWaitsForFirstReward and nStep 3. On the
     //          robustness suite (180 runs) 6 collapses against paper's 9, 165
-    //          runs at >= 0.9 of the human-human baseline against 169
+    //          runs at >= 0.9 of the human-human baseline against 168
     //          (docs/learner-robustness.md).
     // "sb3":   2×256 ReLU, lr 3e-4, batch 256, γ 0.99, τ 0.005, replay 1,000,000,
     //          α lr 3e-4, no floor, no random phase (Stable-Baselines3's SAC).
