@@ -184,8 +184,7 @@ void ExperimentController::emitProgress(const QString& activity, int block, Phas
     p.updatesPlanned = m_setup.protocol.totalUpdates();
     // Blend this segment's rate into the session's; a real-time human–human
     // segment's steps take the period whatever the rest does.
-    if (activity != QLatin1String("updates") &&
-        !(m_rates.humanHumanRealTime() && phase == Phase::HumanHuman))
+    if (activity != QLatin1String("updates") && !m_rates.atThePeriod(phase))
         m_rates.stepsTaken(step, m_stageTimer.nsecsElapsed() * 1e-9);
     p.etaSeconds = etaSeconds(std::max(planned - step, 0));
     p.stage = m_stage < m_plan.size() ? static_cast<int>(m_stage) : -1;

@@ -70,7 +70,8 @@ void ExperimentController::buildObjects(const SessionSetup& setup, const Session
     cc.tiltStart = setup.tiltStart;
     cc.startTiltsRad = setup.layout.startTiltsRad;
     m_loop = new ControlLoop(nullptr, m_slot, cc);
-    m_rates = RateEstimate(cc.realTime); // the ETA's guess before a step is measured
+    // The ETA's guess before a step is measured.
+    m_rates = RateEstimate(cc.realTime, setup.layout.periodS);
     m_rates.setHumanHumanRealTime(!cc.realTime && !setup.environmentFactory &&
                                   m_hhPartner->isPerson());
     const sim::Layout layout = setup.layout;

@@ -74,7 +74,7 @@ void RateEstimate::updatesDone(qint64 updates, double seconds) {
 }
 
 double RateEstimate::stepSeconds() const {
-    return m_stepSeconds > 0 ? m_stepSeconds : (m_realTime ? kPeriodSeconds : 2e-4);
+    return m_stepSeconds > 0 ? m_stepSeconds : (m_realTime ? m_periodS : 2e-4);
 }
 
 double RateEstimate::updateSeconds() const {
@@ -163,11 +163,11 @@ double SessionPlan::etaSeconds(std::size_t current, qint64 stepsLeft, qint64 upd
     const bool realTime = rates.humanHumanRealTime();
     const Work w = workAfter(current, realTime);
     const bool nowRealTime =
-        realTime && current < m_stages.size() && m_stages[current].phase == Phase::HumanHuman;
-    const double nowStep = nowRealTime ? RateEstimate::kPeriodSeconds : rates.stepSeconds();
+        current < m_stages.size() && rates.atThePeriod(m_stages[current].phase);
+    const double nowStep = nowRealTime ? rates.periodSeconds() : rates.stepSeconds();
     return static_cast<double>(stepsLeft) * nowStep +
            static_cast<double>(w.steps) * rates.stepSeconds() +
-           static_cast<double>(w.realTimeSteps) * RateEstimate::kPeriodSeconds +
+           static_cast<double>(w.realTimeSteps) * rates.periodSeconds() +
            static_cast<double>(updatesLeft + w.updates) * rates.updateSeconds();
 }
 

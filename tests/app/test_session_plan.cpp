@@ -211,7 +211,8 @@ private slots:
         RateEstimate guess;
         QCOMPARE(guess.stepSeconds(), 2e-4); // before any measurement
         QCOMPARE(guess.updateSeconds(), 4e-4);
-        QCOMPARE(RateEstimate(true).stepSeconds(), 0.2); // a person or the rig: 200 ms periods
+        QCOMPARE(RateEstimate(true).stepSeconds(), 0.2);      // a person or the rig: 200 ms periods
+        QCOMPARE(RateEstimate(true, 0.1).stepSeconds(), 0.1); // the layout's own period
         // During block 0's tests, 300 steps and no updates left in it.
         QCOMPARE(plan.etaSeconds(0, 300, 0, guess), (300 + 3000) * 2e-4 + 40000 * 4e-4);
 

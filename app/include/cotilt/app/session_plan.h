@@ -58,11 +58,13 @@ private:
 };
 
 // Seconds per environment step and per update, as measured so far; before the
-// first measurement a guess (a real-time step is one 200 ms period).
+// first measurement a guess (a real-time step is one period of the layout,
+// `periodS`: 0.2 s on the shipped ones).
 class RateEstimate {
 public:
-    explicit RateEstimate(bool realTime = false)
-        : m_realTime(realTime) {}
+    explicit RateEstimate(bool realTime = false, double periodS = 0.2)
+        : m_realTime(realTime)
+        , m_periodS(periodS) {}
     // `steps` taken in `seconds` in the current segment: blended into the
     // session's rate (0.8 old, 0.2 new).
     void stepsTaken(int steps, double seconds);
@@ -77,10 +79,15 @@ public:
     // the period, and their rate is not blended into the measured one.
     void setHumanHumanRealTime(bool on) { m_humanHumanRealTime = on; }
     bool humanHumanRealTime() const { return m_humanHumanRealTime; }
-    static constexpr double kPeriodSeconds = 0.2; // a real-time step: the task's period
+    // Whether a stage of `phase` takes one period a step whatever was measured.
+    bool atThePeriod(Phase phase) const {
+        return m_humanHumanRealTime && phase == Phase::HumanHuman;
+    }
+    double periodSeconds() const { return m_periodS; }
 
 private:
     bool m_realTime = false;
+    double m_periodS = 0.2;
     bool m_humanHumanRealTime = false;
     double m_stepSeconds = 0.0;
     double m_updateSeconds = 0.0;
