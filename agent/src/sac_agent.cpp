@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <optional>
 
 namespace cotilt::agent {
 
@@ -47,6 +48,9 @@ struct SacAgent::Impl {
     std::vector<int> criticOrder; // REDQ: the shuffle that draws the target's subset
     std::uint64_t updates = 0;
     bool rewardSeen = false;
+    // SacConfig::testActorTau > 0: the average of the actor's weights that
+    // gives the deterministic actions.
+    std::optional<Mlp<float>> testActor;
 
     explicit Impl(const SacConfig& c)
         : config(validated(c))
@@ -61,8 +65,19 @@ struct SacAgent::Impl {
         criticOrder.reserve(std::size_t(c.criticEnsemble));
         batch.targetCritics.reserve(std::size_t(c.targetSubset));
         actScratch.resize(detail::policyScratchSize(core.actor()));
+        if (c.testActorTau > 0.0f)
+            testActor = core.actor();
         refreshNormView();
     }
+
+    // After a step of the actor: avg ← (1 − τ)·avg + τ·actor.
+    void averageActor() {
+        const float tau = config.testActorTau;
+        testActor->params().array() =
+            testActor->params().array() * (1.0f - tau) + core.actor().params().array() * tau;
+    }
+
+    const Mlp<float>& deterministicActor() const { return testActor ? *testActor : core.actor(); }
 
     void refreshNormView() {
         normView.clip = config.obsClip;
@@ -85,6 +100,8 @@ struct SacAgent::Impl {
         core = SacCore<float>(config, rng);
         core.setLogAlpha(logAlpha);
         core.alphaOptimizer() = alphaOpt;
+        if (testActor)
+            testActor = core.actor(); // an average across a reset mixes unrelated networks
     }
 
     bool actsRandomly() const { return config.randomUntilFirstReward && !rewardSeen; }
@@ -186,8 +203,9 @@ void SacAgent::act(const float* obs, float* action, bool deterministic) {
         randomAction(d.rng, action, d.config.actDim);
         return;
     }
-    detail::policyAct(d.core.actor(), d.normView, d.config.actDim, d.config.logStdMin,
-                      d.config.logStdMax, obs, action, deterministic, d.rng, d.actScratch.data());
+    detail::policyAct(deterministic ? d.deterministicActor() : d.core.actor(), d.normView,
+                      d.config.actDim, d.config.logStdMin, d.config.logStdMax, obs, action,
+                      deterministic, d.rng, d.actScratch.data());
 }
 
 void SacAgent::addTransition(const float* obs, const float* action, float reward,
@@ -211,8 +229,10 @@ UpdateMetrics SacAgent::update() {
         d.resetNetworks();
     d.sampleBatch();
     const bool random = d.actsRandomly();
-    const SacLosses<float> l =
-        d.core.step(d.batch, true, !random, d.pair, !(random && d.config.actorWaitsForFirstReward));
+    const bool learnActor = !(random && d.config.actorWaitsForFirstReward);
+    const SacLosses<float> l = d.core.step(d.batch, true, !random, d.pair, learnActor);
+    if (d.testActor && learnActor)
+        d.averageActor();
     ++d.updates;
     return UpdateMetrics{l.critic + l.value, l.actor, l.alpha, l.alphaLoss, l.entropy};
 }
@@ -225,7 +245,7 @@ std::shared_ptr<const PolicySnapshot> SacAgent::snapshot() const {
     const Impl& d = *m_impl;
     return std::make_shared<const PolicySnapshot>(d.core.actor(), d.normView, d.config.actDim,
                                                   d.config.logStdMin, d.config.logStdMax,
-                                                  d.actsRandomly(), d.updates);
+                                                  d.actsRandomly(), d.updates, d.testActor);
 }
 
 void SacAgent::clearReplay() {
@@ -263,6 +283,7 @@ std::string SacAgent::Impl::serialize() {
     w.putArray(config.obsScale.data(), config.obsScale.size()); // version 2
     w.put<std::uint8_t>(config.criticLayerNorm ? 1 : 0);        // version 3
     w.put<std::int32_t>(config.criticEnsemble);                 // version 4
+    w.put<std::uint8_t>(testActor ? 1 : 0);                     // version 5
     w.put<std::uint64_t>(config.replayCapacity);
 
     w.put<std::uint64_t>(updates);
@@ -276,6 +297,8 @@ std::string SacAgent::Impl::serialize() {
             w.putArray(opt->secondMoment().data(), std::size_t(opt->secondMoment().size()));
         }
     });
+    if (testActor) // version 5
+        w.putArray(testActor->params().data(), std::size_t(testActor->paramCount()));
     w.put<float>(core.logAlpha());
     const Adam<float>& a = core.alphaOptimizer();
     w.put<std::uint64_t>(a.steps());
@@ -361,6 +384,14 @@ void SacAgent::Impl::deserialize(detail::ByteReader& r, const std::string& path,
             std::to_string(ensemble) + " critics" +
                 (version < 4 ? " (version " + std::to_string(version) + " file)" : std::string()),
             std::to_string(config.criticEnsemble) + " critics");
+    // The test actor's average (version 5; earlier files have none).
+    const bool averaged = version >= 5 && r.get<std::uint8_t>("test actor average") != 0;
+    if (averaged != testActor.has_value())
+        mismatch(
+            "a test actor average",
+            std::string(averaged ? "on" : "off") +
+                (version < 5 ? " (version " + std::to_string(version) + " file)" : std::string()),
+            testActor ? "on" : "off");
     const auto capacity = r.get<std::uint64_t>("replay capacity");
     if (capacity != config.replayCapacity)
         mismatch("replay capacity", std::to_string(capacity),
@@ -383,6 +414,11 @@ void SacAgent::Impl::deserialize(detail::ByteReader& r, const std::string& path,
             std::copy(v.begin(), v.end(), opt->secondMoment().data());
         }
     });
+    if (testActor) {
+        const auto avg =
+            r.getArray<float>("test actor average", std::size_t(testActor->paramCount()));
+        std::copy(avg.begin(), avg.end(), testActor->params().data());
+    }
     core.setLogAlpha(r.get<float>("log alpha"));
     Adam<float>& a = core.alphaOptimizer();
     a.setSteps(r.get<std::uint64_t>("alpha optimiser"));

@@ -137,6 +137,8 @@ void SacConfig::validate() const {
     if (targetSubset < 1 || targetSubset > criticEnsemble)
         fail("targetSubset", "must be in 1..criticEnsemble (" + std::to_string(criticEnsemble) +
                                  "), got " + std::to_string(targetSubset));
+    if (!(testActorTau >= 0.0f && testActorTau <= 1.0f))
+        fail("testActorTau", "must be in [0, 1], got " + std::to_string(testActorTau));
     if (actorWaitsForFirstReward && !randomUntilFirstReward)
         fail("actorWaitsForFirstReward", "needs randomUntilFirstReward (it waits for the same "
                                          "first reward)");

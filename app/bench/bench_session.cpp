@@ -101,6 +101,7 @@ const char* const sacOverrideHelp =
     "                 normalizeObservations, obsClip, obsScale=5:5:2:2:10:10,\n"
     "                 randomUntilFirstReward, actorWaitsForFirstReward, criticLayerNorm,\n"
     "                 criticDropout, nStep, resetInterval, criticEnsemble, targetSubset,\n"
+    "                 testActorTau,\n"
     "                 variant=twinq|value, activation=tanh|relu, hidden=64x64)\n";
 
 void scaleUpdates(app::Protocol& protocol, double scale) {

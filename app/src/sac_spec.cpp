@@ -54,6 +54,7 @@ QStringList sacOverrideFields() {
             "resetInterval",
             "criticEnsemble",
             "targetSubset",
+            "testActorTau",
             "variant",
             "activation",
             "hidden"};
@@ -137,6 +138,8 @@ agent::SacConfig applySacOverrides(agent::SacConfig c, const std::string& spec) 
             c.criticEnsemble = int(whole());
         else if (key == "targetSubset")
             c.targetSubset = int(whole());
+        else if (key == "testActorTau")
+            c.testActorTau = float(number());
         else if (key == "variant")
             c.variant = choice("value", "twinq") ? agent::SacVariant::ValueNetwork
                                                  : agent::SacVariant::TwinQ;

@@ -54,11 +54,13 @@ bool sameBits(float a, float b) {
     return std::memcmp(&a, &b, sizeof a) == 0;
 }
 
-// An older file made from a version 4 file of an agent without a scale,
-// without critic layer normalisation and with the twin critics, so the test
-// knows the layout it claims: version 3 lacks the ensemble size (4 bytes after
-// the layer-normalisation flag), version 2 also the flag (1 byte after the
-// scale's array), version 1 also the scale's array (an 8-byte length of 0).
+// An older file made from a version 5 file of an agent without a scale,
+// without critic layer normalisation, with the twin critics and without a test
+// actor average, so the test knows the layout it claims: version 4 lacks the
+// average's flag (1 byte after the ensemble size), version 3 also the ensemble
+// size (4 bytes after the layer-normalisation flag), version 2 also that flag
+// (1 byte after the scale's array), version 1 also the scale's array (an
+// 8-byte length of 0).
 std::string olderVersion(std::string bytes, std::uint32_t version, const SacConfig& c) {
     const std::size_t header = 8 + 4 + 8 + 8;
     const std::size_t scaleAt = header + 4 + 4 + 8 + 4 * c.hidden.size() + 1 + 1 + 1;
@@ -66,9 +68,11 @@ std::string olderVersion(std::string bytes, std::uint32_t version, const SacConf
     std::memcpy(&count, bytes.data() + scaleAt, sizeof count);
     std::int32_t ensemble = 0;
     std::memcpy(&ensemble, bytes.data() + scaleAt + 9, sizeof ensemble);
-    if (count != 0 || bytes[scaleAt + 8] != 0 || ensemble != 2)
+    if (count != 0 || bytes[scaleAt + 8] != 0 || ensemble != 2 || bytes[scaleAt + 13] != 0)
         return {};
-    bytes.erase(scaleAt + 9, 4);
+    bytes.erase(scaleAt + 13, 1);
+    if (version <= 3)
+        bytes.erase(scaleAt + 9, 4);
     if (version <= 2)
         bytes.erase(scaleAt + 8, 1);
     if (version == 1)
@@ -126,6 +130,7 @@ private slots:
     void versionTwoFilesLoadWithoutCriticLayerNorm();
     void criticEnsembleResumesBitIdentically();
     void versionThreeFilesLoadIntoTwinCritics();
+    void versionFourFilesLoadWithoutATestActorAverage();
     void writeIsAtomic();
 
 private:
@@ -341,6 +346,7 @@ void TestCheckpoint::robustSettingsResumeBitIdentically() {
     c.criticDropout = 0.01f;
     c.nStep = 3;
     c.resetInterval = 300;
+    c.testActorTau = 0.01f; // deterministic actions from the average, saved and restarted
     SacAgent original(c);
     feed(original, 400, 1);
     for (int i = 0; i < 60; ++i)
@@ -363,6 +369,16 @@ void TestCheckpoint::robustSettingsResumeBitIdentically() {
         QFAIL("a checkpoint with layer-normalised critics loaded into an agent without");
     } catch (const CheckpointError& e) {
         QVERIFY2(QString(e.what()).contains("critic layer normalisation on"), e.what());
+    }
+    // Nor without the test actor's average: refused, named.
+    SacConfig noAverage = c;
+    noAverage.testActorTau = 0.0f;
+    SacAgent n(noAverage);
+    try {
+        n.loadCheckpoint(file);
+        QFAIL("a checkpoint with a test actor average loaded into an agent without");
+    } catch (const CheckpointError& e) {
+        QVERIFY2(QString(e.what()).contains("a test actor average on"), e.what());
     }
 }
 
@@ -452,6 +468,35 @@ void TestCheckpoint::versionThreeFilesLoadIntoTwinCritics() {
         QFAIL("a version 3 checkpoint (twin critics) was accepted by an agent of 5 critics");
     } catch (const CheckpointError& e) {
         QVERIFY2(QString(e.what()).contains("2 critics (version 3 file)"), e.what());
+    }
+}
+
+void TestCheckpoint::versionFourFilesLoadWithoutATestActorAverage() {
+    SacConfig raw = testConfig();
+    raw.normalizeObservations = false;
+    SacAgent a(raw);
+    feed(a, 50, 8);
+    for (int i = 0; i < 10; ++i)
+        a.update();
+    const std::string v5 = path("v5.ckpt");
+    a.saveCheckpoint(v5);
+    const std::string bytes = olderVersion(readBytes(v5), 4, raw);
+    QVERIFY(!bytes.empty());
+    const std::string v4 = path("v4a.ckpt");
+    writeBytes(v4, bytes);
+    SacAgent b(raw);
+    b.loadCheckpoint(v4);
+    QCOMPARE(b.updateCount(), a.updateCount());
+    expectSameContinuation(a, b, 50);
+
+    SacConfig averaged = raw;
+    averaged.testActorTau = 0.001f;
+    SacAgent r(averaged);
+    try {
+        r.loadCheckpoint(v4);
+        QFAIL("a version 4 checkpoint was accepted by an agent with a test actor average");
+    } catch (const CheckpointError& e) {
+        QVERIFY2(QString(e.what()).contains("off (version 4 file)"), e.what());
     }
 }
 

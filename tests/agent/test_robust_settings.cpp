@@ -1,7 +1,8 @@
 // The learner's robustness settings (docs/learner-robustness.md): n-step returns
 // (SacConfig::nStep, computed from the replay ring), periodic resets of the
 // networks that keep the replay buffer (SacConfig::resetInterval) and the REDQ
-// critic ensemble (SacConfig::criticEnsemble, targetSubset).
+// critic ensemble (SacConfig::criticEnsemble, targetSubset) and the averaged
+// test actor (SacConfig::testActorTau).
 
 #include "cotilt/agent/parallel_pair.h"
 #include "cotilt/agent/replay_buffer.h"
@@ -279,6 +280,65 @@ private slots:
             QCOMPARE(mx.actorLoss, my.actorLoss);
         }
         QCOMPARE(meanActions(x), meanActions(y));
+    }
+
+    void testActorIsTheAverageOfTheActorsSteps() {
+        // The same agent with and without the average: the training actor, its
+        // losses and the stochastic actions are untouched (the average draws no
+        // random numbers); the test actor is (1 − τ)·avg + τ·actor after each step.
+        SacConfig c = small();
+        SacConfig averaged = c;
+        averaged.testActorTau = 0.25f;
+        SacAgent plain(c), avg(averaged);
+        feed(plain, 300, 6);
+        feed(avg, 300, 6);
+        QCOMPARE(meanActions(avg), meanActions(plain)); // a copy of the actor at first
+        Eigen::VectorXf expected = plain.snapshot()->actor().params();
+        for (int k = 0; k < 8; ++k) {
+            QCOMPARE(avg.update().actorLoss, plain.update().actorLoss);
+            const Eigen::VectorXf actor = plain.snapshot()->actor().params();
+            expected.array() = expected.array() * (1.0f - 0.25f) + actor.array() * 0.25f;
+            QVERIFY(avg.snapshot()->actor().params() == actor);
+            QVERIFY2(avg.snapshot()->testActor().params() == expected,
+                     qPrintable(QString("the average differs after update %1").arg(k + 1)));
+        }
+        float obs[3] = {0.1f, -0.05f, 0.02f}, x = 0, y = 0;
+        plain.act(obs, &x, false);
+        avg.act(obs, &y, false);
+        QCOMPARE(y, x);
+        QVERIFY(meanActions(avg) != meanActions(plain));
+        // SacAgent::act and the snapshot agree on the deterministic action.
+        Rng rng(1);
+        avg.act(obs, &x, true);
+        avg.snapshot()->act(obs, &y, true, rng);
+        QCOMPARE(y, x);
+
+        // After a reset the average restarts from the new actor.
+        avg.resetNetworks();
+        QVERIFY(avg.snapshot()->testActor().params() == avg.snapshot()->actor().params());
+
+        // τ = 1: the test actor is the actor.
+        SacConfig one = c;
+        one.testActorTau = 1.0f;
+        SacAgent whole(one), reference(c);
+        feed(whole, 300, 7);
+        feed(reference, 300, 7);
+        for (int k = 0; k < 10; ++k) {
+            whole.update();
+            reference.update();
+        }
+        QCOMPARE(meanActions(whole), meanActions(reference));
+
+        for (float bad : {-0.1f, 1.5f}) {
+            SacConfig b = c;
+            b.testActorTau = bad;
+            try {
+                b.validate();
+                QFAIL("an out-of-range testActorTau validated");
+            } catch (const std::invalid_argument& e) {
+                QVERIFY2(QString(e.what()).contains("testActorTau"), e.what());
+            }
+        }
     }
 };
 

@@ -7,6 +7,7 @@
 #include "cotilt/agent/rng.h"
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 namespace cotilt::agent {
@@ -23,12 +24,16 @@ public:
         std::vector<float> invStd; // obsDim
     };
 
+    // testActor (SacConfig::testActorTau > 0): the averaged actor whose mean
+    // gives the deterministic actions; none: the actor's.
     PolicySnapshot(Mlp<float> actor, Normalizer normalizer, int actDim, float logStdMin,
-                   float logStdMax, bool actsRandomly, std::uint64_t updateCount);
+                   float logStdMax, bool actsRandomly, std::uint64_t updateCount,
+                   std::optional<Mlp<float>> testActor = std::nullopt);
 
-    // action: actDim values in [−1, 1]. deterministic: tanh of the mean;
-    // otherwise a tanh-Gaussian sample drawn with rng. If the learner had not
-    // yet seen its first reward (SacConfig::randomUntilFirstReward), uniform.
+    // action: actDim values in [−1, 1]. deterministic: tanh of the test actor's
+    // mean; otherwise a tanh-Gaussian sample of the actor drawn with rng. If
+    // the learner had not yet seen its first reward
+    // (SacConfig::randomUntilFirstReward), uniform.
     void act(const float* obs, float* action, bool deterministic, Rng& rng) const;
     void randomAction(float* action, Rng& rng) const;
 
@@ -36,9 +41,12 @@ public:
     int actDim() const { return m_actDim; }
     bool actsRandomly() const { return m_actsRandomly; }
     std::uint64_t updateCount() const { return m_updateCount; } // of the learner when taken
+    const Mlp<float>& actor() const { return m_actor; }         // the training actions' network
+    const Mlp<float>& testActor() const { return m_testActor ? *m_testActor : m_actor; }
 
 private:
     Mlp<float> m_actor;
+    std::optional<Mlp<float>> m_testActor;
     Normalizer m_norm;
     int m_actDim;
     float m_logStdMin, m_logStdMax;

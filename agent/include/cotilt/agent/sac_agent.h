@@ -38,7 +38,10 @@ public:
     // 4: the size of the critic ensemble (SacConfig::criticEnsemble), then that
     // many critics and target critics. Files of versions 1 to 3 hold the twin
     // critics and load into agents with criticEnsemble 2.
-    static constexpr std::uint32_t kCheckpointVersion = 4;
+    // 5: whether there is a test actor average (SacConfig::testActorTau > 0),
+    // and its weights after the networks. Files of versions 1 to 4 have none
+    // and load into agents without one.
+    static constexpr std::uint32_t kCheckpointVersion = 5;
 
     // Throws std::invalid_argument for a config that does not validate().
     explicit SacAgent(const SacConfig& config);

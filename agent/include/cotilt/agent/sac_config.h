@@ -134,6 +134,19 @@ struct SacConfig {
     int criticEnsemble = 2;
     int targetSubset = 2;
 
+    // The test policy from a slow average of the actor's weights (averaging of
+    // the iterates, Polyak and Juditsky 1992; here an exponential moving
+    // average, as the target critics are): 0 = the deterministic (test) actions
+    // are the actor's own. In (0, 1]: a second copy of the actor's weights,
+    // moved after every step of the actor by avg ← (1 − τ)·avg + τ·actor with
+    // τ = testActorTau, gives the deterministic actions; the stochastic
+    // (training) actions stay the actor's. A burst of 20,000 updates can end at
+    // a policy that fails a whole test block and is mended by the next burst
+    // (docs/learner-robustness.md); an average over the last few thousand
+    // updates does not follow it there. Starts as a copy of the actor and
+    // restarts as one after a reset. Stored in checkpoints (version 5).
+    float testActorTau = 0.0f;
+
     float logStdMin = -20.0f; // clamp of the policy's log standard deviation
     float logStdMax = 2.0f;
 
