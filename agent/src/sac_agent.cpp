@@ -189,6 +189,8 @@ struct SacAgent::Impl {
 
     std::string serialize();
     void deserialize(detail::ByteReader& r, const std::string& path, std::uint32_t version);
+    // The file's sizes and settings against this agent's; fails naming the first difference.
+    void checkShapes(detail::ByteReader& r, std::uint32_t version) const;
 };
 
 SacAgent::SacAgent(const SacConfig& config)
@@ -318,8 +320,7 @@ std::string SacAgent::Impl::serialize() {
     return std::move(w.bytes());
 }
 
-void SacAgent::Impl::deserialize(detail::ByteReader& r, const std::string& path,
-                                 std::uint32_t version) {
+void SacAgent::Impl::checkShapes(detail::ByteReader& r, std::uint32_t version) const {
     auto mismatch = [&](const std::string& field, const std::string& file,
                         const std::string& mine) {
         r.fail("made with " + field + " " + file + ", this agent has " + mine +
@@ -396,6 +397,11 @@ void SacAgent::Impl::deserialize(detail::ByteReader& r, const std::string& path,
     if (capacity != config.replayCapacity)
         mismatch("replay capacity", std::to_string(capacity),
                  std::to_string(config.replayCapacity));
+}
+
+void SacAgent::Impl::deserialize(detail::ByteReader& r, const std::string& path,
+                                 std::uint32_t version) {
+    checkShapes(r, version);
 
     updates = r.get<std::uint64_t>("update count");
     Rng::State s;
