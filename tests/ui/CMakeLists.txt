@@ -87,3 +87,10 @@ cotilt_add_test(NAME test_ui_participant_view GL
 cotilt_add_test(NAME test_ui_agent_transfer
   SOURCES test_agent_transfer_gui.cpp gui_test_support.h
   LIBS cotilt_ui TIMEOUT 120)
+
+# The gamepad input through SDL's virtual joystick driver (no device needed):
+# dead zone, scale, a second device, a disconnect.
+find_package(SDL2 REQUIRED CONFIG)
+cotilt_add_test(NAME test_ui_gamepad
+  SOURCES test_gamepad.cpp
+  LIBS cotilt_ui SDL2::SDL2)
