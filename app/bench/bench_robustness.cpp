@@ -187,7 +187,7 @@ void printRobustnessHelp() {
         "  --jobs J         runs side by side (default 2; at most 2)\n"
         "  --threaded T     1: the engine's threads; 0: one thread per run (default)\n"
         "  --updates-scale X  multiply every offline burst (default 1; for quick looks)\n",
-        sacOverrideHelp);
+        sacOverrideHelp().c_str());
 }
 
 // One run's figures and its learning curve, as one JSON line.

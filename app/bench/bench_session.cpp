@@ -95,14 +95,12 @@ Difficulty randomAgentDifficulty(const sim::Layout& layout, int seeds, const QSt
     return d;
 }
 
-const char* const sacOverrideHelp =
-    "  --sac F=V,...  SacConfig fields on top of the preset (lr, alphaLr, alphaMin,\n"
-    "                 initialAlpha, learnAlpha, targetEntropy, batchSize, gamma, tau,\n"
-    "                 normalizeObservations, obsClip, obsScale=5:5:2:2:10:10,\n"
-    "                 randomUntilFirstReward, actorWaitsForFirstReward, criticLayerNorm,\n"
-    "                 criticDropout, nStep, resetInterval, criticEnsemble, targetSubset,\n"
-    "                 testActorTau,\n"
-    "                 variant=twinq|value, activation=tanh|relu, hidden=64x64)\n";
+std::string sacOverrideHelp() {
+    return "  --sac F=V,...  SacConfig fields on top of the preset, e.g. lr=0.0003 or\n"
+           "                 obsScale=5:5:2:2:10:10, variant=twinq|value, hidden=64x64. The "
+           "fields:\n" +
+           app::sacOverrideFieldsHelp(17, 92).toStdString();
+}
 
 void scaleUpdates(app::Protocol& protocol, double scale) {
     if (!(scale >= 0))

@@ -42,9 +42,10 @@ void runOnThreads(int jobs, const std::function<void()>& worker);
 void scaleUpdates(app::Protocol& protocol, double scale);
 
 // --sac "field=value,..." on top of `preset` (app::applySacOverrides; listed in
-// sacOverrideHelp). Throws std::invalid_argument naming the option.
+// sacOverrideHelp()). Throws std::invalid_argument naming the option.
 agent::SacConfig sacOverrides(const std::string& preset, const std::string& spec);
-extern const char* const sacOverrideHelp;
+// The help of --sac, with app::sacOverrideFields().
+std::string sacOverrideHelp();
 
 // How hard a layout is before any learning (the layout calibration's figures):
 // the mean block-0 test score and the goals of the first training block of

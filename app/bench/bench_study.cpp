@@ -56,7 +56,7 @@ void printHelp() {
         "  --threaded T   1: the engine's threads, as cotilt-run (default); 0: one thread\n"
         "  --updates-scale X  multiply every offline burst (default 1; for quick looks)\n"
         "  --db FILE      keep the study database there (default: a temporary file)\n",
-        sacOverrideHelp);
+        sacOverrideHelp().c_str());
 }
 
 // --mode wall: the first session's wall time.

@@ -52,7 +52,7 @@ void printHelp() {
         "  --threaded T   1: the engine's threads, as cotilt-run (default); 0: one thread\n"
         "  --updates-scale X  multiply every offline burst (default 1; for quick looks)\n"
         "  --db FILE      keep the study database there (default: a temporary file)\n",
-        sacOverrideHelp);
+        sacOverrideHelp().c_str());
 }
 
 // Subject k's partner: levels 0.30..0.70 (intermediate is 0.50), visited with

@@ -32,10 +32,9 @@ const char* const kUsageTemplate =
     "                        spread from novice to expert]\n"
     "  --preset NAME         agent hyper-parameters: @PRESETS@\n"
     "  --sac F=V,...         SacConfig fields on top of the preset, e.g. lr=0.0003,batchSize=64\n"
-    "                        (lr alphaLr alphaMin initialAlpha learnAlpha targetEntropy batchSize\n"
-    "                        gamma tau normalizeObservations obsClip obsScale=5:5:4:4:10:10\n"
-    "                        randomUntilFirstReward variant=twinq|value activation=tanh|relu\n"
-    "                        hidden=64x64); recorded as the session's preset \"paper+F=V,...\"\n"
+    "                        or obsScale=5:5:4:4:10:10, variant=twinq|value, hidden=64x64;\n"
+    "                        recorded as the session's preset \"paper+F=V,...\". The fields:\n"
+    "@SACFIELDS@"
     "  --subjects N          a simulated study of N subjects [1]\n"
     "  --design FILE         a study design (docs/study-design.md): its protocol, layout,\n"
     "                        preset, subjects, seed and each subject's order of conditions\n"
@@ -79,7 +78,8 @@ QString usageText() {
     names.replace(QStringLiteral(", "), QStringLiteral(" | "));
     return QString::fromUtf8(kUsageTemplate)
         .replace(QStringLiteral("@PRESETS@"),
-                 QStringLiteral("%1 [%2]").arg(names, defaultPresetName()));
+                 QStringLiteral("%1 [%2]").arg(names, defaultPresetName()))
+        .replace(QStringLiteral("@SACFIELDS@"), sacOverrideFieldsHelp(24, 96));
 }
 
 QString fmt(double v, int decimals) {

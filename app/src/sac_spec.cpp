@@ -60,6 +60,21 @@ QStringList sacOverrideFields() {
             "hidden"};
 }
 
+QString sacOverrideFieldsHelp(int indent, int width) {
+    const QString pad(indent, QLatin1Char(' '));
+    QString text, line;
+    for (const QString& f : sacOverrideFields()) {
+        if (!line.isEmpty() && pad.size() + line.size() + 1 + f.size() > width) {
+            text += pad + line + QLatin1Char('\n');
+            line.clear();
+        }
+        line += (line.isEmpty() ? QString() : QStringLiteral(" ")) + f;
+    }
+    if (!line.isEmpty())
+        text += pad + line + QLatin1Char('\n');
+    return text;
+}
+
 agent::SacConfig applySacOverrides(agent::SacConfig c, const std::string& spec) {
     std::size_t pos = 0;
     while (pos < spec.size()) {

@@ -6,6 +6,7 @@
 
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/protocol.h"
+#include "cotilt/app/sac_spec.h"
 #include "cotilt/app/study_database.h"
 #include "cotilt/robot/rig_calibration.h"
 #include "cotilt/robot/rig_environment.h"
@@ -15,6 +16,7 @@
 #include <QCryptographicHash>
 #include <QFile>
 #include <QProcess>
+#include <QRegularExpression>
 #include <QSqlQuery>
 #include <QTemporaryDir>
 #include <QtTest>
@@ -66,6 +68,9 @@ private slots:
             QStringLiteral("agent hyper-parameters: paper | paper-n3 | sb3 [%1]")
                 .arg(app::defaultPresetName());
         QVERIFY2(r.out.contains(presets), qPrintable(r.out));
+        // So do the --sac fields: every one the parser knows is listed.
+        for (const QString& field : app::sacOverrideFields())
+            QVERIFY2(r.out.contains(QRegularExpression("\\s" + field + "\\s")), qPrintable(field));
     }
 
     void badArgumentsExitTwoAndWriteNothing_data() {

@@ -19,6 +19,10 @@ namespace cotilt::app {
 // naming the field and the value; the result is validated.
 agent::SacConfig applySacOverrides(agent::SacConfig base, const std::string& overrides);
 QStringList sacOverrideFields();
+// sacOverrideFields() for a help text: the names separated by spaces, in lines
+// of at most `width` characters, each indented by `indent` spaces and ended by
+// a newline.
+QString sacOverrideFieldsHelp(int indent, int width);
 
 // "paper" or "paper+field=value,...". Throws std::invalid_argument (an unknown
 // preset, a bad field).
