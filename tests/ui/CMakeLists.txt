@@ -31,7 +31,7 @@ cotilt_add_test(NAME test_ui_close_mid_session
 # The GUI thread stays responsive during sb3 updates; the tray view's fps.
 cotilt_add_test(NAME test_ui_gui_responsiveness GL
   SOURCES test_gui_responsiveness.cpp gui_test_support.h
-  LIBS cotilt_ui TIMEOUT 90)
+  LIBS cotilt_ui TIMEOUT 150)
 
 # The README's screenshot (not a test): see the comment at the top of the file.
 add_executable(cotilt-ui-screenshot screenshot_main_window.cpp gui_test_support.h)

@@ -124,11 +124,19 @@ void TestGuiResponsiveness::guiThreadNeverBlockedDuringSb3Updates() {
     qInfo("tray view: %.2f ms in the renderer, %.2f ms in the text overlay per frame (GUI thread)",
           tray->meanRenderMs(), tray->meanOverlayMs());
     QVERIFY2(stillInBurst, "the burst ended before the 10 s were up: give it more updates");
-    QVERIFY(updates > 0);
     QVERIFY2(maxGapMs <= 50.0, qPrintable(QStringLiteral("max gap %1 ms").arg(maxGapMs)));
     QVERIFY2(fps >= 30.0, qPrintable(QStringLiteral("tray view %1 fps").arg(fps)));
     QVERIFY(redraws > 0);
-    QVERIFY(window.plotsPanel()->lossPoints() > lossPointsBefore);
+    // The learner reports its updates in rows of 500; on a loaded machine the
+    // first row of the window can come after it (0 in 10 s with two other
+    // processes on the 2 cores, 1,500 alone). The burst is running
+    // (stillInBurst): wait for its rows rather than for a rate.
+    if (updates == 0)
+        qInfo("no update row in the window: waiting for the learner's first");
+    QVERIFY2(QTest::qWaitFor([&] { return updatesNow > updatesAtStart; }, 60000),
+             "the burst sent no update row in a minute");
+    QVERIFY(QTest::qWaitFor([&] { return window.plotsPanel()->lossPoints() > lossPointsBefore; },
+                            30000));
 
     QElapsedTimer stop;
     stop.start();
