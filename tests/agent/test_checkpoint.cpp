@@ -136,6 +136,7 @@ private slots:
 private:
     QTemporaryDir m_dir;
     std::string path(const char* name) const { return (m_dir.path() + "/" + name).toStdString(); }
+    void olderVersionLoads(std::uint32_t version, const SacConfig& newer, const char* reason);
 };
 
 void TestCheckpoint::init() {
@@ -309,32 +310,45 @@ void TestCheckpoint::otherObservationScaleIsRefused() {
     QCOMPARE(same.replaySize(), std::size_t(20));
 }
 
-void TestCheckpoint::versionOneFilesLoadWithoutAScale() {
+// A file of `version` made from this build's: it loads into an agent of the
+// old layout and continues bit-identically; `newer` (with the setting that
+// version lacks) refuses it, naming `reason`.
+void TestCheckpoint::olderVersionLoads(std::uint32_t version, const SacConfig& newer,
+                                       const char* reason) {
     SacConfig raw = testConfig();
-    raw.normalizeObservations = false; // so that only the scale differs below
+    raw.normalizeObservations = false; // so that only the setting under test differs
     SacAgent a(raw);
-    feed(a, 20, 6);
-    const std::string v3 = path("v3.ckpt");
-    a.saveCheckpoint(v3);
-    const std::string bytes = olderVersion(readBytes(v3), 1, raw);
+    feed(a, 50, 8);
+    for (int i = 0; i < 10; ++i)
+        a.update();
+    const std::string current = path("current.ckpt");
+    a.saveCheckpoint(current);
+    const std::string bytes = olderVersion(readBytes(current), version, raw);
     QVERIFY(!bytes.empty());
-    const std::string v1 = path("v1.ckpt");
-    writeBytes(v1, bytes);
-
+    const std::string old = path(qPrintable(QString("v%1.ckpt").arg(version)));
+    writeBytes(old, bytes);
     SacAgent b(raw);
-    b.loadCheckpoint(v1);
-    QCOMPARE(b.replaySize(), std::size_t(20));
+    b.loadCheckpoint(old);
+    QCOMPARE(b.replaySize(), a.replaySize());
     QCOMPARE(b.updateCount(), a.updateCount());
+    expectSameContinuation(a, b, 50);
 
-    SacConfig scaled = raw;
-    scaled.obsScale = {5.f, 5.f, 4.f, 4.f, 10.f, 10.f};
-    SacAgent c(scaled);
+    SacAgent c(newer);
     try {
-        c.loadCheckpoint(v1);
-        QFAIL("a version 1 checkpoint (raw inputs) was accepted by a scaled agent");
+        c.loadCheckpoint(old);
+        QFAIL(qPrintable(QString("a version %1 checkpoint was accepted by an agent with the newer "
+                                 "setting")
+                             .arg(version)));
     } catch (const CheckpointError& e) {
-        QVERIFY2(QString(e.what()).contains("none (version 1 file)"), e.what());
+        QVERIFY2(QString(e.what()).contains(reason), e.what());
     }
+}
+
+void TestCheckpoint::versionOneFilesLoadWithoutAScale() {
+    SacConfig scaled = testConfig();
+    scaled.normalizeObservations = false;
+    scaled.obsScale = {5.f, 5.f, 4.f, 4.f, 10.f, 10.f}; // networks of raw inputs: refused
+    olderVersionLoads(1, scaled, "none (version 1 file)");
 }
 
 void TestCheckpoint::robustSettingsResumeBitIdentically() {
@@ -383,32 +397,10 @@ void TestCheckpoint::robustSettingsResumeBitIdentically() {
 }
 
 void TestCheckpoint::versionTwoFilesLoadWithoutCriticLayerNorm() {
-    SacConfig raw = testConfig();
-    raw.normalizeObservations = false;
-    SacAgent a(raw);
-    feed(a, 50, 8);
-    for (int i = 0; i < 10; ++i)
-        a.update();
-    const std::string v3 = path("v3b.ckpt");
-    a.saveCheckpoint(v3);
-    const std::string bytes = olderVersion(readBytes(v3), 2, raw);
-    QVERIFY(!bytes.empty());
-    const std::string v2 = path("v2.ckpt");
-    writeBytes(v2, bytes);
-    SacAgent b(raw);
-    b.loadCheckpoint(v2);
-    QCOMPARE(b.updateCount(), a.updateCount());
-    expectSameContinuation(a, b, 50);
-
-    SacConfig ln = raw;
+    SacConfig ln = testConfig();
+    ln.normalizeObservations = false;
     ln.criticLayerNorm = true;
-    SacAgent c(ln);
-    try {
-        c.loadCheckpoint(v2);
-        QFAIL("a version 2 checkpoint was accepted by an agent with layer-normalised critics");
-    } catch (const CheckpointError& e) {
-        QVERIFY2(QString(e.what()).contains("off (version 2 file)"), e.what());
-    }
+    olderVersionLoads(2, ln, "off (version 2 file)");
 }
 
 void TestCheckpoint::criticEnsembleResumesBitIdentically() {
@@ -443,61 +435,17 @@ void TestCheckpoint::criticEnsembleResumesBitIdentically() {
 }
 
 void TestCheckpoint::versionThreeFilesLoadIntoTwinCritics() {
-    SacConfig raw = testConfig();
-    raw.normalizeObservations = false;
-    SacAgent a(raw);
-    feed(a, 50, 4);
-    for (int i = 0; i < 10; ++i)
-        a.update();
-    const std::string v4 = path("v4.ckpt");
-    a.saveCheckpoint(v4);
-    const std::string bytes = olderVersion(readBytes(v4), 3, raw);
-    QVERIFY(!bytes.empty());
-    const std::string v3 = path("v3c.ckpt");
-    writeBytes(v3, bytes);
-    SacAgent b(raw);
-    b.loadCheckpoint(v3);
-    QCOMPARE(b.updateCount(), a.updateCount());
-    expectSameContinuation(a, b, 50);
-
-    SacConfig redq = raw;
+    SacConfig redq = testConfig();
+    redq.normalizeObservations = false;
     redq.criticEnsemble = 5;
-    SacAgent r(redq);
-    try {
-        r.loadCheckpoint(v3);
-        QFAIL("a version 3 checkpoint (twin critics) was accepted by an agent of 5 critics");
-    } catch (const CheckpointError& e) {
-        QVERIFY2(QString(e.what()).contains("2 critics (version 3 file)"), e.what());
-    }
+    olderVersionLoads(3, redq, "2 critics (version 3 file)");
 }
 
 void TestCheckpoint::versionFourFilesLoadWithoutATestActorAverage() {
-    SacConfig raw = testConfig();
-    raw.normalizeObservations = false;
-    SacAgent a(raw);
-    feed(a, 50, 8);
-    for (int i = 0; i < 10; ++i)
-        a.update();
-    const std::string v5 = path("v5.ckpt");
-    a.saveCheckpoint(v5);
-    const std::string bytes = olderVersion(readBytes(v5), 4, raw);
-    QVERIFY(!bytes.empty());
-    const std::string v4 = path("v4a.ckpt");
-    writeBytes(v4, bytes);
-    SacAgent b(raw);
-    b.loadCheckpoint(v4);
-    QCOMPARE(b.updateCount(), a.updateCount());
-    expectSameContinuation(a, b, 50);
-
-    SacConfig averaged = raw;
+    SacConfig averaged = testConfig();
+    averaged.normalizeObservations = false;
     averaged.testActorTau = 0.001f;
-    SacAgent r(averaged);
-    try {
-        r.loadCheckpoint(v4);
-        QFAIL("a version 4 checkpoint was accepted by an agent with a test actor average");
-    } catch (const CheckpointError& e) {
-        QVERIFY2(QString(e.what()).contains("off (version 4 file)"), e.what());
-    }
+    olderVersionLoads(4, averaged, "off (version 4 file)");
 }
 
 void TestCheckpoint::writeIsAtomic() {
