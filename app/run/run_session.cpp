@@ -137,11 +137,15 @@ SessionOutcome runJob(QCoreApplication& app, ExperimentController& controller, c
                           .arg(p.stepsPlanned)
                           .arg(p.updates)
                           .arg(p.updatesPlanned);
-            const QString line = QStringLiteral("[%1 %2] block %3/%4 %5, ETA %6")
-                                     .arg(protocolName, job.code)
-                                     .arg(p.block)
-                                     .arg(p.blocks - 1)
-                                     .arg(what, formatDuration(p.etaSeconds));
+            // The human-human trials are recorded as a block after the
+            // protocol's ("block 2/1"): name them instead.
+            const QString where =
+                p.phase == Phase::HumanHuman
+                    ? QString()
+                    : QStringLiteral("block %1/%2 ").arg(p.block).arg(p.blocks - 1);
+            const QString line =
+                QStringLiteral("[%1 %2] %3%4, ETA %5")
+                    .arg(protocolName, job.code, where, what, formatDuration(p.etaSeconds));
             if (tty) {
                 std::fprintf(stderr, "\r%-100s", qPrintable(line));
                 printedLine = true;

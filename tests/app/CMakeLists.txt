@@ -41,6 +41,11 @@ cotilt_add_test(NAME test_twin_hh_partner SOURCES test_twin_hh_partner.cpp test_
 cotilt_add_test(NAME test_cli SOURCES test_cli.cpp LIBS cotilt_app cotilt_robot TIMEOUT 120)
 target_compile_definitions(test_cli PRIVATE COTILT_RUN_BINARY="$<TARGET_FILE:cotilt-run>")
 add_dependencies(test_cli cotilt-run)
+# cotilt-run's hand-over on the rig through the binaries: a cotilt-twin process, Enter on a pipe.
+cotilt_add_test(NAME test_cli_rig_handover SOURCES test_cli_rig_handover.cpp LIBS cotilt_app cotilt_robot TIMEOUT 120)
+target_compile_definitions(test_cli_rig_handover PRIVATE COTILT_RUN_BINARY="$<TARGET_FILE:cotilt-run>"
+  COTILT_TWIN_BINARY="$<TARGET_FILE:cotilt-twin>")
+add_dependencies(test_cli_rig_handover cotilt-run cotilt-twin)
 # cotilt-twin --partner keyboard: the binary with keys on a pipe and on a pty.
 cotilt_add_test(NAME test_twin_keyboard SOURCES test_twin_keyboard.cpp LIBS cotilt_twin TIMEOUT 60)
 target_compile_definitions(test_twin_keyboard PRIVATE COTILT_TWIN_BINARY="$<TARGET_FILE:cotilt-twin>")
