@@ -116,7 +116,8 @@ Outcome runSession(const QString& dir, bool answer) {
         run.write("\n");
         run.waitForBytesWritten(5000);
     }
-    if (!run.waitForFinished(60000)) {
+    // waitForFinished() is false for a process that has already finished.
+    if (run.state() != QProcess::NotRunning && !run.waitForFinished(60000)) {
         run.kill();
         run.waitForFinished(5000);
         o.err = "cotilt-run did not finish: " + QString::fromUtf8(err);
