@@ -37,6 +37,16 @@ SacConfig SacConfig::preset(std::string_view name) {
         c.nStep = 3;
         return c;
     }
+    if (name == "paper-n3-droq") {
+        // paper-n3 with DroQ's critics (layer normalisation, dropout 0.01):
+        // the fewest collapses measured on the robustness suite (2 of 180,
+        // paper 9), 166 runs at >= 0.9 of the human-human baseline (paper
+        // 168), and half paper's update rate (docs/learner-robustness.md).
+        c = preset("paper-n3");
+        c.criticLayerNorm = true;
+        c.criticDropout = 0.01f;
+        return c;
+    }
     if (name == "sb3") {
         c.hidden = {256, 256};
         c.activation = Activation::ReLU;
@@ -53,7 +63,8 @@ SacConfig SacConfig::preset(std::string_view name) {
 }
 
 const std::vector<std::string_view>& SacConfig::presetNames() {
-    static const std::vector<std::string_view> names = {"paper", "paper-n3", "sb3"};
+    static const std::vector<std::string_view> names = {"paper", "paper-n3", "paper-n3-droq",
+                                                        "sb3"};
     return names;
 }
 

@@ -87,7 +87,8 @@ void TestBehaviour::unknownPresetAndBadSettingsAreNamed() {
         QFAIL("unknown preset accepted");
     } catch (const std::invalid_argument& e) {
         QVERIFY2(QString(e.what()).contains("'papr'"), e.what());
-        QVERIFY2(QString(e.what()).contains("known presets: paper, paper-n3, sb3"), e.what());
+        QVERIFY2(QString(e.what()).contains("known presets: paper, paper-n3, paper-n3-droq, sb3"),
+                 e.what());
     }
     SacConfig c = SacConfig::preset("paper");
     c.tau = 1.5f;
@@ -131,6 +132,19 @@ void TestBehaviour::paperN3IsPaperWithItsSettings() {
     QCOMPARE(r.criticDropout, p.criticDropout);
     QCOMPARE(r.criticEnsemble, p.criticEnsemble);
     QCOMPARE(r.resetInterval, p.resetInterval);
+
+    // paper-n3-droq: paper-n3 with DroQ's critics, nothing else.
+    SacConfig d = SacConfig::preset("paper-n3-droq");
+    QVERIFY(d.criticLayerNorm);
+    QCOMPARE(d.criticDropout, 0.01f);
+    d.criticLayerNorm = r.criticLayerNorm;
+    d.criticDropout = r.criticDropout;
+    QCOMPARE(d.nStep, r.nStep);
+    QCOMPARE(d.actorWaitsForFirstReward, r.actorWaitsForFirstReward);
+    QCOMPARE(d.hidden, r.hidden);
+    QCOMPARE(d.lr, r.lr);
+    QCOMPARE(d.obsScale, r.obsScale);
+    QCOMPARE(d.testActorTau, r.testActorTau);
 }
 
 void TestBehaviour::sameSeedSameRun() {
