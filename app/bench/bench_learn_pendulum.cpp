@@ -4,6 +4,7 @@
 // episodes. Common SAC implementations reach about −150 to −200 at 20,000 steps.
 
 #include "bench_options.h"
+#include "bench_session.h"
 
 #include "cotilt/agent/pendulum.h"
 #include "cotilt/agent/sac_agent.h"
@@ -58,7 +59,7 @@ int benchLearnPendulum(const Args& args) {
         config.obsDim = Pendulum::kObsDim;
         config.obsScale.clear(); // the paper preset's scale is the tray state's
         config.actDim = Pendulum::kActDim;
-        config.randomUntilFirstReward = false; // Pendulum's rewards are never positive
+        withoutRandomPhase(config); // Pendulum's rewards are never positive
         config.alphaMin = 0;
         config.alphaLr = config.lr;
         config.seed = seed;

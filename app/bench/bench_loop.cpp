@@ -6,6 +6,7 @@
 
 #include "bench_options.h"
 #include "bench_registry.h"
+#include "bench_session.h"
 
 #include "cotilt/app/control_loop.h"
 #include "cotilt/app/learner_worker.h"
@@ -54,7 +55,7 @@ int runLoop(const Args& args) {
     QTemporaryDir tmp;
     auto slot = std::make_shared<PolicySlot>();
     agent::SacConfig sac = agent::SacConfig::preset(opt.str("preset"));
-    sac.randomUntilFirstReward = false; // the policy network runs at every step
+    withoutRandomPhase(sac); // the policy network runs at every step
     LearnerConfig lc;
     lc.synchronous = false;
     auto* learner = new LearnerWorker(sac, slot, lc);

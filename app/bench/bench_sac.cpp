@@ -167,7 +167,7 @@ SacConfig benchConfig(const BenchOptions& o) {
     else if (variant != "twinq")
         throw std::invalid_argument("option '--variant' must be twinq or value, got '" + variant +
                                     "'");
-    c.randomUntilFirstReward = false; // measure the learner, not the random phase
+    withoutRandomPhase(c); // measure the learner, not the random phase
     c.replayCapacity = std::max<std::size_t>(c.replayCapacity, 100000);
     return c;
 }

@@ -95,6 +95,11 @@ Difficulty randomAgentDifficulty(const sim::Layout& layout, int seeds, const QSt
     return d;
 }
 
+void withoutRandomPhase(agent::SacConfig& c) {
+    c.randomUntilFirstReward = false;
+    c.actorWaitsForFirstReward = false;
+}
+
 std::string sacOverrideHelp() {
     return "  --sac F=V,...  SacConfig fields on top of the preset, e.g. lr=0.0003 or\n"
            "                 obsScale=5:5:2:2:10:10, variant=twinq|value, hidden=64x64. The "

@@ -46,6 +46,10 @@ void scaleUpdates(app::Protocol& protocol, double scale);
 agent::SacConfig sacOverrides(const std::string& preset, const std::string& spec);
 // The help of --sac, with app::sacOverrideFields().
 std::string sacOverrideHelp();
+// A learner that acts from its first step (the speed and loop benches, Pendulum):
+// no random phase, and so no actor waiting for the phase's end
+// (actorWaitsForFirstReward, which the paper-n3 presets set, needs the phase).
+void withoutRandomPhase(agent::SacConfig& c);
 
 // How hard a layout is before any learning (the layout calibration's figures):
 // the mean block-0 test score and the goals of the first training block of

@@ -13,6 +13,7 @@
 #include <QJsonDocument>
 #include <QJsonObject>
 #include <QProcess>
+#include <QRegularExpression>
 #include <QTemporaryDir>
 #include <QtTest>
 
@@ -127,6 +128,25 @@ private slots:
             const Run check =
                 bench({"sim", "--mode", "check", "--layout", o.value("file").toString()});
             QVERIFY2(check.exitCode == 0, qPrintable(check.out + check.err));
+        }
+    }
+
+    void everyPresetRunsInTheSpeedBenches() {
+        // The presets as the bench lists them; each runs in the benches that
+        // take the random phase out (paper-n3's waiting actor needs the phase,
+        // and was refused there).
+        const Run help = bench({"sac", "--help"});
+        const QRegularExpression line("P: ([a-z0-9, -]+) \\(default");
+        const QRegularExpressionMatch m = line.match(help.out + help.err);
+        QVERIFY2(m.hasMatch(), qPrintable(help.out + help.err));
+        const QStringList presets = m.captured(1).split(", ");
+        QVERIFY2(presets.contains("paper-n3-droq"), qPrintable(m.captured(1)));
+        for (const QString& p : presets) {
+            Run r = bench({"sac", "--seconds", "0.2", "--bound-seconds", "0.1", "--preset", p});
+            QVERIFY2(r.exitCode == 0, qPrintable(p + ": " + r.err));
+            r = bench({"learn-pendulum", "--steps", "300", "--warmup", "100", "--eval-every", "0",
+                       "--preset", p});
+            QVERIFY2(r.exitCode == 0, qPrintable(p + ": " + r.err));
         }
     }
 
