@@ -133,7 +133,9 @@ void TestBehaviour::paperN3IsPaperWithItsSettings() {
     QCOMPARE(r.criticEnsemble, p.criticEnsemble);
     QCOMPARE(r.resetInterval, p.resetInterval);
 
-    // paper-n3-droq: paper-n3 with DroQ's critics, nothing else.
+    // paper-n3-droq: paper-n3 with DroQ's critics; the settings below (its
+    // returns, waiting actor, networks, learning rate, scale, test policy)
+    // are paper-n3's. SacConfig has no ==, so this is not every field.
     SacConfig d = SacConfig::preset("paper-n3-droq");
     QVERIFY(d.criticLayerNorm);
     QCOMPARE(d.criticDropout, 0.01f);
