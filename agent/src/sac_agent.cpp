@@ -258,6 +258,9 @@ void SacAgent::clearReplay() {
 std::size_t SacAgent::replaySize() const {
     return m_impl->replay.size();
 }
+const ReplayBuffer& SacAgent::replay() const {
+    return m_impl->replay;
+}
 std::uint64_t SacAgent::updateCount() const {
     return m_impl->updates;
 }

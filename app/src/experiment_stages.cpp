@@ -3,6 +3,7 @@
 
 #include "experiment_internal.h"
 
+#include "cotilt/app/session_factory.h"
 #include "cotilt/app/simulated_person.h"
 
 #include <QDateTime>
@@ -130,7 +131,10 @@ SegmentPlan ExperimentController::planFor(const Stage& stage) {
     plan.stepBudget = stage.steps;
     plan.episodeStepCap = m_setup.protocol.episodeStepCap;
     plan.firstIndex = 0;
-    plan.feedLearner = stage.phase == Phase::Train;
+    // Test trials feed the learner only where the learner asks for it
+    // (SacConfig::learnFromTests); probe trials never do.
+    plan.feedLearner = stage.phase == Phase::Train ||
+                       (stage.phase == Phase::Test && sacConfigOf(m_setup).learnFromTests);
     const SessionSeeds& seeds = m_plan.seeds();
     plan.rngSeed = seeds.actions(stage.block, stage.phase);
     plan.environmentSeed = seeds.tray(stage.block, stage.phase);

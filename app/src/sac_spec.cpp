@@ -55,6 +55,7 @@ QStringList sacOverrideFields() {
             "criticEnsemble",
             "targetSubset",
             "testActorTau",
+            "learnFromTests",
             "variant",
             "activation",
             "hidden"};
@@ -155,6 +156,8 @@ agent::SacConfig applySacOverrides(agent::SacConfig c, const std::string& spec) 
             c.targetSubset = int(whole());
         else if (key == "testActorTau")
             c.testActorTau = float(number());
+        else if (key == "learnFromTests")
+            c.learnFromTests = number() != 0;
         else if (key == "variant")
             c.variant = choice("value", "twinq") ? agent::SacVariant::ValueNetwork
                                                  : agent::SacVariant::TwinQ;

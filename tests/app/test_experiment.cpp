@@ -3,8 +3,11 @@
 // concurrent schedule, an experimenter's abort, and short learning runs
 // (four seeds) whose curves must rise.
 
+#include "cotilt/agent/replay_buffer.h"
+#include "cotilt/agent/sac_agent.h"
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/protocol.h"
+#include "cotilt/app/sac_spec.h"
 #include "cotilt/app/study_database.h"
 #include "cotilt/sim/layout.h"
 #include "support/session_support.h"
@@ -107,6 +110,52 @@ private slots:
         QCOMPARE(curve.count(), 2);
         QVERIFY(episodes.count() >= 7); // ≥ 1 training episode + 2 + 2 tests + 2 human–human
         checkSmokeSession(path, id);
+    }
+
+    // SacConfig::learnFromTests: the test trials' transitions, and only theirs,
+    // join the training transitions in the replay buffer (the checkpoint after
+    // block 1 holds it); probe trials do not.
+    void learnFromTestsFeedsTheTestTrials() {
+        QTemporaryDir dir;
+        for (const bool learn : {false, true}) {
+            const QString path = dir.filePath(QString("learn%1.sqlite").arg(int(learn)));
+            Protocol protocol = shipped("smoke");
+            protocol.blocks[1].probeTrials = 1;
+            SessionSetup setup = setupFor(protocol);
+            setup.preset = learn ? "paper+learnFromTests=1" : "paper";
+            ExperimentController c(path);
+            const qint64 id = c.prepareSession(addSubject(path), setup);
+            const SessionOutcome out = c.run();
+            QVERIFY2(out.completed, qPrintable(out.message));
+
+            StudyDatabase db(path);
+            std::size_t trainSteps = 0, testSteps = 0;
+            EpisodeRecord lastTest;
+            for (const EpisodeRecord& e : db.episodes(id)) {
+                if (e.phase == Phase::Train)
+                    trainSteps += std::size_t(e.steps);
+                if (e.phase == Phase::Test) {
+                    testSteps += std::size_t(e.steps);
+                    lastTest = e;
+                }
+            }
+            QCOMPARE(trainSteps, std::size_t(50));
+            QVERIFY(testSteps >= 4); // 4 test trials of 1 to 200 steps
+            agent::SacAgent agent(sacConfigFromPresetSpec(setup.preset));
+            agent.loadCheckpoint(db.checkpointForBlock(id, 1)->path.toStdString());
+            QCOMPARE(agent.replaySize(), learn ? trainSteps + testSteps : trainSteps);
+            if (!learn)
+                continue;
+            // The last test trial is the last thing stored, as it was recorded
+            // (the probe trial after it is not).
+            const auto tr = db.transitions(id, lastTest.attempt, lastTest.seq);
+            const agent::ReplayBuffer& replay = agent.replay();
+            const std::size_t last = replay.nextIndex() - 1;
+            QCOMPARE(replay.reward(last), tr.back().reward);
+            QCOMPARE(replay.action(last)[0], tr.back().agentAction);
+            for (int i = 0; i < 6; ++i)
+                QCOMPARE(replay.nextObs(last)[i], tr.back().nextState[std::size_t(i)]);
+        }
     }
 
     void sameSeedSameSession() {

@@ -14,6 +14,8 @@
 
 namespace cotilt::agent {
 
+class ReplayBuffer;
+
 struct UpdateMetrics {
     float criticLoss = 0; // Q loss (sum of both critics' MSE; ValueNetwork: + V's MSE)
     float actorLoss = 0;  // mean(α log π − Q)
@@ -87,6 +89,7 @@ public:
     void clearReplay();
 
     std::size_t replaySize() const;
+    const ReplayBuffer& replay() const; // read-only: what the agent has stored
     std::uint64_t updateCount() const;
     const SacConfig& config() const;
     float alpha() const;

@@ -147,6 +147,15 @@ struct SacConfig {
     // restarts as one after a reset. Stored in checkpoints (version 5).
     float testActorTau = 0.0f;
 
+    // The test episodes' transitions go into the replay buffer too (read by the
+    // session, not by the agent: it only sees more transitions). The test
+    // policy is the mean action, and a burst can leave it where the training
+    // episodes, with their noise, seldom went: a corner, the dead band at a
+    // wall (docs/learner-robustness.md). With this the next burst learns from
+    // the states the mean action reached. Tests still run the policy of the
+    // last burst and add no updates; only their data is kept.
+    bool learnFromTests = false;
+
     float logStdMin = -20.0f; // clamp of the policy's log standard deviation
     float logStdMax = 2.0f;
 
