@@ -82,11 +82,15 @@ struct RunFigures {
     QString message;
     double finalMean = 0, worstAfter2 = 0, hhMean = 0, ratio = 0, wall = 0;
     bool collapse = false;
-    int stepsTo150 = -1;     // -1: never
+    int stepsTo150 = -1; // -1: never
+    // The transitions the learner had been given by then: the training steps,
+    // and with SacConfig::learnFromTests the earlier blocks' test steps too.
+    qint64 learnedTo150 = -1;
     int firstGoalBlock = -1; // the training block of the first goal; -1: none
 };
 
-RunFigures figuresOf(const Job& job, const RunResult& r, const StudyDatabase& db) {
+RunFigures figuresOf(const Job& job, const RunResult& r, const StudyDatabase& db,
+                     bool testsFeedTheLearner) {
     RunFigures f;
     f.job = job;
     f.completed = r.outcome.completed;
@@ -116,6 +120,8 @@ RunFigures figuresOf(const Job& job, const RunResult& r, const StudyDatabase& db
     for (const EpisodeRecord& e : db.episodes(r.sessionId, training))
         if (e.reached && (f.firstGoalBlock < 0 || e.block < f.firstGoalBlock))
             f.firstGoalBlock = e.block;
+    f.learnedTo150 =
+        learnedStepsUntilTestMean(curve, db.episodes(r.sessionId), testsFeedTheLearner, 150.0);
     const SubjectComparison c = compareSession(db, r.sessionId);
     f.hhMean = c.humanHuman.n > 0 ? c.humanHuman.mean : std::numeric_limits<double>::quiet_NaN();
     f.ratio = f.hhMean > 0 ? f.finalMean / f.hhMean : std::numeric_limits<double>::quiet_NaN();
@@ -134,7 +140,7 @@ void printSummary(const char* part, const std::vector<RunFigures>& runs, const s
                   const std::string& sac, double wall) {
     int n = 0, collapses = 0, ratio90 = 0, never = 0, failed = 0;
     double finalSum = 0, ratioSum = 0, worst = 1e9;
-    std::vector<double> steps;
+    std::vector<double> steps, learned;
     for (const RunFigures& f : runs) {
         ++n;
         if (!f.completed) {
@@ -153,17 +159,21 @@ void printSummary(const char* part, const std::vector<RunFigures>& runs, const s
         } else {
             steps.push_back(f.stepsTo150);
         }
+        learned.push_back(f.learnedTo150 < 0 ? std::numeric_limits<double>::infinity()
+                                             : double(f.learnedTo150));
     }
     const int ok = n - failed;
-    const double med = median(steps);
+    const double med = median(steps), medLearned = median(learned);
     std::printf("{\"figure\":\"robustness_summary\",\"part\":\"%s\",\"preset\":%s,\"sac\":%s,"
                 "\"runs\":%d,\"failed\":%d,\"collapses\":%d,\"runs_ratio_ge_0_9\":%d,"
                 "\"fraction_ratio_ge_0_9\":%s,\"median_steps_to_150\":%s,"
-                "\"runs_never_150\":%d,\"mean_final\":%s,\"mean_ratio\":%s,"
-                "\"worst_block_after_2\":%s,\"wall_s\":%s}\n",
+                "\"median_learned_steps_to_150\":%s,\"runs_never_150\":%d,"
+                "\"mean_final\":%s,\"mean_ratio\":%s,\"worst_block_after_2\":%s,"
+                "\"wall_s\":%s}\n",
                 part, jsonString(preset).c_str(), jsonString(sac).c_str(), n, failed, collapses,
                 ratio90, ok > 0 ? jsonNumber(double(ratio90) / ok, 3).c_str() : "null",
-                std::isfinite(med) ? jsonNumber(med, 0).c_str() : "null", never,
+                std::isfinite(med) ? jsonNumber(med, 0).c_str() : "null",
+                std::isfinite(medLearned) ? jsonNumber(medLearned, 0).c_str() : "null", never,
                 ok > 0 ? jsonNumber(finalSum / ok, 1).c_str() : "null",
                 ok > 0 ? jsonNumber(ratioSum / ok, 3).c_str() : "null",
                 worst < 1e9 ? jsonNumber(worst, 1).c_str() : "null", jsonNumber(wall, 1).c_str());
@@ -194,13 +204,15 @@ void printRobustnessHelp() {
 void printRun(const Job& job, const sim::Layout& layout, const RunFigures& f, const RunResult& r) {
     std::printf("{\"figure\":\"robustness_run\",\"layout\":%s,\"held_out\":%s,\"partner\":\"%s\","
                 "\"seed\":%llu,\"completed\":%s,\"final_mean\":%s,\"worst_after_block2\":%s,"
-                "\"collapse\":%s,\"steps_to_150\":%s,\"hh_mean\":%s,\"ratio_to_hh\":%s,"
+                "\"collapse\":%s,\"steps_to_150\":%s,\"learned_steps_to_150\":%s,"
+                "\"hh_mean\":%s,\"ratio_to_hh\":%s,"
                 "\"first_goal_block\":%s,\"curve\":[",
                 jsonString(layout.name).c_str(), job.layout % 4 == 3 ? "true" : "false",
                 job.partner.c_str(), static_cast<unsigned long long>(job.seed),
                 f.completed ? "true" : "false", jsonNumber(f.finalMean, 1).c_str(),
                 jsonNumber(f.worstAfter2, 1).c_str(), f.collapse ? "true" : "false",
                 f.stepsTo150 < 0 ? "null" : std::to_string(f.stepsTo150).c_str(),
+                f.learnedTo150 < 0 ? "null" : std::to_string(f.learnedTo150).c_str(),
                 jsonNumber(f.hhMean, 1).c_str(), jsonNumber(f.ratio, 3).c_str(),
                 f.firstGoalBlock < 0 ? "null" : std::to_string(f.firstGoalBlock).c_str());
     for (std::size_t b = 0; b < r.outcome.learningCurve.size(); ++b)
@@ -329,7 +341,7 @@ int runRobustness(const Args& args) {
                 runSession(dbPath, QStringLiteral("R%1").arg(i + 1), s, threaded, dbMutex);
             std::lock_guard lock(dbMutex);
             StudyDatabase db(dbPath);
-            const RunFigures f = figuresOf(job, r, db);
+            const RunFigures f = figuresOf(job, r, db, sac.learnFromTests);
             figures[i] = f;
             printRun(job, layouts.at(job.layout), f, r);
             std::fflush(stdout);

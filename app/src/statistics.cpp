@@ -189,4 +189,20 @@ int stepsUntilTestMean(const std::vector<LearningCurvePoint>& curve, double scor
     return -1;
 }
 
+qint64 learnedStepsUntilTestMean(const std::vector<LearningCurvePoint>& curve,
+                                 const QVector<EpisodeRecord>& episodes, bool testsFeedTheLearner,
+                                 double score) {
+    const auto reached = std::find_if(curve.begin(), curve.end(), [score](const auto& p) {
+        return p.test.n > 0 && p.test.mean >= score;
+    });
+    if (reached == curve.end())
+        return -1;
+    qint64 steps = 0;
+    for (const EpisodeRecord& e : episodes)
+        if ((e.phase == Phase::Train && e.block <= reached->block) ||
+            (testsFeedTheLearner && e.phase == Phase::Test && e.block < reached->block))
+            steps += e.steps;
+    return steps;
+}
+
 } // namespace cotilt::app

@@ -50,6 +50,7 @@ private slots:
     void learningCurveIsAgainstCumulativeInteractionSteps();
     void comparisonUsesTheLastTestedBlockAndTheFirstTrainingBlock();
     void comparisonFromTheDatabaseSkipsInterruptedRows();
+    void stepsUntilAScoreCountWhatTheLearnerWasGiven();
 };
 
 void TestStatistics::descriptiveStatistics() {
@@ -222,6 +223,41 @@ void TestStatistics::comparisonFromTheDatabaseSkipsInterruptedRows() {
     QVERIFY(c.test.valid);
     QCOMPARE(c.test.t, -1.0 * (190.0 - 185.0) / std::sqrt(50.0 / 2 + 50.0 / 2));
     QCOMPARE(c.test.df, 2.0);
+}
+
+void TestStatistics::stepsUntilAScoreCountWhatTheLearnerWasGiven() {
+    // exp1: 500 training steps a block. Block 2 is the first at a mean >= 150.
+    const auto curve = learningCurve(
+        {block(0, {0, 20}), block(1, {100, 160}), block(2, {150, 170}), block(3, {200})}, exp1());
+    QCOMPARE(stepsUntilTestMean(curve, 150.0), 1000);
+    QCOMPARE(stepsUntilTestMean(curve, 130.0), 500); // block 1
+    QCOMPARE(stepsUntilTestMean(curve, 0.0), 0);
+    QCOMPARE(stepsUntilTestMean(curve, 201.0), -1);
+
+    QVector<EpisodeRecord> episodes;
+    auto add = [&](Phase phase, int b, int steps) {
+        EpisodeRecord e;
+        e.phase = phase;
+        e.block = b;
+        e.steps = steps;
+        episodes.push_back(e);
+    };
+    add(Phase::Test, 0, 200);
+    add(Phase::Test, 0, 181);
+    add(Phase::Train, 1, 300);
+    add(Phase::Train, 1, 200);
+    add(Phase::Test, 1, 101);
+    add(Phase::Test, 1, 41);
+    add(Phase::Probe, 1, 77);
+    add(Phase::Train, 2, 500);
+    add(Phase::Test, 2, 51); // block 2's own tests come after its burst
+    add(Phase::Train, 3, 500);
+    add(Phase::HumanHuman, 4, 60);
+    QCOMPARE(learnedStepsUntilTestMean(curve, episodes, false, 150.0), qint64(1000));
+    QCOMPARE(learnedStepsUntilTestMean(curve, episodes, true, 150.0),
+             qint64(1000 + 200 + 181 + 101 + 41));
+    QCOMPARE(learnedStepsUntilTestMean(curve, episodes, true, 0.0), qint64(0));
+    QCOMPARE(learnedStepsUntilTestMean(curve, episodes, true, 201.0), qint64(-1));
 }
 
 QTEST_GUILESS_MAIN(TestStatistics)

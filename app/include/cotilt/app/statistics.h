@@ -59,6 +59,14 @@ bool learningCollapsed(const std::vector<LearningCurvePoint>& curve, double thre
 // The interaction steps after which a block's test mean first reached
 // `score`; -1 if none did.
 int stepsUntilTestMean(const std::vector<LearningCurvePoint>& curve, double score);
+// The transitions the learner had been given when a block's test mean first
+// reached `score`: the training steps of that block and the ones before, and
+// with `testsFeedTheLearner` (SacConfig::learnFromTests) the test steps of the
+// earlier blocks too; -1 if no block did. Interrupted episodes count as far as
+// they were recorded (a resume keeps their transitions).
+qint64 learnedStepsUntilTestMean(const std::vector<LearningCurvePoint>& curve,
+                                 const QVector<EpisodeRecord>& episodes, bool testsFeedTheLearner,
+                                 double score);
 
 struct SubjectComparison {
     qint64 subjectId = 0;
