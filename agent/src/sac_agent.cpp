@@ -48,6 +48,7 @@ struct SacAgent::Impl {
     std::vector<int> criticOrder; // REDQ: the shuffle that draws the target's subset
     std::uint64_t updates = 0;
     bool rewardSeen = false;
+    bool rewardLearned = false; // an update has run with rewardSeen
     // SacConfig::testActorTau > 0: the average of the actor's weights that
     // gives the deterministic actions.
     std::optional<Mlp<float>> testActor;
@@ -105,6 +106,7 @@ struct SacAgent::Impl {
     }
 
     bool actsRandomly() const { return config.randomUntilFirstReward && !rewardSeen; }
+    bool policyActsRandomly() const { return config.randomUntilFirstReward && !rewardLearned; }
 
     // The networks' inputs: the policy snapshots' transform (normView), batched.
     void normalize(Eigen::MatrixXf& m) const {
@@ -201,7 +203,7 @@ SacAgent& SacAgent::operator=(SacAgent&&) noexcept = default;
 
 void SacAgent::act(const float* obs, float* action, bool deterministic) {
     Impl& d = *m_impl;
-    if (d.actsRandomly()) {
+    if (d.policyActsRandomly()) {
         randomAction(d.rng, action, d.config.actDim);
         return;
     }
@@ -235,6 +237,7 @@ UpdateMetrics SacAgent::update() {
     const SacLosses<float> l = d.core.step(d.batch, true, !random, d.pair, learnActor);
     if (d.testActor && learnActor)
         d.averageActor();
+    d.rewardLearned = d.rewardSeen;
     ++d.updates;
     return UpdateMetrics{l.critic + l.value, l.actor, l.alpha, l.alphaLoss, l.entropy};
 }
@@ -247,7 +250,7 @@ std::shared_ptr<const PolicySnapshot> SacAgent::snapshot() const {
     const Impl& d = *m_impl;
     return std::make_shared<const PolicySnapshot>(d.core.actor(), d.normView, d.config.actDim,
                                                   d.config.logStdMin, d.config.logStdMax,
-                                                  d.actsRandomly(), d.updates, d.testActor);
+                                                  d.policyActsRandomly(), d.updates, d.testActor);
 }
 
 void SacAgent::clearReplay() {
@@ -272,6 +275,9 @@ float SacAgent::alpha() const {
 }
 bool SacAgent::firstRewardSeen() const {
     return m_impl->rewardSeen;
+}
+bool SacAgent::policyActsRandomly() const {
+    return m_impl->policyActsRandomly();
 }
 
 // ---- checkpoint ----------------------------------------------------------
@@ -310,6 +316,7 @@ std::string SacAgent::Impl::serialize() {
     w.put<float>(a.firstMoment()(0));
     w.put<float>(a.secondMoment()(0));
     w.put<std::uint8_t>(rewardSeen ? 1 : 0);
+    w.put<std::uint8_t>(rewardLearned ? 1 : 0); // version 6
     w.put<std::uint64_t>(normalizer.count());
     w.putArray(normalizer.mean().data(), normalizer.mean().size());
     w.putArray(normalizer.sumSquares().data(), normalizer.sumSquares().size());
@@ -434,6 +441,8 @@ void SacAgent::Impl::deserialize(detail::ByteReader& r, const std::string& path,
     a.firstMoment()(0) = r.get<float>("alpha optimiser");
     a.secondMoment()(0) = r.get<float>("alpha optimiser");
     rewardSeen = r.get<std::uint8_t>("first-reward flag") != 0;
+    rewardLearned =
+        version >= 6 ? r.get<std::uint8_t>("first-reward-learned flag") != 0 : rewardSeen;
     const auto count = r.get<std::uint64_t>("normaliser");
     auto mean = r.getArray<double>("normaliser", std::size_t(config.obsDim));
     auto m2 = r.getArray<double>("normaliser", std::size_t(config.obsDim));

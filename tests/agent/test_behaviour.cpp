@@ -231,6 +231,7 @@ void TestBehaviour::actsRandomlyUntilTheFirstReward() {
 
     feed(agent, 1, 7, 10.0f); // the goal
     QVERIFY(agent.firstRewardSeen());
+    QVERIFY(agent.snapshot()->actsRandomly()); // until an update has learned from it
     agent.update();
     QVERIFY(agent.alpha() != alpha0);
     snap = agent.snapshot();

@@ -54,15 +54,26 @@ bool sameBits(float a, float b) {
     return std::memcmp(&a, &b, sizeof a) == 0;
 }
 
-// An older file made from a version 5 file of an agent without a scale,
+// An older file made from a version 6 file of an agent without a scale,
 // without critic layer normalisation, with the twin critics and without a test
 // actor average, so the test knows the layout it claims: version 4 lacks the
 // average's flag (1 byte after the ensemble size), version 3 also the ensemble
 // size (4 bytes after the layer-normalisation flag), version 2 also that flag
 // (1 byte after the scale's array), version 1 also the scale's array (an
 // 8-byte length of 0).
-std::string olderVersion(std::string bytes, std::uint32_t version, const SacConfig& c) {
+std::string olderVersion(std::string bytes, std::uint32_t version, const SacConfig& c,
+                         std::size_t replaySize) {
     const std::size_t header = 8 + 4 + 8 + 8;
+    // Version 5 lacks the first-reward-learned flag, the byte after the
+    // first-reward flag; after it come the normaliser (a count and two arrays
+    // of obsDim doubles) and the replay buffer (size, head, five arrays).
+    const std::size_t od = std::size_t(c.obsDim), ad = std::size_t(c.actDim);
+    const std::size_t tail = 8 + 2 * (8 + 8 * od) + 8 + 8 + 2 * (8 + 4 * replaySize * od) +
+                             (8 + 4 * replaySize * ad) + (8 + 4 * replaySize) + (8 + replaySize);
+    const std::size_t learnedAt = bytes.size() - tail - 1;
+    if (bytes[learnedAt] != bytes[learnedAt - 1]) // the agents here have updated since a reward
+        return {};
+    bytes.erase(learnedAt, 1);
     const std::size_t scaleAt = header + 4 + 4 + 8 + 4 * c.hidden.size() + 1 + 1 + 1;
     std::uint64_t count = 1;
     std::memcpy(&count, bytes.data() + scaleAt, sizeof count);
@@ -70,7 +81,8 @@ std::string olderVersion(std::string bytes, std::uint32_t version, const SacConf
     std::memcpy(&ensemble, bytes.data() + scaleAt + 9, sizeof ensemble);
     if (count != 0 || bytes[scaleAt + 8] != 0 || ensemble != 2 || bytes[scaleAt + 13] != 0)
         return {};
-    bytes.erase(scaleAt + 13, 1);
+    if (version <= 4)
+        bytes.erase(scaleAt + 13, 1);
     if (version <= 3)
         bytes.erase(scaleAt + 9, 4);
     if (version <= 2)
@@ -131,6 +143,7 @@ private slots:
     void criticEnsembleResumesBitIdentically();
     void versionThreeFilesLoadIntoTwinCritics();
     void versionFourFilesLoadWithoutATestActorAverage();
+    void firstRewardBetweenBurstsKeepsThePolicyRandom();
     void writeIsAtomic();
 
 private:
@@ -323,7 +336,7 @@ void TestCheckpoint::olderVersionLoads(std::uint32_t version, const SacConfig& n
         a.update();
     const std::string current = path("current.ckpt");
     a.saveCheckpoint(current);
-    const std::string bytes = olderVersion(readBytes(current), version, raw);
+    const std::string bytes = olderVersion(readBytes(current), version, raw, a.replaySize());
     QVERIFY(!bytes.empty());
     const std::string old = path(qPrintable(QString("v%1.ckpt").arg(version)));
     writeBytes(old, bytes);
@@ -332,6 +345,8 @@ void TestCheckpoint::olderVersionLoads(std::uint32_t version, const SacConfig& n
     QCOMPARE(b.replaySize(), a.replaySize());
     QCOMPARE(b.updateCount(), a.updateCount());
     expectSameContinuation(a, b, 50);
+    if (!reason)
+        return; // every agent of these sizes loads it
 
     SacAgent c(newer);
     try {
@@ -446,6 +461,54 @@ void TestCheckpoint::versionFourFilesLoadWithoutATestActorAverage() {
     averaged.normalizeObservations = false;
     averaged.testActorTau = 0.001f;
     olderVersionLoads(4, averaged, "off (version 4 file)");
+}
+
+// A reward that came into the buffer after the last update (a test trial's,
+// SacConfig::learnFromTests) ends the policy's random phase at the next
+// update, in the agent that was saved and in the one that was loaded: a
+// resumed session acts as the interrupted one would have.
+void TestCheckpoint::firstRewardBetweenBurstsKeepsThePolicyRandom() {
+    SacConfig c = testConfig();
+    c.normalizeObservations = false;
+    c.randomUntilFirstReward = true;
+    SacAgent a(c);
+    float s[6] = {0.1f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f}, act[1] = {0.5f};
+    for (int i = 0; i < 40; ++i)
+        a.addTransition(s, act, -1.0f, s, false);
+    for (int i = 0; i < 5; ++i)
+        a.update();
+    QVERIFY(a.policyActsRandomly());
+    a.addTransition(s, act, 10.0f, s, true); // the goal, after the burst
+    QVERIFY(a.firstRewardSeen());
+    QVERIFY(a.policyActsRandomly());
+    QVERIFY(a.snapshot()->actsRandomly());
+    const std::string file = path("between.ckpt");
+    a.saveCheckpoint(file);
+    SacAgent b(c);
+    b.loadCheckpoint(file);
+    QVERIFY(b.firstRewardSeen());
+    QVERIFY(b.policyActsRandomly());
+    QVERIFY(b.snapshot()->actsRandomly());
+    a.update();
+    b.update();
+    QVERIFY(!a.policyActsRandomly());
+    QVERIFY(!b.snapshot()->actsRandomly());
+    expectSameContinuation(a, b, 20);
+
+    // Version 5 files take the first-reward flag for it.
+    SacAgent fed(c);
+    for (int i = 0; i < 40; ++i)
+        fed.addTransition(s, act, i == 0 ? 10.0f : -1.0f, s, i == 0);
+    fed.update();
+    const std::string v6 = path("fed.ckpt");
+    fed.saveCheckpoint(v6);
+    const std::string v5 = path("fed5.ckpt");
+    writeBytes(v5, olderVersion(readBytes(v6), 5, c, fed.replaySize()));
+    SacAgent old(c);
+    old.loadCheckpoint(v5);
+    QVERIFY(old.firstRewardSeen());
+    QVERIFY(!old.policyActsRandomly());
+    olderVersionLoads(5, c, nullptr);
 }
 
 void TestCheckpoint::writeIsAtomic() {

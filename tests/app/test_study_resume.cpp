@@ -258,10 +258,16 @@ class TestStudyResume : public QObject {
     QTemporaryDir m_dir;
     QString m_protocol, m_studyProtocol;
     Counted m_reference, m_studyReference;
+    // A learner fed its test trials (SacConfig::learnFromTests), run through.
+    Counted m_learnsFromTestsReference;
+    static constexpr const char* kLearnsFromTests = "paper+learnFromTests=1";
 
-    QStringList base(const QString& db) const {
-        return {"--protocol", m_protocol, "--partner", "intermediate",         "--seed",
-                "11",         "--db",     db,          "--commit-interval-ms", "10"};
+    QStringList base(const QString& db, const QString& preset = QString()) const {
+        QStringList args = {"--protocol", m_protocol, "--partner", "intermediate",         "--seed",
+                            "11",         "--db",     db,          "--commit-interval-ms", "10"};
+        if (!preset.isEmpty())
+            args << "--preset" << preset;
+        return args;
     }
     QStringList study(const QString& db) const {
         return {"--protocol", m_studyProtocol,        "--subjects", "3", "--seed", "21", "--db",
@@ -279,6 +285,12 @@ private slots:
         m_reference = counted(ref);
         QVERIFY(!m_reference.transitions.isEmpty());
         QVERIFY(!m_reference.updates.isEmpty());
+        const QString lftRef = m_dir.filePath("reference-lft.sqlite");
+        const RunResult l = runToEnd(base(lftRef, kLearnsFromTests));
+        QVERIFY2(l.exitCode == 0 && !l.crashed, qPrintable(l.stderrText));
+        m_learnsFromTestsReference = counted(lftRef);
+        // The fed tests changed what block 2 learned.
+        QVERIFY(m_learnsFromTestsReference.updates != m_reference.updates);
         const QString studyRef = m_dir.filePath("study-reference.sqlite");
         const RunResult s = runToEnd(study(studyRef));
         QVERIFY2(s.exitCode == 0 && !s.crashed, qPrintable(s.stderrText));
@@ -289,15 +301,21 @@ private slots:
     void resumedSessionEqualsTheUninterruptedOne_data() {
         QTest::addColumn<int>("signal");
         QTest::addColumn<QString>("phase");
+        QTest::addColumn<QString>("preset");
         for (int sig : {SIGKILL, SIGTERM})
             for (const char* phase : {"interaction", "updates", "tests"})
                 QTest::addRow("%s in %s", sig == SIGKILL ? "SIGKILL" : "SIGTERM", phase)
-                    << sig << QString::fromLatin1(phase);
+                    << sig << QString::fromLatin1(phase) << QString();
+        // Blocks 0 and 1's tests feed the learner here: block 2's burst, run
+        // again after the resume, must find them in block 1's checkpoint.
+        QTest::addRow("SIGKILL in updates, learnFromTests")
+            << int(SIGKILL) << QStringLiteral("updates") << QString(kLearnsFromTests);
     }
 
     void resumedSessionEqualsTheUninterruptedOne() {
         QFETCH(int, signal);
         QFETCH(QString, phase);
+        QFETCH(QString, preset);
         // Block 2 is under way and not completed, in the phase named.
         const QString notDone = " AND (SELECT last_completed_block FROM sessions WHERE id = 1) = 1";
         QString sql;
@@ -314,13 +332,14 @@ private slots:
         sql += notDone;
         QString why;
         const QString db = killSomewhere(
-            m_dir, QStringLiteral("killed-%1-%2").arg(signal).arg(phase),
-            [&](const QString& path) { return base(path); }, signal, sql, &why);
+            m_dir,
+            QStringLiteral("killed-%1-%2%3").arg(signal).arg(phase, preset.isEmpty() ? "" : "-lft"),
+            [&](const QString& path) { return base(path, preset); }, signal, sql, &why);
         QVERIFY2(!db.isEmpty(), qPrintable(why));
-        const RunResult r = runToEnd(base(db) + QStringList{"--resume"});
+        const RunResult r = runToEnd(base(db, preset) + QStringList{"--resume"});
         QVERIFY2(r.exitCode == 0 && !r.crashed, qPrintable(r.stderrText));
         QCOMPARE(rows(db, "SELECT attempt FROM sessions"), QStringList{"1"});
-        compareCounted(counted(db), m_reference);
+        compareCounted(counted(db), preset.isEmpty() ? m_reference : m_learnsFromTestsReference);
     }
 
     void studyKilledInEachSubjectFinishesWithResumeAlone_data() {

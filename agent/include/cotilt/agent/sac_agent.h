@@ -43,7 +43,11 @@ public:
     // 5: whether there is a test actor average (SacConfig::testActorTau > 0),
     // and its weights after the networks. Files of versions 1 to 4 have none
     // and load into agents without one.
-    static constexpr std::uint32_t kCheckpointVersion = 5;
+    // 6: whether an update has run with the first reward in the buffer (the
+    // policy's random phase ends then, see policyActsRandomly), after the
+    // first-reward flag. Files of versions 1 to 5 take the first-reward flag
+    // for it: their sessions fed only training trials, which a burst follows.
+    static constexpr std::uint32_t kCheckpointVersion = 6;
 
     // Throws std::invalid_argument for a config that does not validate().
     explicit SacAgent(const SacConfig& config);
@@ -94,6 +98,12 @@ public:
     const SacConfig& config() const;
     float alpha() const;
     bool firstRewardSeen() const; // a reward > firstRewardThreshold is in the buffer
+    // The policy (act(), snapshot()) still acts at random: randomUntilFirstReward
+    // and no update has run since the first reward came into the buffer. A
+    // reward that arrives between bursts (a test trial's, SacConfig::
+    // learnFromTests) ends the random phase at the next update, as a training
+    // trial's does, and a resumed agent acts as the one that was interrupted.
+    bool policyActsRandomly() const;
 
 private:
     struct Impl;
