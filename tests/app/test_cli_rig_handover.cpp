@@ -9,6 +9,7 @@
 #include "cotilt/app/study_database.h"
 #include "cotilt/robot/rig_calibration.h"
 #include "support/run_program.h"
+#include "support/session_support.h"
 
 #include <QProcess>
 #include <QTemporaryDir>
@@ -132,13 +133,6 @@ Outcome runSession(const QString& dir, bool answer) {
     return o;
 }
 
-QStringList eventTypes(const QString& db, qint64 id) {
-    QStringList types;
-    for (const EventRecord& e : StudyDatabase(db).events(id))
-        types << e.type;
-    return types;
-}
-
 } // namespace
 
 class TestCliRigHandover : public QObject {
@@ -154,7 +148,7 @@ private slots:
         // The progress line names the trials, not a block past the protocol's last.
         QVERIFY2(!o.err.contains("block 2/1"), qPrintable(o.err));
         const QString db = dir.filePath("study.sqlite");
-        const QStringList types = eventTypes(db, o.session);
+        const QStringList types = testing::eventTypes(db, o.session);
         QCOMPARE(types.count("handover"), 1);
         QCOMPARE(types.count("continue"), 1);
         StudyDatabase d(db);
@@ -179,7 +173,7 @@ private slots:
         QVERIFY2(o.err.contains("standard input is closed") && o.err.contains("--resume"),
                  qPrintable(o.err));
         const QString db = dir.filePath("study.sqlite");
-        const QStringList types = eventTypes(db, o.session);
+        const QStringList types = testing::eventTypes(db, o.session);
         QCOMPARE(types.count("handover"), 1);
         QCOMPARE(types.count("continue"), 0);
         StudyDatabase d(db);

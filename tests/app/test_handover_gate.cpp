@@ -58,13 +58,6 @@ struct Pipe {
     }
 };
 
-QStringList eventTypes(const QString& db, qint64 id) {
-    QStringList types;
-    for (const EventRecord& e : StudyDatabase(db).events(id))
-        types << e.type;
-    return types;
-}
-
 QString readAll(std::FILE* f) {
     std::rewind(f);
     QByteArray all;
@@ -135,7 +128,7 @@ private slots:
         QVERIFY2(r.printed.contains("cotilt-run: S01: Hand over the x axis") &&
                      r.printed.contains("press Enter"),
                  qPrintable(r.printed));
-        const QStringList types = eventTypes(db, r.id);
+        const QStringList types = testing::eventTypes(db, r.id);
         QCOMPARE(types.count("handover"), 1);
         QCOMPARE(types.count("continue"), 1);
         QCOMPARE(StudyDatabase(db).session(r.id)->status, SessionStatus::Completed);
@@ -158,7 +151,7 @@ private slots:
         QVERIFY2(r.reason.contains("standard input is closed") && r.reason.contains("--resume"),
                  qPrintable(r.reason));
         QVERIFY2(r.printed.contains(r.reason), qPrintable(r.printed));
-        const QStringList types = eventTypes(db, r.id);
+        const QStringList types = testing::eventTypes(db, r.id);
         QCOMPARE(types.count("handover"), 1);
         QCOMPARE(types.count("continue"), 0);
         QCOMPARE(StudyDatabase(db).session(r.id)->status, SessionStatus::Interrupted);

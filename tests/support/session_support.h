@@ -10,6 +10,7 @@
 #include "cotilt/sim/layout.h"
 
 #include <QString>
+#include <QStringList>
 
 #include <atomic>
 #include <functional>
@@ -28,6 +29,14 @@ inline qint64 addSubject(const QString& dbPath, const QString& code = QStringLit
     app::SubjectRecord r;
     r.code = code;
     return db.addSubject(r).id;
+}
+
+// The types of the events recorded for session `id`, in order.
+inline QStringList eventTypes(const QString& dbPath, qint64 id) {
+    QStringList types;
+    for (const app::EventRecord& e : app::StudyDatabase(dbPath).events(id))
+        types << e.type;
+    return types;
 }
 
 // The field of the SettingError `f` throws ("" when it throws none), and its what().
