@@ -296,8 +296,8 @@ int runRobustness(const Args& args) {
     std::optional<agent::SacConfig> sac;
     if (opt.given("sac"))
         sac = sacOverrides(preset, opt.str("sac"));
-    else
-        (void)agent::SacConfig::preset(preset); // an unknown name fails here, before any run
+    // An unknown name fails here, before any run.
+    const bool testsFeedTheLearner = (sac ? *sac : agent::SacConfig::preset(preset)).learnFromTests;
     Protocol protocol = loadProtocol(QString::fromStdString(opt.str("protocol")), resourcesDir());
     protocol.humanHumanTrials = static_cast<int>(opt.integer("hh-trials"));
     if (protocol.humanHumanTrials < 1)
@@ -341,7 +341,7 @@ int runRobustness(const Args& args) {
                 runSession(dbPath, QStringLiteral("R%1").arg(i + 1), s, threaded, dbMutex);
             std::lock_guard lock(dbMutex);
             StudyDatabase db(dbPath);
-            const RunFigures f = figuresOf(job, r, db, sac.learnFromTests);
+            const RunFigures f = figuresOf(job, r, db, testsFeedTheLearner);
             figures[i] = f;
             printRun(job, layouts.at(job.layout), f, r);
             std::fflush(stdout);

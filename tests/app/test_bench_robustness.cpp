@@ -74,6 +74,9 @@ private slots:
             const QJsonValue firstGoal = o.value("first_goal_block");
             QVERIFY2(firstGoal.isNull() || firstGoal.toInt(-1) == 1,
                      qPrintable(QString::number(firstGoal.toDouble())));
+            // Never 150 in one block of 50 steps: both step counts are null.
+            QVERIFY(o.contains("learned_steps_to_150"));
+            QCOMPARE(o.value("learned_steps_to_150").isNull(), o.value("steps_to_150").isNull());
             QVERIFY(o.value("curve").isArray());
             QCOMPARE(o.value("curve").toArray().size(), 2); // block 0 and the one training block
             heldOut += o.value("held_out").toBool() ? 1 : 0;
@@ -86,6 +89,8 @@ private slots:
         QCOMPARE(summaries[0].value("runs").toInt(), 3);
         QCOMPARE(summaries[1].value("part").toString(), QString("heldout"));
         QCOMPARE(summaries[1].value("runs").toInt(), 1);
+        for (const QJsonObject& o : summaries)
+            QVERIFY(o.contains("median_learned_steps_to_150"));
     }
 
     void theFirstGoalsBlockIsReported() {
