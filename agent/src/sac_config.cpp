@@ -38,13 +38,21 @@ SacConfig SacConfig::preset(std::string_view name) {
         return c;
     }
     if (name == "paper-n3-droq") {
-        // paper-n3 with DroQ's critics (layer normalisation, dropout 0.01):
-        // the fewest collapses measured on the robustness suite (2 of 180,
-        // paper 9), 166 runs at >= 0.9 of the human-human baseline (paper
-        // 168), and half paper's update rate (docs/learner-robustness.md).
+        // paper-n3 with DroQ's critics (layer normalisation, dropout 0.01): 2
+        // collapses of 180 on the robustness suite (paper 9), 166 runs at
+        // >= 0.9 of the human-human baseline (paper 168), and half paper's
+        // update rate (docs/learner-robustness.md).
         c = preset("paper-n3");
         c.criticLayerNorm = true;
         c.criticDropout = 0.01f;
+        return c;
+    }
+    if (name == "paper-n3-lft") {
+        // paper-n3 that also learns from the test trials (learnFromTests): the
+        // states its mean action reaches are in the buffer for the next burst
+        // (docs/learner-robustness.md).
+        c = preset("paper-n3");
+        c.learnFromTests = true;
         return c;
     }
     if (name == "sb3") {
@@ -64,7 +72,7 @@ SacConfig SacConfig::preset(std::string_view name) {
 
 const std::vector<std::string_view>& SacConfig::presetNames() {
     static const std::vector<std::string_view> names = {"paper", "paper-n3", "paper-n3-droq",
-                                                        "sb3"};
+                                                        "paper-n3-lft", "sb3"};
     return names;
 }
 

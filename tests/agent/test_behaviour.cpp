@@ -87,7 +87,8 @@ void TestBehaviour::unknownPresetAndBadSettingsAreNamed() {
         QFAIL("unknown preset accepted");
     } catch (const std::invalid_argument& e) {
         QVERIFY2(QString(e.what()).contains("'papr'"), e.what());
-        QVERIFY2(QString(e.what()).contains("known presets: paper, paper-n3, paper-n3-droq, sb3"),
+        QVERIFY2(QString(e.what()).contains(
+                     "known presets: paper, paper-n3, paper-n3-droq, paper-n3-lft, sb3"),
                  e.what());
     }
     SacConfig c = SacConfig::preset("paper");
@@ -147,6 +148,21 @@ void TestBehaviour::paperN3IsPaperWithItsSettings() {
     QCOMPARE(d.lr, r.lr);
     QCOMPARE(d.obsScale, r.obsScale);
     QCOMPARE(d.testActorTau, r.testActorTau);
+    QVERIFY(!d.learnFromTests);
+
+    // paper-n3-lft: paper-n3 that learns from its test trials; the same fields
+    // as above are paper-n3's.
+    const SacConfig l = SacConfig::preset("paper-n3-lft");
+    QVERIFY(l.learnFromTests);
+    QVERIFY(!r.learnFromTests && !p.learnFromTests);
+    QCOMPARE(l.nStep, r.nStep);
+    QCOMPARE(l.actorWaitsForFirstReward, r.actorWaitsForFirstReward);
+    QCOMPARE(l.criticLayerNorm, r.criticLayerNorm);
+    QCOMPARE(l.criticDropout, r.criticDropout);
+    QCOMPARE(l.hidden, r.hidden);
+    QCOMPARE(l.lr, r.lr);
+    QCOMPARE(l.obsScale, r.obsScale);
+    QCOMPARE(l.testActorTau, r.testActorTau);
 }
 
 void TestBehaviour::sameSeedSameRun() {

@@ -64,9 +64,9 @@ private slots:
               "--csv-dir", "--resume", "--hh-partner", "exit codes"})
             QVERIFY2(r.out.contains(option), option);
         // The presets and the default come from agent::SacConfig, not from a copy.
-        const QString presets =
-            QStringLiteral("agent hyper-parameters: paper | paper-n3 | paper-n3-droq | sb3 [%1]")
-                .arg(app::defaultPresetName());
+        const QString presets = QStringLiteral("agent hyper-parameters: paper | paper-n3 | "
+                                               "paper-n3-droq | paper-n3-lft | sb3 [%1]")
+                                    .arg(app::defaultPresetName());
         QVERIFY2(r.out.contains(presets), qPrintable(r.out));
         // So do the --sac fields: every one the parser knows is listed.
         for (const QString& field : app::sacOverrideFields())

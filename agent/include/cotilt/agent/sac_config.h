@@ -179,6 +179,8 @@ struct SacConfig {
     // "paper-n3-droq": paper-n3 with criticLayerNorm and criticDropout 0.01
     //          (DroQ's critics). On the suite 2 collapses against paper's 9,
     //          166 runs at >= 0.9 against 168; about half paper's updates/s.
+    // "paper-n3-lft": paper-n3 with learnFromTests (the test trials feed the
+    //          learner too); see docs/learner-robustness.md for its suite.
     // "sb3":   2×256 ReLU, lr 3e-4, batch 256, γ 0.99, τ 0.005, replay 1,000,000,
     //          α lr 3e-4, no floor, no random phase (Stable-Baselines3's SAC).
     // Throws std::invalid_argument naming an unknown preset.
