@@ -199,8 +199,9 @@ qint64 learnedStepsUntilTestMean(const std::vector<LearningCurvePoint>& curve,
         return -1;
     qint64 steps = 0;
     for (const EpisodeRecord& e : episodes)
-        if ((e.phase == Phase::Train && e.block <= reached->block) ||
-            (testsFeedTheLearner && e.phase == Phase::Test && e.block < reached->block))
+        if (!e.interrupted &&
+            ((e.phase == Phase::Train && e.block <= reached->block) ||
+             (testsFeedTheLearner && e.phase == Phase::Test && e.block < reached->block)))
             steps += e.steps;
     return steps;
 }

@@ -253,6 +253,8 @@ void TestStatistics::stepsUntilAScoreCountWhatTheLearnerWasGiven() {
     add(Phase::Test, 2, 51); // block 2's own tests come after its burst
     add(Phase::Train, 3, 500);
     add(Phase::HumanHuman, 4, 60);
+    add(Phase::Train, 1, 120); // an interrupted attempt's, before a resume
+    episodes.back().interrupted = true;
     QCOMPARE(learnedStepsUntilTestMean(curve, episodes, false, 150.0), qint64(1000));
     QCOMPARE(learnedStepsUntilTestMean(curve, episodes, true, 150.0),
              qint64(1000 + 200 + 181 + 101 + 41));
