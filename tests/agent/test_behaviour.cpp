@@ -34,6 +34,22 @@ bool sameMetrics(const UpdateMetrics& a, const UpdateMetrics& b) {
     return std::memcmp(&a, &b, sizeof a) == 0;
 }
 
+// A preset built on `base`, with the settings it changes set back to base's:
+// the rest (returns, waiting actor, critics, networks, learning rate, scale,
+// test policy, what feeds the learner) must be base's. SacConfig has no ==,
+// so these are the fields the presets are made of, not every field.
+void compareWithItsBase(const SacConfig& x, const SacConfig& base) {
+    QCOMPARE(x.nStep, base.nStep);
+    QCOMPARE(x.actorWaitsForFirstReward, base.actorWaitsForFirstReward);
+    QCOMPARE(x.criticLayerNorm, base.criticLayerNorm);
+    QCOMPARE(x.criticDropout, base.criticDropout);
+    QCOMPARE(x.hidden, base.hidden);
+    QCOMPARE(x.lr, base.lr);
+    QCOMPARE(x.obsScale, base.obsScale);
+    QCOMPARE(x.testActorTau, base.testActorTau);
+    QCOMPARE(x.learnFromTests, base.learnFromTests);
+}
+
 } // namespace
 
 class TestBehaviour : public QObject {
@@ -134,35 +150,19 @@ void TestBehaviour::paperN3IsPaperWithItsSettings() {
     QCOMPARE(r.criticEnsemble, p.criticEnsemble);
     QCOMPARE(r.resetInterval, p.resetInterval);
 
-    // paper-n3-droq: paper-n3 with DroQ's critics; the settings below (its
-    // returns, waiting actor, networks, learning rate, scale, test policy)
-    // are paper-n3's. SacConfig has no ==, so this is not every field.
+    // paper-n3-droq: paper-n3 with DroQ's critics.
     SacConfig d = SacConfig::preset("paper-n3-droq");
     QVERIFY(d.criticLayerNorm);
     QCOMPARE(d.criticDropout, 0.01f);
     d.criticLayerNorm = r.criticLayerNorm;
     d.criticDropout = r.criticDropout;
-    QCOMPARE(d.nStep, r.nStep);
-    QCOMPARE(d.actorWaitsForFirstReward, r.actorWaitsForFirstReward);
-    QCOMPARE(d.hidden, r.hidden);
-    QCOMPARE(d.lr, r.lr);
-    QCOMPARE(d.obsScale, r.obsScale);
-    QCOMPARE(d.testActorTau, r.testActorTau);
-    QVERIFY(!d.learnFromTests);
-
-    // paper-n3-lft: paper-n3 that learns from its test trials; the same fields
-    // as above are paper-n3's.
-    const SacConfig l = SacConfig::preset("paper-n3-lft");
+    compareWithItsBase(d, r);
+    // paper-n3-lft: paper-n3 that learns from its test trials.
+    SacConfig l = SacConfig::preset("paper-n3-lft");
     QVERIFY(l.learnFromTests);
     QVERIFY(!r.learnFromTests && !p.learnFromTests);
-    QCOMPARE(l.nStep, r.nStep);
-    QCOMPARE(l.actorWaitsForFirstReward, r.actorWaitsForFirstReward);
-    QCOMPARE(l.criticLayerNorm, r.criticLayerNorm);
-    QCOMPARE(l.criticDropout, r.criticDropout);
-    QCOMPARE(l.hidden, r.hidden);
-    QCOMPARE(l.lr, r.lr);
-    QCOMPARE(l.obsScale, r.obsScale);
-    QCOMPARE(l.testActorTau, r.testActorTau);
+    l.learnFromTests = r.learnFromTests;
+    compareWithItsBase(l, r);
 }
 
 void TestBehaviour::sameSeedSameRun() {
