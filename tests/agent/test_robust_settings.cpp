@@ -58,6 +58,14 @@ std::vector<float> meanActions(const SacAgent& agent) {
     return out;
 }
 
+// The actor's weights, as the policy snapshot holds them (its actions are
+// uniform while the random phase lasts, whatever the weights).
+std::vector<float> actorWeights(const SacAgent& agent) {
+    const auto snap = agent.snapshot();
+    const auto& w = snap->actor().params();
+    return std::vector<float>(w.data(), w.data() + w.size());
+}
+
 SacConfig small() {
     SacConfig c = SacConfig::preset("paper");
     c.obsScale.clear();
@@ -202,9 +210,10 @@ private slots:
             QVERIFY(!x->firstRewardSeen());
             x->addTransition(s, &a, 10.0f, goal, true);
             QVERIFY(x->firstRewardSeen());
+            QVERIFY(x->policyActsRandomly()); // until an update has learned from it
         }
-        QCOMPARE(meanActions(waiting), meanActions(fresh));
-        QVERIFY(meanActions(plain) != meanActions(fresh));
+        QCOMPARE(actorWeights(waiting), actorWeights(fresh));
+        QVERIFY(actorWeights(plain) != actorWeights(fresh));
         QVERIFY(waiting.update().criticLoss != fresh.update().criticLoss);
         // Without the random phase there is nothing to wait for: refused, named.
         SacConfig bad = wait;
