@@ -3,6 +3,7 @@
 #include "cotilt/report/figures.h"
 
 #include "cotilt/agent/sac_config.h"
+#include "cotilt/app/sac_spec.h"
 #include "cotilt/sim/layout.h"
 
 #include "cotilt/base/version.h"
@@ -105,46 +106,6 @@ QString quoted(const QString& s) {
 
 QString number(double v) {
     return QString::number(v, 'g', 6);
-}
-
-QString presetDescription(const QString& name) {
-    try {
-        const agent::SacConfig c = agent::SacConfig::preset(name.toStdString());
-        QStringList hidden;
-        for (int h : c.hidden)
-            hidden << QString::number(h);
-        QStringList parts;
-        parts << QStringLiteral("hidden layers %1 %2")
-                     .arg(hidden.join(QStringLiteral(" × ")))
-                     .arg(c.activation == agent::Activation::Tanh ? QStringLiteral("tanh")
-                                                                  : QStringLiteral("ReLU"));
-        parts << QStringLiteral("learning rate %1").arg(number(c.lr));
-        parts << QStringLiteral("batch %1").arg(c.batchSize);
-        parts << QStringLiteral("γ %1, τ %2").arg(number(c.gamma), number(c.tau));
-        parts << QStringLiteral("replay capacity %1").arg(c.replayCapacity);
-        parts << QStringLiteral("initial α %1").arg(number(c.initialAlpha));
-        if (c.learnAlpha)
-            parts << QStringLiteral("α learning rate %1, target entropy %2")
-                         .arg(number(c.alphaLr), number(c.effectiveTargetEntropy()));
-        else
-            parts << QStringLiteral("α fixed");
-        if (c.alphaMin > 0)
-            parts << QStringLiteral("α floor %1").arg(number(c.alphaMin));
-        if (c.randomUntilFirstReward)
-            parts << QStringLiteral("uniform random actions until the first reward > %1")
-                         .arg(number(c.firstRewardThreshold));
-        if (!c.obsScale.empty()) {
-            QStringList scale;
-            for (float s : c.obsScale)
-                scale << number(s);
-            parts << QStringLiteral("state scaled by (%1)").arg(scale.join(QStringLiteral(", ")));
-        }
-        if (c.normalizeObservations)
-            parts << QStringLiteral("running observation normalisation");
-        return parts.join(QStringLiteral("; "));
-    } catch (const std::exception& e) {
-        return QStringLiteral("preset unknown to this build: %1").arg(QString::fromUtf8(e.what()));
-    }
 }
 
 QString backendDescription(const QString& backend) {
@@ -531,6 +492,66 @@ private:
 };
 
 } // namespace
+
+QString presetDescription(const QString& spec) {
+    try {
+        const agent::SacConfig c = app::sacConfigFromPresetSpec(spec);
+        QStringList hidden;
+        for (int h : c.hidden)
+            hidden << QString::number(h);
+        QStringList parts;
+        parts << QStringLiteral("hidden layers %1 %2")
+                     .arg(hidden.join(QStringLiteral(" × ")))
+                     .arg(c.activation == agent::Activation::Tanh ? QStringLiteral("tanh")
+                                                                  : QStringLiteral("ReLU"));
+        parts << QStringLiteral("learning rate %1").arg(number(c.lr));
+        parts << QStringLiteral("batch %1").arg(c.batchSize);
+        parts << QStringLiteral("γ %1, τ %2").arg(number(c.gamma), number(c.tau));
+        parts << QStringLiteral("replay capacity %1").arg(c.replayCapacity);
+        parts << QStringLiteral("initial α %1").arg(number(c.initialAlpha));
+        if (c.learnAlpha)
+            parts << QStringLiteral("α learning rate %1, target entropy %2")
+                         .arg(number(c.alphaLr), number(c.effectiveTargetEntropy()));
+        else
+            parts << QStringLiteral("α fixed");
+        if (c.alphaMin > 0)
+            parts << QStringLiteral("α floor %1").arg(number(c.alphaMin));
+        if (c.randomUntilFirstReward)
+            parts << QStringLiteral("uniform random actions until the first reward > %1")
+                         .arg(number(c.firstRewardThreshold));
+        if (c.actorWaitsForFirstReward)
+            parts << QStringLiteral("the actor not trained before the first reward");
+        if (!c.obsScale.empty()) {
+            QStringList scale;
+            for (float x : c.obsScale)
+                scale << number(x);
+            parts << QStringLiteral("state scaled by (%1)").arg(scale.join(QStringLiteral(", ")));
+        }
+        if (c.normalizeObservations)
+            parts << QStringLiteral("running observation normalisation");
+        if (c.nStep > 1)
+            parts << QStringLiteral("%1-step returns").arg(c.nStep);
+        if (c.criticLayerNorm)
+            parts << QStringLiteral("critic layer normalisation");
+        if (c.criticDropout > 0)
+            parts << QStringLiteral("critic dropout %1").arg(number(c.criticDropout));
+        if (c.criticEnsemble > 2)
+            parts << QStringLiteral("%1 critics, the target's minimum over %2 of them")
+                         .arg(c.criticEnsemble)
+                         .arg(c.targetSubset);
+        if (c.resetInterval > 0)
+            parts << QStringLiteral("networks reset every %1 updates, replay kept")
+                         .arg(c.resetInterval);
+        if (c.testActorTau > 0)
+            parts << QStringLiteral("test actions from an average of the actor's weights (τ %1)")
+                         .arg(number(c.testActorTau));
+        if (c.learnFromTests)
+            parts << QStringLiteral("the test trials' transitions learned from as well");
+        return parts.join(QStringLiteral("; "));
+    } catch (const std::exception& e) {
+        return QStringLiteral("preset unknown to this build: %1").arg(QString::fromUtf8(e.what()));
+    }
+}
 
 QString cotiltVersion() {
     return base::version();

@@ -26,6 +26,7 @@
 #include <map>
 
 using namespace cotilt;
+using report::presetDescription;
 using report::StudyReport;
 
 namespace {
@@ -155,6 +156,7 @@ private slots:
     void emptyStudySaysSo();
     void badInputIsRefused();
     void humanHumanLegendNamesThePartner();
+    void methodsDescribeEveryLearnerSetting();
 
 private:
     QTemporaryDir m_dir;
@@ -543,6 +545,29 @@ void TestReport::humanHumanLegendNamesThePartner() {
     rows[1].hhPartner = "keyboard-ad";
     QCOMPARE(report::humanHumanLegend(rows),
              QString("human–human (simulated-expert, keyboard-ad)"));
+}
+
+// The Methods' learner description: every robustness setting a preset or a
+// recorded spec ("name+field=value") sets is named, so that a study's methods
+// say what its agent did (the test trials learned from included).
+void TestReport::methodsDescribeEveryLearnerSetting() {
+    const QString paper = presetDescription("paper");
+    QVERIFY2(paper.contains("hidden layers 32 × 32 tanh") && paper.contains("learning rate 0.001"),
+             qPrintable(paper));
+    for (const char* absent : {"step returns", "learned from", "critic", "reset", "average"})
+        QVERIFY2(!paper.contains(absent), absent);
+    const QString lft = presetDescription("paper-n3-lft");
+    QVERIFY2(lft.contains("3-step returns") && lft.contains("the actor not trained before") &&
+                 lft.contains("the test trials' transitions learned from as well"),
+             qPrintable(lft));
+    const QString spec = presetDescription(
+        "paper+nStep=5,criticLayerNorm=1,criticDropout=0.01,criticEnsemble=4,targetSubset=2,"
+        "resetInterval=60000,testActorTau=0.001");
+    for (const char* named :
+         {"5-step returns", "critic layer normalisation", "critic dropout 0.01",
+          "4 critics, the target's minimum over 2", "reset every 60000 updates", "(τ 0.001)"})
+        QVERIFY2(spec.contains(QString::fromUtf8(named)), qPrintable(spec));
+    QVERIFY(presetDescription("fastest").startsWith("preset unknown to this build"));
 }
 
 QTEST_MAIN(TestReport)

@@ -92,4 +92,9 @@ private:
     mutable std::vector<FigurePlacement> m_placements;
 };
 
+// The learner of a session's recorded preset (a name or "name+field=value,..."),
+// for the Methods: its networks and every setting that differs from SAC's
+// defaults. "preset unknown to this build: ..." if it does not parse.
+QString presetDescription(const QString& spec);
+
 } // namespace cotilt::report
