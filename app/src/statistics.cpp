@@ -182,20 +182,28 @@ bool learningCollapsed(const std::vector<LearningCurvePoint>& curve, double thre
     return false;
 }
 
-int stepsUntilTestMean(const std::vector<LearningCurvePoint>& curve, double score) {
+namespace {
+
+// The first block whose test mean reached `score`; nullptr if none did.
+const LearningCurvePoint* firstBlockAt(const std::vector<LearningCurvePoint>& curve, double score) {
     for (const LearningCurvePoint& p : curve)
         if (p.test.n > 0 && p.test.mean >= score)
-            return p.interactionSteps;
-    return -1;
+            return &p;
+    return nullptr;
+}
+
+} // namespace
+
+int stepsUntilTestMean(const std::vector<LearningCurvePoint>& curve, double score) {
+    const LearningCurvePoint* reached = firstBlockAt(curve, score);
+    return reached ? reached->interactionSteps : -1;
 }
 
 qint64 learnedStepsUntilTestMean(const std::vector<LearningCurvePoint>& curve,
                                  const QVector<EpisodeRecord>& episodes, bool testsFeedTheLearner,
                                  double score) {
-    const auto reached = std::find_if(curve.begin(), curve.end(), [score](const auto& p) {
-        return p.test.n > 0 && p.test.mean >= score;
-    });
-    if (reached == curve.end())
+    const LearningCurvePoint* reached = firstBlockAt(curve, score);
+    if (!reached)
         return -1;
     qint64 steps = 0;
     for (const EpisodeRecord& e : episodes)

@@ -503,7 +503,9 @@ void TestCheckpoint::firstRewardBetweenBurstsKeepsThePolicyRandom() {
     const std::string v6 = path("fed.ckpt");
     fed.saveCheckpoint(v6);
     const std::string v5 = path("fed5.ckpt");
-    writeBytes(v5, olderVersion(readBytes(v6), 5, c, fed.replaySize()));
+    const std::string v5Bytes = olderVersion(readBytes(v6), 5, c, fed.replaySize());
+    QVERIFY(!v5Bytes.empty());
+    writeBytes(v5, v5Bytes);
     SacAgent old(c);
     old.loadCheckpoint(v5);
     QVERIFY(old.firstRewardSeen());
