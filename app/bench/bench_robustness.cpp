@@ -185,7 +185,10 @@ void printRobustnessHelp() {
         "  --part P         all (default), tuning (layouts k %% 4 != 3) or heldout (k %% 4 == 3)\n"
         "  --layouts N      layouts in the suite (default 20)\n"
         "  --suite-seed S   the suite's generator seed (default 2026)\n"
-        "  --subset K       only the first K layouts of the part (default: all of them)\n"
+        "  --skip K         leave out the part's first K layouts (default 0), e.g. to finish\n"
+        "                   a suite that stopped: runs are deterministic, so the lines of\n"
+        "                   the two invocations make up the suite's\n"
+        "  --subset K       only the first K layouts of the part (after --skip; default: all)\n"
         "  --partners LIST  of weak, novice, intermediate, expert (default "
         "weak,intermediate,expert)\n"
         "                   weak: novice with delay 3, noise 0.05, kp 1.0, kv 1.5, vmax 0.12,\n"
@@ -221,8 +224,8 @@ void printRun(const Job& job, const sim::Layout& layout, const RunFigures& f, co
     std::printf("],\"wall_s\":%s}\n", jsonNumber(f.wall, 1).c_str());
 }
 
-// The suite's layouts (indices k % 4 == 3 held out) that --part and --subset
-// choose, each printed as a suite_layout record.
+// The suite's layouts (indices k % 4 == 3 held out) that --part, --skip and
+// --subset choose, each printed as a suite_layout record.
 std::map<int, sim::Layout> suiteLayouts(const BenchOptions& opt, const std::string& part,
                                         int nLayouts, std::uint64_t suiteSeed) {
     std::vector<int> chosen;
@@ -231,6 +234,14 @@ std::map<int, sim::Layout> suiteLayouts(const BenchOptions& opt, const std::stri
         if (part == "all" || (part == "heldout") == heldOut)
             chosen.push_back(k);
     }
+    const long long skip = opt.integer("skip");
+    if (skip < 0)
+        throw std::invalid_argument("option '--skip' must be >= 0");
+    if (std::size_t(skip) >= chosen.size())
+        throw std::invalid_argument("option '--skip " + std::to_string(skip) +
+                                    "' leaves none of the " + std::to_string(chosen.size()) +
+                                    " layouts of the part");
+    chosen.erase(chosen.begin(), chosen.begin() + skip);
     if (opt.given("subset")) {
         const long long k = opt.integer("subset");
         if (k < 1)
@@ -262,6 +273,7 @@ int runRobustness(const Args& args) {
     const BenchOptions opt(args, {{"part", "all"},
                                   {"layouts", "20"},
                                   {"suite-seed", "2026"},
+                                  {"skip", "0"},
                                   {"subset", ""},
                                   {"partners", "weak,intermediate,expert"},
                                   {"seeds", "3"},

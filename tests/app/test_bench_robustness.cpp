@@ -1,7 +1,8 @@
 // A short smoke of `cotilt-bench robustness` and `cotilt-bench layouts` (the
 // full suite is a benchmark, docs/learner-robustness.md): four generated
 // layouts (the fourth held out) × the weak partner × one seed on the smoke
-// protocol with two jobs, then the held-out layout alone with one job. Every
+// protocol with two jobs, then the held-out layout alone and the last two
+// layouts (--skip 2) with one job. Every
 // run completes, a run's figures do not depend on the job or on what ran
 // beside it, the held-out layout is reported on its own, and bad options are
 // refused with exit code 2. The first goal's training block is reported.
@@ -60,12 +61,18 @@ private slots:
             }
             return m;
         };
-        const auto a = byLayout(two), b = byLayout(one);
+        // The rest of a suite that stopped after two layouts.
+        const Run rest = bench(args + QStringList{"--jobs", "1", "--skip", "2"});
+        QVERIFY2(rest.exitCode == 0, qPrintable(rest.err));
+        const auto a = byLayout(two), b = byLayout(one), c = byLayout(rest);
         QCOMPARE(int(a.size()), 4);
         QCOMPARE(int(b.size()), 1);
         QVERIFY(b.count("gen-2026-3"));
         // The same figures whichever job ran the run, and whatever ran beside it.
         QCOMPARE(a.at("gen-2026-3"), b.at("gen-2026-3"));
+        QCOMPARE(int(c.size()), 2);
+        QCOMPARE(c.at("gen-2026-2"), a.at("gen-2026-2"));
+        QCOMPARE(c.at("gen-2026-3"), a.at("gen-2026-3"));
         int heldOut = 0;
         for (const auto& [name, o] : a) {
             QVERIFY(o.value("completed").toBool());
@@ -158,6 +165,11 @@ private slots:
     void badOptionsAreRefused() {
         QCOMPARE(bench({"robustness", "--partners", "nobody"}).exitCode, 2);
         QCOMPARE(bench({"robustness", "--part", "some"}).exitCode, 2);
+        QCOMPARE(bench({"robustness", "--skip", "-1"}).exitCode, 2);
+        const Run all = bench({"robustness", "--part", "heldout", "--skip", "5"});
+        QCOMPARE(all.exitCode, 2);
+        QVERIFY2(all.err.contains("--skip 5") && all.err.contains("5 layouts"),
+                 qPrintable(all.err));
         QCOMPARE(bench({"layouts", "--generate", "3"}).exitCode, 2); // no --out
     }
 };
