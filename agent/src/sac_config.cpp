@@ -49,8 +49,8 @@ SacConfig SacConfig::preset(std::string_view name) {
     }
     if (name == "paper-n3-lft") {
         // paper-n3 that also learns from the test trials (learnFromTests): the
-        // states its mean action reaches are in the buffer for the next burst
-        // (docs/learner-robustness.md).
+        // states its mean action reaches are in the buffer for the next burst.
+        // The default since the confirmation suite (docs/learner-robustness.md).
         c = preset("paper-n3");
         c.learnFromTests = true;
         return c;
@@ -77,7 +77,11 @@ const std::vector<std::string_view>& SacConfig::presetNames() {
 }
 
 std::string_view SacConfig::defaultPreset() {
-    return "paper";
+    // Chosen by the rule written before the confirmation suite (seeds 4-6,
+    // 180 runs each): fewer collapses than paper, at least as many runs at
+    // >= 0.9 of the human-human baseline, a median of steps to 150 no higher
+    // (docs/learner-robustness.md).
+    return "paper-n3-lft";
 }
 
 std::string SacConfig::presetNamesText() {

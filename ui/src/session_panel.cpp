@@ -99,7 +99,8 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
         {"paper", tr("paper (2×32 tanh, SAC as in the paper)")},
         {"paper-n3", tr("paper-n3 (paper with 3-step returns, the actor waiting for a goal)")},
         {"paper-n3-droq", tr("paper-n3-droq (paper-n3 with DroQ's critics, slower updates)")},
-        {"paper-n3-lft", tr("paper-n3-lft (paper-n3 that also learns from the test trials)")},
+        {"paper-n3-lft",
+         tr("paper-n3-lft (the default: paper-n3 that also learns from the test trials)")},
         {"sb3", tr("sb3 (2×256 ReLU, Stable-Baselines3)")}};
     for (const QString& name : app::presetNames())
         m_preset->addItem(presetWords.value(name, name), name);
