@@ -2,9 +2,9 @@
 //     xvfb-run -a -s "-screen 0 1280x1024x24" build/release/tests/cotilt-ui-screenshot
 //     docs/screenshots/main-window.png
 // A fresh study in a temporary folder with three subjects; S01 runs the exp1
-// protocol on the simulated tray with the intermediate simulated partner; the
-// screen is grabbed during block 3's training, with the tray, the learning
-// curve and the learner's plots live.
+// protocol on the simulated tray with the intermediate simulated partner and
+// the default preset; the screen is grabbed during block 3's training, with
+// the tray, the learning curve and the learner's plots live.
 
 #include "gui_test_support.h"
 
@@ -38,7 +38,8 @@ int main(int argc, char** argv) {
                          if (p.block >= 3 && p.activity == QLatin1String("train") && p.step > 250)
                              ready = true;
                      });
-    test::startFromPanel(window.sessionPanel(), "S01", "exp1", "intermediate", "paper", 11);
+    test::startFromPanel(window.sessionPanel(), "S01", "exp1", "intermediate",
+                         app::defaultPresetName(), 11);
     if (!QTest::qWaitFor([&] { return ready; }, 600000))
         qFatal("the session did not reach block 3");
     QTest::qWait(2 * PlotsPanel::kRedrawIntervalMs + 100); // let the plots and the tray catch up
