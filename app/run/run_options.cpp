@@ -33,7 +33,7 @@ const char* const kUsageTemplate =
     "  --preset NAME         agent hyper-parameters: @PRESETS@\n"
     "  --sac F=V,...         SacConfig fields on top of the preset, e.g. lr=0.0003,batchSize=64\n"
     "                        or obsScale=5:5:4:4:10:10, variant=twinq|value, hidden=64x64;\n"
-    "                        recorded as the session's preset \"paper+F=V,...\". The fields:\n"
+    "                        recorded as the session's preset \"NAME+F=V,...\". The fields:\n"
     "@SACFIELDS@"
     "  --subjects N          a simulated study of N subjects [1]\n"
     "  --design FILE         a study design (docs/study-design.md): its protocol, layout,\n"
