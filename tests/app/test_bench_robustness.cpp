@@ -2,10 +2,10 @@
 // full suite is a benchmark, docs/learner-robustness.md): four generated
 // layouts (the fourth held out) × the weak partner × one seed on the smoke
 // protocol with two jobs, then the held-out layout alone and the last two
-// layouts (--skip 2) with one job. Every
-// run completes, a run's figures do not depend on the job or on what ran
-// beside it, the held-out layout is reported on its own, and bad options are
-// refused with exit code 2. The first goal's training block is reported.
+// layouts (--skip 2) with one job. Every run completes, a run's figures do
+// not depend on the job or on what ran beside it, the held-out layout is
+// reported on its own, and bad options are refused with exit code 2. The
+// first goal's training block is reported.
 
 #include "support/run_program.h"
 

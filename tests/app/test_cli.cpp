@@ -215,6 +215,9 @@ private slots:
             QCOMPARE(study.sessions().size(), 1);
             QCOMPARE(study.sessions().front().status, SessionStatus::Completed);
             QCOMPARE(study.sessions().front().partner, QString("expert"));
+            // No --preset: the default, chosen on the robustness suite
+            // (docs/learner-robustness.md), is what the session records.
+            QCOMPARE(study.sessions().front().preset, QString("paper-n3-lft"));
         }
         // --resume on a finished study has nothing left to run.
         const Run again = cotiltRun({"--protocol", "smoke", "--db", db, "--resume"});
