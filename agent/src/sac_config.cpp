@@ -162,6 +162,11 @@ void SacConfig::validate() const {
                                  "), got " + std::to_string(targetSubset));
     if (!(testActorTau >= 0.0f && testActorTau <= 1.0f))
         fail("testActorTau", "must be in [0, 1], got " + std::to_string(testActorTau));
+    if (testUnstickSteps < 0 || testUnstickSteps > 1000)
+        fail("testUnstickSteps", "must be in 0..1000, got " + std::to_string(testUnstickSteps));
+    if (!(testUnstickDistanceM > 0.0f && testUnstickDistanceM <= 1.0f))
+        fail("testUnstickDistanceM",
+             "must be in (0, 1] m, got " + std::to_string(testUnstickDistanceM));
     if (actorWaitsForFirstReward && !randomUntilFirstReward)
         fail("actorWaitsForFirstReward", "needs randomUntilFirstReward (it waits for the same "
                                          "first reward)");

@@ -26,6 +26,7 @@
 #include "cotilt/sim/layout_generator.h"
 
 #include <QCoreApplication>
+#include <QSet>
 #include <QTemporaryDir>
 
 #include <algorithm>
@@ -87,6 +88,9 @@ struct RunFigures {
     // and with SacConfig::learnFromTests the earlier blocks' test steps too.
     qint64 learnedTo150 = -1;
     int firstGoalBlock = -1; // the training block of the first goal; -1: none
+    // Test trials in which the ball was found still and the agent acted other
+    // than by its mean (SacConfig::testUnstickSteps): its "unstick" events.
+    int unstuckTrials = 0;
 };
 
 RunFigures figuresOf(const Job& job, const RunResult& r, const StudyDatabase& db,
@@ -120,6 +124,11 @@ RunFigures figuresOf(const Job& job, const RunResult& r, const StudyDatabase& db
     for (const EpisodeRecord& e : db.episodes(r.sessionId, training))
         if (e.reached && (f.firstGoalBlock < 0 || e.block < f.firstGoalBlock))
             f.firstGoalBlock = e.block;
+    QSet<qint64> unstuck;
+    for (const EventRecord& e : db.events(r.sessionId))
+        if (e.type == QLatin1String("unstick"))
+            unstuck.insert(e.episodeSeq);
+    f.unstuckTrials = int(unstuck.size());
     f.learnedTo150 =
         learnedStepsUntilTestMean(curve, db.episodes(r.sessionId), testsFeedTheLearner, 150.0);
     const SubjectComparison c = compareSession(db, r.sessionId);
@@ -209,7 +218,7 @@ void printRun(const Job& job, const sim::Layout& layout, const RunFigures& f, co
                 "\"seed\":%llu,\"completed\":%s,\"final_mean\":%s,\"worst_after_block2\":%s,"
                 "\"collapse\":%s,\"steps_to_150\":%s,\"learned_steps_to_150\":%s,"
                 "\"hh_mean\":%s,\"ratio_to_hh\":%s,"
-                "\"first_goal_block\":%s,\"curve\":[",
+                "\"first_goal_block\":%s,\"unstuck_trials\":%d,\"curve\":[",
                 jsonString(layout.name).c_str(), job.layout % 4 == 3 ? "true" : "false",
                 job.partner.c_str(), static_cast<unsigned long long>(job.seed),
                 f.completed ? "true" : "false", jsonNumber(f.finalMean, 1).c_str(),
@@ -217,7 +226,8 @@ void printRun(const Job& job, const sim::Layout& layout, const RunFigures& f, co
                 f.stepsTo150 < 0 ? "null" : std::to_string(f.stepsTo150).c_str(),
                 f.learnedTo150 < 0 ? "null" : std::to_string(f.learnedTo150).c_str(),
                 jsonNumber(f.hhMean, 1).c_str(), jsonNumber(f.ratio, 3).c_str(),
-                f.firstGoalBlock < 0 ? "null" : std::to_string(f.firstGoalBlock).c_str());
+                f.firstGoalBlock < 0 ? "null" : std::to_string(f.firstGoalBlock).c_str(),
+                f.unstuckTrials);
     for (std::size_t b = 0; b < r.outcome.learningCurve.size(); ++b)
         std::printf("%s%s", b ? "," : "",
                     jsonNumber(r.outcome.learningCurve[b].test.mean, 1).c_str());

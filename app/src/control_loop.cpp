@@ -169,6 +169,10 @@ struct ControlLoop::SegmentRun {
     qint64 inFlight = -1; // the episode an e-stop interrupts
     QString holdFault;    // why hold(true) failed, if it did
     QVector<TransitionRecord> pending;
+    // SegmentPlan::unstickSteps: the observed ball positions of the episode so
+    // far, and whether the last step found the ball still.
+    std::vector<std::array<double, 2>> ballPath;
+    bool still = false;
 };
 
 // How an episode ended.
@@ -294,6 +298,8 @@ SegmentResult ControlLoop::runSegment(const SegmentPlan& plan) {
     run.batch = std::max(m_config.transitionBatchSteps, 1);
     run.index = plan.firstIndex;
     run.pending.reserve(run.batch);
+    if (plan.unstickSteps > 0)
+        run.ballPath.reserve(std::size_t(run.cap) + 1);
 
     while (!run.done()) {
         if (m_abort.load())
@@ -387,6 +393,8 @@ ControlLoop::EpisodeEnd ControlLoop::runEpisode(SegmentRun& run, sim::Observatio
     end.seq = ep.seq;
     end.index = ep.index;
     int t = 0;
+    run.ballPath.clear();
+    run.still = false;
     const int episodeCap =
         run.budgeted ? std::min(run.cap, plan.stepBudget - run.segmentStep) : run.cap;
     run.periods.restart(); // intervals are measured within an episode
@@ -459,7 +467,7 @@ bool ControlLoop::stepEpisode(SegmentRun& run, EpisodeRecord& ep, sim::Observati
     // The policy is fixed for the step and swapped in between steps whenever
     // the learner publishes a newer one.
     const std::array<float, 6> state = toFloats(obs);
-    float action = agentAction(plan, obs, state, t);
+    float action = agentAction(run, obs, state, t, ep.seq);
     const double human = std::clamp(plan.person->command(obs, t), -1.0, 1.0);
     action = std::clamp(action, -1.f, 1.f);
 
@@ -497,8 +505,36 @@ bool ControlLoop::stepEpisode(SegmentRun& run, EpisodeRecord& ep, sim::Observati
     return !end.reached;
 }
 
-float ControlLoop::agentAction(const SegmentPlan& plan, const sim::Observation& obs,
-                               const std::array<float, 6>& state, int t) {
+bool ControlLoop::ballStill(SegmentRun& run, const sim::Observation& obs, int t,
+                            qint64 episodeSeq) {
+    const SegmentPlan& plan = run.plan;
+    run.ballPath.push_back({obs.ballX, obs.ballY});
+    const int n = plan.unstickSteps;
+    const bool wasStill = run.still;
+    run.still = false;
+    if (t >= n && std::size_t(t) < run.ballPath.size()) {
+        const auto& then = run.ballPath[std::size_t(t - n)];
+        run.still = std::hypot(obs.ballX - then[0], obs.ballY - then[1]) < plan.unstickDistanceM;
+    }
+    if (run.still) {
+        ++run.result.unstuckSteps;
+        if (!wasStill)
+            emitEvent(QStringLiteral("unstick"),
+                      QStringLiteral("step %1: the ball moved less than %2 m in %3 steps; the "
+                                     "agent acts %4 until it moves")
+                          .arg(t)
+                          .arg(plan.unstickDistanceM)
+                          .arg(n)
+                          .arg(plan.unstickRandom ? QStringLiteral("at random")
+                                                  : QStringLiteral("from its training policy")),
+                      episodeSeq);
+    }
+    return run.still;
+}
+
+float ControlLoop::agentAction(SegmentRun& run, const sim::Observation& obs,
+                               const std::array<float, 6>& state, int t, qint64 episodeSeq) {
+    const SegmentPlan& plan = run.plan;
     float action = 0.f;
     switch (plan.agentMode) {
     case AgentMode::Random:
@@ -507,10 +543,12 @@ float ControlLoop::agentAction(const SegmentPlan& plan, const sim::Observation& 
     case AgentMode::Stochastic:
     case AgentMode::Mean: {
         const auto policy = m_policy ? m_policy->current() : nullptr;
-        if (policy)
-            policy->act(state.data(), &action, plan.agentMode == AgentMode::Mean, m_rng);
-        else
+        const bool mean = plan.agentMode == AgentMode::Mean;
+        const bool still = mean && plan.unstickSteps > 0 && ballStill(run, obs, t, episodeSeq);
+        if (!policy || (still && plan.unstickRandom))
             agent::randomAction(m_rng, &action, 1);
+        else
+            policy->act(state.data(), &action, mean && !still, m_rng);
         break;
     }
     case AgentMode::Partner:

@@ -133,8 +133,16 @@ SegmentPlan ExperimentController::planFor(const Stage& stage) {
     plan.firstIndex = 0;
     // Test trials feed the learner only where the learner asks for it
     // (SacConfig::learnFromTests); probe trials never do.
-    plan.feedLearner = stage.phase == Phase::Train ||
-                       (stage.phase == Phase::Test && sacConfigOf(m_setup).learnFromTests);
+    const agent::SacConfig sac = sacConfigOf(m_setup);
+    plan.feedLearner =
+        stage.phase == Phase::Train || (stage.phase == Phase::Test && sac.learnFromTests);
+    // Only test trials leave a still ball (SacConfig::testUnstickSteps): a
+    // probe measures the mean action as it is.
+    if (stage.phase == Phase::Test && stage.mode == AgentMode::Mean) {
+        plan.unstickSteps = sac.testUnstickSteps;
+        plan.unstickDistanceM = sac.testUnstickDistanceM;
+        plan.unstickRandom = sac.testUnstickRandom;
+    }
     const SessionSeeds& seeds = m_plan.seeds();
     plan.rngSeed = seeds.actions(stage.block, stage.phase);
     plan.environmentSeed = seeds.tray(stage.block, stage.phase);

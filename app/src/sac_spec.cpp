@@ -56,6 +56,9 @@ QStringList sacOverrideFields() {
             "targetSubset",
             "testActorTau",
             "learnFromTests",
+            "testUnstickSteps",
+            "testUnstickDistanceM",
+            "testUnstickRandom",
             "variant",
             "activation",
             "hidden"};
@@ -158,6 +161,12 @@ agent::SacConfig applySacOverrides(agent::SacConfig c, const std::string& spec) 
             c.testActorTau = float(number());
         else if (key == "learnFromTests")
             c.learnFromTests = number() != 0;
+        else if (key == "testUnstickSteps")
+            c.testUnstickSteps = int(whole());
+        else if (key == "testUnstickDistanceM")
+            c.testUnstickDistanceM = float(number());
+        else if (key == "testUnstickRandom")
+            c.testUnstickRandom = number() != 0;
         else if (key == "variant")
             c.variant = choice("value", "twinq") ? agent::SacVariant::ValueNetwork
                                                  : agent::SacVariant::TwinQ;

@@ -547,6 +547,13 @@ QString presetDescription(const QString& spec) {
                          .arg(number(c.testActorTau));
         if (c.learnFromTests)
             parts << QStringLiteral("the test trials' transitions learned from as well");
+        if (c.testUnstickSteps > 0)
+            parts << QStringLiteral("in a test trial whose ball has moved less than %1 m in %2 "
+                                    "steps, the agent acts %3 until it moves")
+                         .arg(number(c.testUnstickDistanceM))
+                         .arg(c.testUnstickSteps)
+                         .arg(c.testUnstickRandom ? QStringLiteral("at random")
+                                                  : QStringLiteral("from its training policy"));
         return parts.join(QStringLiteral("; "));
     } catch (const std::exception& e) {
         return QStringLiteral("preset unknown to this build: %1").arg(QString::fromUtf8(e.what()));

@@ -48,6 +48,8 @@ void compareWithItsBase(const SacConfig& x, const SacConfig& base) {
     QCOMPARE(x.obsScale, base.obsScale);
     QCOMPARE(x.testActorTau, base.testActorTau);
     QCOMPARE(x.learnFromTests, base.learnFromTests);
+    QCOMPARE(x.testUnstickSteps, base.testUnstickSteps);
+    QCOMPARE(x.testUnstickRandom, base.testUnstickRandom);
 }
 
 } // namespace

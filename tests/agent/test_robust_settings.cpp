@@ -11,6 +11,7 @@
 
 #include <QtTest>
 
+#include <cmath>
 #include <cstring>
 #include <vector>
 
@@ -347,6 +348,34 @@ private slots:
             } catch (const std::invalid_argument& e) {
                 QVERIFY2(QString(e.what()).contains("testActorTau"), e.what());
             }
+        }
+    }
+
+    // SacConfig::testUnstickSteps and testUnstickDistanceM (read by the
+    // session; tests/app/test_control_loop and test_experiment show what they
+    // do): out-of-range values are refused by name.
+    void testUnstickSettingsAreChecked() {
+        SacConfig c = SacConfig::preset("paper");
+        c.testUnstickSteps = 10;
+        c.testUnstickDistanceM = 0.01f;
+        c.validate();
+        auto refused = [](const SacConfig& b, const char* field) {
+            try {
+                b.validate();
+                return false;
+            } catch (const std::invalid_argument& e) {
+                return QString(e.what()).contains(field);
+            }
+        };
+        for (int bad : {-1, 1001}) {
+            SacConfig b = c;
+            b.testUnstickSteps = bad;
+            QVERIFY(refused(b, "testUnstickSteps"));
+        }
+        for (float bad : {0.0f, -0.01f, 1.5f, std::nanf("")}) {
+            SacConfig b = c;
+            b.testUnstickDistanceM = bad;
+            QVERIFY(refused(b, "testUnstickDistanceM"));
         }
     }
 };

@@ -86,6 +86,9 @@ public:
         o.tiltY = options.tiltYRad;
         return o;
     }
+    // When set: the ball's x after the k-th step of an episode (y stays 0).
+    std::function<double(int)> ballXAt;
+
     sim::StepResult step(double x, double y) override {
         commands.push_back({x, y});
         if (log.empty() || log.back() != "step")
@@ -93,8 +96,8 @@ public:
         ++stepInEpisode;
         ++totalSteps;
         sim::StepResult r;
-        r.observation.ballX = 0.001 * stepInEpisode;
-        r.observation.ballY = -0.001 * totalSteps;
+        r.observation.ballX = ballXAt ? ballXAt(stepInEpisode) : 0.001 * stepInEpisode;
+        r.observation.ballY = ballXAt ? 0.0 : -0.001 * totalSteps;
         r.goalReached = goalAtStep > 0 && stepInEpisode == goalAtStep;
         if (onStep)
             onStep(totalSteps);
@@ -268,6 +271,79 @@ private slots:
             QVERIFY(expectA != expectB);
             QCOMPARE(all[i].agentAction, i < 5 ? expectA : expectB);
         }
+    }
+
+    // SacConfig::testUnstickSteps: where the ball has moved less than the
+    // distance over the last N steps, the mean gives way to the stochastic
+    // policy (or to random actions), drawn from the segment's seed in order,
+    // and takes over again as soon as the ball moves.
+    void aStillBallHandsTheMeanActionToTheTrainingPolicy() {
+        for (const bool random : {false, true}) {
+            Rig rig;
+            // 2 cm a step for 10 steps, still until step 30, then 2 cm a step.
+            rig.world->ballXAt = [](int k) {
+                return 0.02 * std::min(k, 10) + 0.02 * std::max(0, k - 30);
+            };
+            const auto policy = policyWithSeed(3);
+            rig.slot->publish(policy);
+            QSignalSpy transitions(rig.loop.get(), &ControlLoop::transitionsReady);
+            QSignalSpy events(rig.loop.get(), &ControlLoop::eventOccurred);
+            SegmentPlan p = rig.plan(Phase::Test, AgentMode::Mean);
+            p.episodes = 1;
+            p.episodeStepCap = 40;
+            p.rngSeed = 77;
+            p.unstickSteps = 5;
+            p.unstickDistanceM = 0.01;
+            p.unstickRandom = random;
+            const SegmentResult r = rig.loop->runSegment(p);
+            QVERIFY(r.completed);
+            // Steps 15..30 see the ball where it was 5 steps before.
+            QCOMPARE(r.unstuckSteps, 16);
+            QVector<TransitionRecord> all;
+            for (const auto& call : transitions)
+                all += call.at(0).value<QVector<TransitionRecord>>();
+            QCOMPARE(all.size(), 40);
+            agent::Rng draws(77), unused(0);
+            for (int i = 0; i < 40; ++i) {
+                float expect = 0;
+                const bool still = i >= 15 && i <= 30;
+                if (!still)
+                    policy->act(all[i].state.data(), &expect, true, unused);
+                else if (random)
+                    agent::randomAction(draws, &expect, 1);
+                else
+                    policy->act(all[i].state.data(), &expect, false, draws);
+                QCOMPARE(all[i].agentAction, expect);
+            }
+            // One event, when the spell began.
+            int unstick = 0;
+            for (const auto& call : events) {
+                const auto e = call.at(0).value<EventRecord>();
+                if (e.type == QLatin1String("unstick")) {
+                    ++unstick;
+                    QVERIFY2(e.detail.startsWith(QStringLiteral("step 15:")), qPrintable(e.detail));
+                }
+            }
+            QCOMPARE(unstick, 1);
+        }
+        // Off, the mean acts throughout.
+        Rig rig;
+        rig.world->ballXAt = [](int) { return 0.0; };
+        const auto policy = policyWithSeed(3);
+        rig.slot->publish(policy);
+        QSignalSpy transitions(rig.loop.get(), &ControlLoop::transitionsReady);
+        SegmentPlan p = rig.plan(Phase::Test, AgentMode::Mean);
+        p.episodes = 1;
+        p.episodeStepCap = 20;
+        const SegmentResult r = rig.loop->runSegment(p);
+        QCOMPARE(r.unstuckSteps, 0);
+        agent::Rng unused(0);
+        for (const auto& call : transitions)
+            for (const TransitionRecord& tr : call.at(0).value<QVector<TransitionRecord>>()) {
+                float expect = 0;
+                policy->act(tr.state.data(), &expect, true, unused);
+                QCOMPARE(tr.agentAction, expect);
+            }
     }
 
     void expertHoldsTheAgentsAxisInHumanHumanTrials() {

@@ -12,6 +12,8 @@
 #include "cotilt/sim/layout.h"
 #include "support/session_support.h"
 
+#include <QMap>
+#include <QSet>
 #include <QSignalSpy>
 #include <QTemporaryDir>
 #include <QtTest>
@@ -156,6 +158,53 @@ private slots:
             for (int i = 0; i < 6; ++i)
                 QCOMPARE(replay.nextObs(last)[i], tr.back().nextState[std::size_t(i)]);
         }
+    }
+
+    // SacConfig::testUnstickSteps reaches the test trials that use the mean
+    // action, and only them: not block 0's random tests, not the training or
+    // the probe trials. A distance of 1 m finds every ball still after 5 steps,
+    // so each such trial records one spell, from step 5.
+    void unstickActsInTheMeanTestTrialsOnly() {
+        QTemporaryDir dir;
+        const QString path = dir.filePath("unstick.sqlite");
+        Protocol protocol = shipped("smoke");
+        protocol.blocks[1].probeTrials = 1;
+        SessionSetup setup = setupFor(protocol);
+        setup.preset = "paper+testUnstickSteps=5,testUnstickDistanceM=1";
+        ExperimentController c(path);
+        const qint64 id = c.prepareSession(addSubject(path), setup);
+        const SessionOutcome out = c.run();
+        QVERIFY2(out.completed, qPrintable(out.message));
+        StudyDatabase db(path);
+        QMap<qint64, EpisodeRecord> episodes;
+        for (const EpisodeRecord& e : db.episodes(id))
+            episodes.insert(e.seq, e);
+        QSet<qint64> unstuck;
+        for (const EventRecord& e : db.events(id)) {
+            if (e.type != QLatin1String("unstick"))
+                continue;
+            QVERIFY2(episodes.contains(e.episodeSeq), qPrintable(e.detail));
+            const EpisodeRecord& ep = episodes[e.episodeSeq];
+            QCOMPARE(ep.phase, Phase::Test);
+            QCOMPARE(ep.agentMode, QString("mean"));
+            QVERIFY2(e.detail.startsWith(QStringLiteral("step 5:")), qPrintable(e.detail));
+            QVERIFY(!unstuck.contains(e.episodeSeq));
+            unstuck.insert(e.episodeSeq);
+        }
+        int meanTests = 0;
+        for (const EpisodeRecord& e : episodes)
+            meanTests +=
+                e.phase == Phase::Test && e.agentMode == QLatin1String("mean") && e.steps > 5;
+        QCOMPARE(meanTests, 2);
+        QCOMPARE(int(unstuck.size()), meanTests);
+        // Without it, no spell.
+        const QString plain = dir.filePath("plain.sqlite");
+        setup.preset = "paper";
+        ExperimentController d(plain);
+        const qint64 id2 = d.prepareSession(addSubject(plain), setup);
+        QVERIFY(d.run().completed);
+        for (const EventRecord& e : StudyDatabase(plain).events(id2))
+            QVERIFY(e.type != QLatin1String("unstick"));
     }
 
     void sameSeedSameSession() {

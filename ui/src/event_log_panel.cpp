@@ -60,7 +60,7 @@ EventLogPanel::Severity EventLogPanel::severityOf(const QString& type) {
         t.contains("released") || t.contains("acknowledged") || t.contains("restored") ||
         t.contains("regained") || t.endsWith("-end") || t.endsWith("_end") ||
         t == QLatin1String("start") || t == QLatin1String("info") ||
-        t == QLatin1String("backend-config"))
+        t == QLatin1String("backend-config") || t == QLatin1String("unstick"))
         return Severity::Info;
     if (t == QLatin1String("overrun") || t.contains("overrun"))
         return Severity::Warning;

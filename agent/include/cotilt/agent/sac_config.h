@@ -156,6 +156,22 @@ struct SacConfig {
     // last burst and add no updates; only their data is kept.
     bool learnFromTests = false;
 
+    // Test trials that do not rest where the ball stops (read by the session,
+    // as learnFromTests). The mean action can hold the ball still where the
+    // training policy, with its noise, did not stay: against a bar with the
+    // agent's tilt in the rolling-resistance dead band, or in a corner with
+    // both tilts pushing into it (docs/learner-robustness.md). With
+    // testUnstickSteps = N > 0, a test step whose observed ball position lies
+    // less than testUnstickDistanceM from where it was N steps earlier in the
+    // trial takes the agent's action from the stochastic (training) policy, or
+    // uniformly at random with testUnstickRandom, instead of the mean; once
+    // the ball has moved that far the mean acts again. 0 = the paper's tests,
+    // the mean throughout. Probe trials always use the mean. N in 0..1000,
+    // the distance in (0, 1] m; choose it above the sensor noise (2 mm here).
+    int testUnstickSteps = 0;
+    float testUnstickDistanceM = 0.01f;
+    bool testUnstickRandom = false;
+
     float logStdMin = -20.0f; // clamp of the policy's log standard deviation
     float logStdMax = 2.0f;
 

@@ -85,6 +85,13 @@ struct SegmentPlan {
     // With a human–human environment factory (setEnvironmentFactory): build
     // this segment's world with it (the rig with the expert's hand tray on x).
     bool humanHumanWorld = false;
+    // AgentMode::Mean only (SacConfig::testUnstickSteps): a step whose observed
+    // ball lies less than unstickDistanceM from where it was unstickSteps steps
+    // earlier in the episode takes the agent's action from the stochastic
+    // policy (or at random, with unstickRandom). 0 = the mean throughout.
+    int unstickSteps = 0;
+    double unstickDistanceM = 0.01;
+    bool unstickRandom = false;
 };
 
 struct SegmentResult {
@@ -95,8 +102,9 @@ struct SegmentResult {
     int episodes = 0;       // finished (not aborted) episodes
     int goals = 0;
     int steps = 0;
-    QVector<int> scores; // per finished episode
-    qint64 overruns = 0; // real-time periods whose step finished after the next deadline
+    QVector<int> scores;  // per finished episode
+    qint64 overruns = 0;  // real-time periods whose step finished after the next deadline
+    int unstuckSteps = 0; // mean-action steps that acted otherwise (SegmentPlan::unstickSteps)
 };
 
 // What the tray looked like after a step: what the GUI draws (≤ snapshotMaxHz).
@@ -271,8 +279,13 @@ private:
     // off: see the EpisodeEnd flags).
     bool stepEpisode(SegmentRun& run, EpisodeRecord& ep, sim::Observation& obs, int& t,
                      int episodeCap, EpisodeEnd& end);
-    float agentAction(const SegmentPlan& plan, const sim::Observation& obs,
-                      const std::array<float, 6>& state, int t);
+    float agentAction(SegmentRun& run, const sim::Observation& obs,
+                      const std::array<float, 6>& state, int t, qint64 episodeSeq);
+    // SegmentPlan::unstickSteps: whether the ball, observed at step t, lies
+    // within the plan's distance of where it was unstickSteps steps before
+    // (recording the position, counting the step, and an "unstick" event when
+    // a still spell begins).
+    bool ballStill(SegmentRun& run, const sim::Observation& obs, int t, qint64 episodeSeq);
     void recordPeriod(SegmentRun& run, const StepTiming& timing, int step, qint64 episodeSeq);
     void waitWhilePaused();
     // The countdown before the next episode (countdownSeconds; nothing when
