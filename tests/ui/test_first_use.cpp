@@ -9,6 +9,7 @@
 
 #include "plots_panel.h"
 
+#include "cotilt/app/sac_spec.h"
 #include "cotilt/base/nice_ticks.h"
 
 #include <QPlainTextEdit>
@@ -232,6 +233,16 @@ void TestFirstUse::labelsFitAt1280x800() {
     const QStringList unfit = test::unfitWidgets(&window, &checked);
     QVERIFY2(unfit.isEmpty(), qPrintable(unfit.join('\n')));
     QVERIFY2(checked >= 30, qPrintable(QString::number(checked))); // the window was looked at
+    // The preset box opens on the default and says so first, where the closed
+    // box shows it; its tooltip has the whole description.
+    QComboBox* preset = window.sessionPanel()->presetBox();
+    QCOMPARE(preset->currentData().toString(), app::defaultPresetName());
+    QVERIFY2(preset->currentText().startsWith(app::defaultPresetName() + " (default; "),
+             qPrintable(preset->currentText()));
+    QCOMPARE(preset->toolTip(), preset->currentText());
+    QVERIFY(SessionPanel::selectData(preset, "paper"));
+    QVERIFY(!preset->currentText().contains("default"));
+    QCOMPARE(preset->toolTip(), preset->currentText());
 }
 
 void TestFirstUse::tabOrderThroughSubjectsAndSession() {

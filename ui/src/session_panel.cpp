@@ -96,15 +96,27 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
     m_partnerNote->setStyleSheet("color: palette(mid);");
     m_preset = new QComboBox;
     const QHash<QString, QString> presetWords = {
-        {"paper", tr("paper (2×32 tanh, SAC as in the paper)")},
-        {"paper-n3", tr("paper-n3 (paper with 3-step returns, the actor waiting for a goal)")},
-        {"paper-n3-droq", tr("paper-n3-droq (paper-n3 with DroQ's critics, slower updates)")},
-        {"paper-n3-lft",
-         tr("paper-n3-lft (the default: paper-n3 that also learns from the test trials)")},
-        {"sb3", tr("sb3 (2×256 ReLU, Stable-Baselines3)")}};
-    for (const QString& name : app::presetNames())
-        m_preset->addItem(presetWords.value(name, name), name);
+        {"paper", tr("2×32 tanh, SAC as in the paper")},
+        {"paper-n3", tr("paper with 3-step returns, the actor waiting for a goal")},
+        {"paper-n3-droq", tr("paper-n3 with DroQ's critics, slower updates")},
+        {"paper-n3-lft", tr("paper-n3 that also learns from the test trials")},
+        {"sb3", tr("2×256 ReLU, Stable-Baselines3")}};
+    // The default first in the brackets, so the closed box shows it; the
+    // whole description in the item's tooltip and the box's.
+    for (const QString& name : app::presetNames()) {
+        const QString words = presetWords.value(name);
+        const bool isDefault = name == app::defaultPresetName();
+        const QString inside =
+            isDefault ? (words.isEmpty() ? tr("default") : tr("default; %1").arg(words)) : words;
+        m_preset->addItem(inside.isEmpty() ? name : QStringLiteral("%1 (%2)").arg(name, inside),
+                          name);
+        m_preset->setItemData(m_preset->count() - 1, m_preset->itemText(m_preset->count() - 1),
+                              Qt::ToolTipRole);
+    }
+    connect(m_preset, &QComboBox::currentIndexChanged, this,
+            [this] { m_preset->setToolTip(m_preset->currentText()); });
     selectData(m_preset, app::defaultPresetName());
+    m_preset->setToolTip(m_preset->currentText());
     m_seed = new QSpinBox;
     m_seed->setRange(1, 2'000'000'000);
     m_seed->setValue(1);
