@@ -567,6 +567,11 @@ void TestReport::methodsDescribeEveryLearnerSetting() {
          {"5-step returns", "critic layer normalisation", "critic dropout 0.01",
           "4 critics, the target's minimum over 2", "reset every 60000 updates", "(τ 0.001)"})
         QVERIFY2(spec.contains(QString::fromUtf8(named)), qPrintable(spec));
+    const QString unstick = presetDescription("paper+testUnstickSteps=10,testUnstickRandom=1");
+    QVERIFY2(unstick.contains("in a test trial whose ball has moved less than 0.01 m in 10 steps, "
+                              "the agent acts at random until it moves"),
+             qPrintable(unstick));
+    QVERIFY(!paper.contains("test trial whose ball"));
     QVERIFY(presetDescription("fastest").startsWith("preset unknown to this build"));
 }
 
