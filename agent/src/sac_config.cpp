@@ -55,6 +55,16 @@ SacConfig SacConfig::preset(std::string_view name) {
         c.learnFromTests = true;
         return c;
     }
+    if (name == "paper-n3-lft-unstick") {
+        // paper-n3-lft whose test trials hand a ball that has stopped (less
+        // than 1 cm in 10 steps) to random actions until it moves: 0 collapses
+        // on the robustness suite's two seed sets (docs/learner-robustness.md).
+        c = preset("paper-n3-lft");
+        c.testUnstickSteps = 10;
+        c.testUnstickDistanceM = 0.01f;
+        c.testUnstickRandom = true;
+        return c;
+    }
     if (name == "sb3") {
         c.hidden = {256, 256};
         c.activation = Activation::ReLU;
@@ -71,17 +81,18 @@ SacConfig SacConfig::preset(std::string_view name) {
 }
 
 const std::vector<std::string_view>& SacConfig::presetNames() {
-    static const std::vector<std::string_view> names = {"paper", "paper-n3", "paper-n3-droq",
-                                                        "paper-n3-lft", "sb3"};
+    static const std::vector<std::string_view> names = {
+        "paper", "paper-n3", "paper-n3-droq", "paper-n3-lft", "paper-n3-lft-unstick", "sb3"};
     return names;
 }
 
 std::string_view SacConfig::defaultPreset() {
-    // Chosen by the rule written before the confirmation suite (seeds 4-6,
-    // 180 runs each): fewer collapses than paper, at least as many runs at
-    // >= 0.9 of the human-human baseline, a median of steps to 150 no higher
-    // (docs/learner-robustness.md).
-    return "paper-n3-lft";
+    // Chosen by the rules written before each confirmation suite (seeds 4-6,
+    // 180 runs each; docs/learner-robustness.md): paper-n3-lft over paper
+    // (fewer collapses, as many runs at >= 0.9 of the human-human baseline, a
+    // median of steps to 150 no higher), then paper-n3-lft-unstick over
+    // paper-n3-lft by the same three figures.
+    return "paper-n3-lft-unstick";
 }
 
 std::string SacConfig::presetNamesText() {

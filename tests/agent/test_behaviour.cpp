@@ -106,7 +106,8 @@ void TestBehaviour::unknownPresetAndBadSettingsAreNamed() {
     } catch (const std::invalid_argument& e) {
         QVERIFY2(QString(e.what()).contains("'papr'"), e.what());
         QVERIFY2(QString(e.what()).contains(
-                     "known presets: paper, paper-n3, paper-n3-droq, paper-n3-lft, sb3"),
+                     "known presets: paper, paper-n3, paper-n3-droq, paper-n3-lft, "
+                     "paper-n3-lft-unstick, sb3"),
                  e.what());
     }
     SacConfig c = SacConfig::preset("paper");
@@ -165,6 +166,16 @@ void TestBehaviour::paperN3IsPaperWithItsSettings() {
     QVERIFY(!r.learnFromTests && !p.learnFromTests);
     l.learnFromTests = r.learnFromTests;
     compareWithItsBase(l, r);
+    // paper-n3-lft-unstick: paper-n3-lft whose tests move a still ball at random.
+    SacConfig u = SacConfig::preset("paper-n3-lft-unstick");
+    QCOMPARE(u.testUnstickSteps, 10);
+    QCOMPARE(u.testUnstickDistanceM, 0.01f);
+    QVERIFY(u.testUnstickRandom);
+    QCOMPARE(SacConfig::preset("paper-n3-lft").testUnstickSteps, 0);
+    QCOMPARE(p.testUnstickSteps, 0);
+    u.testUnstickSteps = 0;
+    u.testUnstickRandom = false;
+    compareWithItsBase(u, SacConfig::preset("paper-n3-lft"));
 }
 
 void TestBehaviour::sameSeedSameRun() {

@@ -64,9 +64,10 @@ private slots:
               "--csv-dir", "--resume", "--hh-partner", "exit codes"})
             QVERIFY2(r.out.contains(option), option);
         // The presets and the default come from agent::SacConfig, not from a copy.
-        const QString presets = QStringLiteral("agent hyper-parameters: paper | paper-n3 | "
-                                               "paper-n3-droq | paper-n3-lft | sb3 [%1]")
-                                    .arg(app::defaultPresetName());
+        const QString presets =
+            QStringLiteral("agent hyper-parameters: paper | paper-n3 | "
+                           "paper-n3-droq | paper-n3-lft | paper-n3-lft-unstick | sb3 [%1]")
+                .arg(app::defaultPresetName());
         QVERIFY2(r.out.contains(presets), qPrintable(r.out));
         // So do the --sac fields: every one the parser knows is listed.
         for (const QString& field : app::sacOverrideFields())
@@ -217,7 +218,7 @@ private slots:
             QCOMPARE(study.sessions().front().partner, QString("expert"));
             // No --preset: the default, chosen on the robustness suite
             // (docs/learner-robustness.md), is what the session records.
-            QCOMPARE(study.sessions().front().preset, QString("paper-n3-lft"));
+            QCOMPARE(study.sessions().front().preset, QString("paper-n3-lft-unstick"));
         }
         // --resume on a finished study has nothing left to run.
         const Run again = cotiltRun({"--protocol", "smoke", "--db", db, "--resume"});

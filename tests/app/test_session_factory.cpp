@@ -181,7 +181,8 @@ private slots:
         s.preset = "fastest";
         QCOMPARE(refusedField([&] { checkSetup(s); }, &why), QString("preset"));
         QVERIFY2(why.contains("'fastest'") &&
-                     why.contains("paper, paper-n3, paper-n3-droq, paper-n3-lft, sb3"),
+                     why.contains(
+                         "paper, paper-n3, paper-n3-droq, paper-n3-lft, paper-n3-lft-unstick, sb3"),
                  qPrintable(why));
         QCOMPARE(refusedField([&] { (void)sacConfigOf(s); }), QString("preset"));
         s = simSetup();

@@ -14,6 +14,8 @@
 // commits every 10 ms): the kill lands in the named phase, and the comparison
 // holds wherever in the phase it lands.
 
+#include "cotilt/app/sac_spec.h"
+
 #include <QDir>
 #include <QElapsedTimer>
 #include <QFile>
@@ -283,6 +285,12 @@ private slots:
         const RunResult r = runToEnd(base(ref));
         QVERIFY2(r.exitCode == 0 && !r.crashed, qPrintable(r.stderrText));
         m_reference = counted(ref);
+        // The default preset moves a still test ball at random
+        // (SacConfig::testUnstickSteps): the reference has such spells, so
+        // the resumed sessions below are compared through them too.
+        if (cotilt::app::sacConfigFromPresetSpec(cotilt::app::defaultPresetName())
+                .testUnstickSteps > 0)
+            QVERIFY(!rows(ref, "SELECT 1 FROM events WHERE type = 'unstick'").isEmpty());
         QVERIFY(!m_reference.transitions.isEmpty());
         QVERIFY(!m_reference.updates.isEmpty());
         const QString lftRef = m_dir.filePath("reference-lft.sqlite");

@@ -100,6 +100,7 @@ SessionPanel::SessionPanel(const QString& resourcesDir, QWidget* parent)
         {"paper-n3", tr("paper with 3-step returns, the actor waiting for a goal")},
         {"paper-n3-droq", tr("paper-n3 with DroQ's critics, slower updates")},
         {"paper-n3-lft", tr("paper-n3 that also learns from the test trials")},
+        {"paper-n3-lft-unstick", tr("paper-n3-lft, random tilts while a test's ball is still")},
         {"sb3", tr("2×256 ReLU, Stable-Baselines3")}};
     // The default first in the brackets, so the closed box shows it; the
     // whole description in the item's tooltip and the box's.

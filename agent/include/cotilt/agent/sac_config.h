@@ -196,9 +196,13 @@ struct SacConfig {
     //          (DroQ's critics). On the suite 2 collapses against paper's 9,
     //          166 runs at >= 0.9 against 168; about half paper's updates/s.
     // "paper-n3-lft": paper-n3 with learnFromTests (the test trials feed the
-    //          learner too), the default. On the suite 2 collapses against
-    //          paper's 9, 179 runs at >= 0.9 against 168; on seeds 4-6, 2
-    //          against 8 and 175 against 170 (docs/learner-robustness.md).
+    //          learner too). On the suite 2 collapses against paper's 9, 179
+    //          runs at >= 0.9 against 168; on seeds 4-6, 2 against 8 and 175
+    //          against 170 (docs/learner-robustness.md).
+    // "paper-n3-lft-unstick": paper-n3-lft with testUnstickSteps 10 (1 cm) and
+    //          testUnstickRandom, the default: a test trial's still ball gets
+    //          random actions until it moves. On the suite 0 collapses and
+    //          180 runs at >= 0.9 (docs/learner-robustness.md).
     // "sb3":   2×256 ReLU, lr 3e-4, batch 256, γ 0.99, τ 0.005, replay 1,000,000,
     //          α lr 3e-4, no floor, no random phase (Stable-Baselines3's SAC).
     // Throws std::invalid_argument naming an unknown preset.
@@ -208,8 +212,8 @@ struct SacConfig {
     // presetNames() joined by ", ", for messages.
     static std::string presetNamesText();
     // The preset of a session or study design that names none: the GUI's and
-    // cotilt-run's default, "paper-n3-lft". The benchmarks default to "paper",
-    // whose figures they reproduce.
+    // cotilt-run's default, "paper-n3-lft-unstick". The benchmarks default to
+    // "paper", whose figures they reproduce.
     static std::string_view defaultPreset();
 
     // Throws std::invalid_argument naming the first field that is out of range.
