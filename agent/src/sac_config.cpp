@@ -57,8 +57,9 @@ SacConfig SacConfig::preset(std::string_view name) {
     }
     if (name == "paper-n3-lft-unstick") {
         // paper-n3-lft whose test trials hand a ball that has stopped (less
-        // than 1 cm in 10 steps) to random actions until it moves: 0 collapses
-        // on the robustness suite's two seed sets (docs/learner-robustness.md).
+        // than 1 cm in 10 steps) to random actions until it moves: on the
+        // robustness suite 0 collapses (seeds 1-3) and 1 on the confirmation
+        // seeds 4-6, against paper-n3-lft's 2 and 2 (docs/learner-robustness.md).
         c = preset("paper-n3-lft");
         c.testUnstickSteps = 10;
         c.testUnstickDistanceM = 0.01f;
