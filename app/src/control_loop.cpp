@@ -512,7 +512,8 @@ bool ControlLoop::ballStill(SegmentRun& run, const sim::Observation& obs, int t,
     const int n = plan.unstickSteps;
     const bool wasStill = run.still;
     run.still = false;
-    if (t >= n && std::size_t(t) < run.ballPath.size()) {
+    // Called at every step of the episode, so ballPath[k] is step k's ball.
+    if (t >= n) {
         const auto& then = run.ballPath[std::size_t(t - n)];
         run.still = std::hypot(obs.ballX - then[0], obs.ballY - then[1]) < plan.unstickDistanceM;
     }
