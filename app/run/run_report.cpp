@@ -9,10 +9,41 @@
 #include <QDir>
 
 #include <cstdio>
+#include <set>
+#include <utility>
 
 namespace cotilt::run {
 
 using namespace cotilt::app;
+
+namespace {
+
+// SacConfig::testUnstickSteps: the test trials in which the mean test policy
+// was set aside while the ball had stopped, from the sessions' "unstick"
+// events (one per spell).
+void printUnstickSpells(const StudyDatabase& db, const std::vector<qint64>& sessions) {
+    int spells = 0;
+    int trials = 0;
+    int tests = 0;
+    for (qint64 id : sessions) {
+        std::set<std::pair<int, qint64>> spellTrials; // (attempt, episode)
+        for (const EventRecord& e : db.events(id)) {
+            if (e.type != QLatin1String("unstick"))
+                continue;
+            ++spells;
+            spellTrials.insert({e.attempt, e.episodeSeq});
+        }
+        trials += static_cast<int>(spellTrials.size());
+        for (const BlockScores& b : db.scoresByBlock(id, Phase::Test))
+            tests += static_cast<int>(b.scores.size());
+    }
+    if (spells > 0)
+        std::printf("unstick: %d spell(s) in %d of %d test trials, where the ball had stopped and "
+                    "the agent did not act on its mean (events of type \"unstick\")\n",
+                    spells, trials, tests);
+}
+
+} // namespace
 
 int printSummary(const Options& o, const std::vector<qint64>& reportSessions, QString protocolName,
                  const QElapsedTimer& total, int exitCode, std::unique_ptr<StudyDatabase>& db) {
@@ -49,6 +80,7 @@ int printSummary(const Options& o, const std::vector<qint64>& reportSessions, QS
                                 "last block's is %s)\n",
                                 qPrintable(fmt(last)));
             }
+            printUnstickSpells(*db, reportSessions);
             std::vector<SubjectComparison> comparisons;
             int comparable = 0;
             int compared = 0;

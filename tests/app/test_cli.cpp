@@ -227,6 +227,37 @@ private slots:
         QCOMPARE(study.sessions().size(), 1);
     }
 
+    void summaryCountsTheUnstickSpells() {
+        // A block whose two test trials use the mean action, with the unstick
+        // rule at 2 steps: the summary's line is the database's events.
+        QTemporaryDir dir;
+        const QString protocol = dir.filePath("mean-tests.json");
+        QFile in(QDir(COTILT_RESOURCES_DIR).filePath("protocols/smoke.json"));
+        QVERIFY(in.open(QIODevice::ReadOnly));
+        QByteArray json = in.readAll();
+        const qsizetype second = json.lastIndexOf("\"randomAgent\": true");
+        QVERIFY(second > json.indexOf("\"randomAgent\": true"));
+        json.replace(second, qsizetype(strlen("\"randomAgent\": true")), "\"randomAgent\": false");
+        writeFile(protocol, json);
+        const QString db = dir.filePath("study.sqlite");
+        const Run r = cotiltRun({"--protocol", protocol, "--partner", "expert", "--seed", "3",
+                                 "--sac", "testUnstickSteps=2", "--db", db});
+        QCOMPARE(r.exitCode, 0);
+        StudyDatabase study(db);
+        const qint64 id = study.sessions().front().id;
+        int spells = 0;
+        QSet<qint64> trials;
+        for (const EventRecord& e : study.events(id))
+            if (e.type == "unstick") {
+                ++spells;
+                trials.insert(e.episodeSeq);
+            }
+        QVERIFY2(spells > 0, qPrintable(r.out));
+        const QString line =
+            QString("unstick: %1 spell(s) in %2 of 4 test trials").arg(spells).arg(trials.size());
+        QVERIFY2(r.out.contains(line), qPrintable(line + "\n" + r.out));
+    }
+
     void rigSessionResumeNamesTheFlagsAndChecksTheCalibration() {
         QTemporaryDir dir;
         const QString db = dir.filePath("study.sqlite");
