@@ -179,6 +179,11 @@ void SacConfig::validate() const {
     if (!(testUnstickDistanceM > 0.0f && testUnstickDistanceM <= 1.0f))
         fail("testUnstickDistanceM",
              "must be in (0, 1] m, got " + std::to_string(testUnstickDistanceM));
+    if (trainUnstickSteps < 0 || trainUnstickSteps > 1000)
+        fail("trainUnstickSteps", "must be in 0..1000, got " + std::to_string(trainUnstickSteps));
+    if (!(trainUnstickDistanceM > 0.0f && trainUnstickDistanceM <= 1.0f))
+        fail("trainUnstickDistanceM",
+             "must be in (0, 1] m, got " + std::to_string(trainUnstickDistanceM));
     if (actorWaitsForFirstReward && !randomUntilFirstReward)
         fail("actorWaitsForFirstReward", "needs randomUntilFirstReward (it waits for the same "
                                          "first reward)");

@@ -22,11 +22,11 @@
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/sac_spec.h"
 #include "cotilt/app/statistics.h"
+#include "cotilt/app/study_analysis.h"
 #include "cotilt/app/study_database.h"
 #include "cotilt/sim/layout_generator.h"
 
 #include <QCoreApplication>
-#include <QSet>
 #include <QTemporaryDir>
 
 #include <algorithm>
@@ -91,6 +91,8 @@ struct RunFigures {
     // Test trials in which the ball was found still and the agent acted other
     // than by its mean (SacConfig::testUnstickSteps): its "unstick" events.
     int unstuckTrials = 0;
+    // Training trials with a spell of random actions (trainUnstickSteps).
+    int unstuckTrainTrials = 0;
 };
 
 RunFigures figuresOf(const Job& job, const RunResult& r, const StudyDatabase& db,
@@ -124,11 +126,9 @@ RunFigures figuresOf(const Job& job, const RunResult& r, const StudyDatabase& db
     for (const EpisodeRecord& e : db.episodes(r.sessionId, training))
         if (e.reached && (f.firstGoalBlock < 0 || e.block < f.firstGoalBlock))
             f.firstGoalBlock = e.block;
-    QSet<qint64> unstuck;
-    for (const EventRecord& e : db.events(r.sessionId))
-        if (e.type == QLatin1String("unstick"))
-            unstuck.insert(e.episodeSeq);
-    f.unstuckTrials = int(unstuck.size());
+    const UnstickCounts unstuck = unstickCounts(db, r.sessionId);
+    f.unstuckTrials = unstuck.testTrials;
+    f.unstuckTrainTrials = unstuck.trainTrials;
     f.learnedTo150 =
         learnedStepsUntilTestMean(curve, db.episodes(r.sessionId), testsFeedTheLearner, 150.0);
     const SubjectComparison c = compareSession(db, r.sessionId);
@@ -218,7 +218,8 @@ void printRun(const Job& job, const sim::Layout& layout, const RunFigures& f, co
                 "\"seed\":%llu,\"completed\":%s,\"final_mean\":%s,\"worst_after_block2\":%s,"
                 "\"collapse\":%s,\"steps_to_150\":%s,\"learned_steps_to_150\":%s,"
                 "\"hh_mean\":%s,\"ratio_to_hh\":%s,"
-                "\"first_goal_block\":%s,\"unstuck_trials\":%d,\"curve\":[",
+                "\"first_goal_block\":%s,\"unstuck_trials\":%d,\"unstuck_train_trials\":%d,"
+                "\"curve\":[",
                 jsonString(layout.name).c_str(), job.layout % 4 == 3 ? "true" : "false",
                 job.partner.c_str(), static_cast<unsigned long long>(job.seed),
                 f.completed ? "true" : "false", jsonNumber(f.finalMean, 1).c_str(),
@@ -227,7 +228,7 @@ void printRun(const Job& job, const sim::Layout& layout, const RunFigures& f, co
                 f.learnedTo150 < 0 ? "null" : std::to_string(f.learnedTo150).c_str(),
                 jsonNumber(f.hhMean, 1).c_str(), jsonNumber(f.ratio, 3).c_str(),
                 f.firstGoalBlock < 0 ? "null" : std::to_string(f.firstGoalBlock).c_str(),
-                f.unstuckTrials);
+                f.unstuckTrials, f.unstuckTrainTrials);
     for (std::size_t b = 0; b < r.outcome.learningCurve.size(); ++b)
         std::printf("%s%s", b ? "," : "",
                     jsonNumber(r.outcome.learningCurve[b].test.mean, 1).c_str());

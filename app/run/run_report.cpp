@@ -5,12 +5,11 @@
 #include "cotilt/app/csv_export.h"
 #include "cotilt/app/duration.h"
 #include "cotilt/app/statistics.h"
+#include "cotilt/app/study_analysis.h"
 
 #include <QDir>
 
 #include <cstdio>
-#include <set>
-#include <utility>
 
 namespace cotilt::run {
 
@@ -18,29 +17,32 @@ using namespace cotilt::app;
 
 namespace {
 
-// SacConfig::testUnstickSteps: the test trials in which the mean test policy
-// was set aside while the ball had stopped, from the sessions' "unstick"
-// events (one per spell).
+// SacConfig::testUnstickSteps and trainUnstickSteps: the trials in which the
+// ball had stopped and the agent acted otherwise than usual, from the
+// sessions' "unstick" events (one per spell).
 void printUnstickSpells(const StudyDatabase& db, const std::vector<qint64>& sessions) {
-    int spells = 0;
-    int trials = 0;
+    UnstickCounts all;
     int tests = 0;
+    int trainings = 0;
     for (qint64 id : sessions) {
-        std::set<std::pair<int, qint64>> spellTrials; // (attempt, episode)
-        for (const EventRecord& e : db.events(id)) {
-            if (e.type != QLatin1String("unstick"))
-                continue;
-            ++spells;
-            spellTrials.insert({e.attempt, e.episodeSeq});
-        }
-        trials += static_cast<int>(spellTrials.size());
+        const UnstickCounts c = unstickCounts(db, id);
+        all.testSpells += c.testSpells;
+        all.testTrials += c.testTrials;
+        all.trainSpells += c.trainSpells;
+        all.trainTrials += c.trainTrials;
         for (const BlockScores& b : db.scoresByBlock(id, Phase::Test))
             tests += static_cast<int>(b.scores.size());
+        for (const BlockScores& b : db.scoresByBlock(id, Phase::Train))
+            trainings += static_cast<int>(b.scores.size());
     }
-    if (spells > 0)
+    if (all.testSpells > 0)
         std::printf("unstick: %d spell(s) in %d of %d test trials, where the ball had stopped and "
                     "the agent did not act on its mean (events of type \"unstick\")\n",
-                    spells, trials, tests);
+                    all.testSpells, all.testTrials, tests);
+    if (all.trainSpells > 0)
+        std::printf("unstick: %d spell(s) in %d of %d training trials, where the ball had not "
+                    "moved along the agent's axis and the agent acted at random\n",
+                    all.trainSpells, all.trainTrials, trainings);
 }
 
 } // namespace

@@ -515,16 +515,21 @@ bool ControlLoop::ballStill(SegmentRun& run, const sim::Observation& obs, int t,
     // Called at every step of the episode, so ballPath[k] is step k's ball.
     if (t >= n) {
         const auto& then = run.ballPath[std::size_t(t - n)];
-        run.still = std::hypot(obs.ballX - then[0], obs.ballY - then[1]) < plan.unstickDistanceM;
+        const double moved = plan.unstickAgentAxis
+                                 ? std::abs(obs.ballY - then[1])
+                                 : std::hypot(obs.ballX - then[0], obs.ballY - then[1]);
+        run.still = moved < plan.unstickDistanceM;
     }
     if (run.still) {
         ++run.result.unstuckSteps;
         if (!wasStill)
             emitEvent(QStringLiteral("unstick"),
-                      QStringLiteral("step %1: the ball moved less than %2 m in %3 steps; the "
-                                     "agent acts %4 until it moves")
+                      QStringLiteral("step %1: the ball moved less than %2 m%3 in %4 steps; "
+                                     "the agent acts %5 until it moves")
                           .arg(t)
                           .arg(plan.unstickDistanceM)
+                          .arg(plan.unstickAgentAxis ? QStringLiteral(" along the agent's axis")
+                                                     : QString())
                           .arg(n)
                           .arg(plan.unstickRandom ? QStringLiteral("at random")
                                                   : QStringLiteral("from its training policy")),
@@ -545,7 +550,9 @@ float ControlLoop::agentAction(SegmentRun& run, const sim::Observation& obs,
     case AgentMode::Mean: {
         const auto policy = m_policy ? m_policy->current() : nullptr;
         const bool mean = plan.agentMode == AgentMode::Mean;
-        const bool still = mean && plan.unstickSteps > 0 && ballStill(run, obs, t, episodeSeq);
+        // planFor sets unstickSteps for the test trials' mean and the
+        // training trials' samples only.
+        const bool still = plan.unstickSteps > 0 && ballStill(run, obs, t, episodeSeq);
         if (!policy || (still && plan.unstickRandom))
             agent::randomAction(m_rng, &action, 1);
         else

@@ -143,6 +143,14 @@ SegmentPlan ExperimentController::planFor(const Stage& stage) {
         plan.unstickDistanceM = sac.testUnstickDistanceM;
         plan.unstickRandom = sac.testUnstickRandom;
     }
+    // Training trials that sample the policy (SacConfig::trainUnstickSteps):
+    // a ball whose coordinate on the agent's axis stays put gets random tilts.
+    if (stage.phase == Phase::Train && stage.mode == AgentMode::Stochastic) {
+        plan.unstickSteps = sac.trainUnstickSteps;
+        plan.unstickDistanceM = sac.trainUnstickDistanceM;
+        plan.unstickRandom = true;
+        plan.unstickAgentAxis = true;
+    }
     const SessionSeeds& seeds = m_plan.seeds();
     plan.rngSeed = seeds.actions(stage.block, stage.phase);
     plan.environmentSeed = seeds.tray(stage.block, stage.phase);

@@ -59,6 +59,8 @@ QStringList sacOverrideFields() {
             "testUnstickSteps",
             "testUnstickDistanceM",
             "testUnstickRandom",
+            "trainUnstickSteps",
+            "trainUnstickDistanceM",
             "variant",
             "activation",
             "hidden"};
@@ -167,6 +169,10 @@ agent::SacConfig applySacOverrides(agent::SacConfig c, const std::string& spec) 
             c.testUnstickDistanceM = float(number());
         else if (key == "testUnstickRandom")
             c.testUnstickRandom = number() != 0;
+        else if (key == "trainUnstickSteps")
+            c.trainUnstickSteps = int(whole());
+        else if (key == "trainUnstickDistanceM")
+            c.trainUnstickDistanceM = float(number());
         else if (key == "variant")
             c.variant = choice("value", "twinq") ? agent::SacVariant::ValueNetwork
                                                  : agent::SacVariant::TwinQ;

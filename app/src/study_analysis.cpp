@@ -429,4 +429,30 @@ StudyAnalysis analyzeStudy(const StudyDatabase& db) {
     return a;
 }
 
+UnstickCounts unstickCounts(const StudyDatabase& db, qint64 sessionId) {
+    std::map<std::pair<int, qint64>, Phase> phaseOf; // (attempt, episode)
+    for (const EpisodeRecord& e : db.episodes(sessionId))
+        phaseOf[{e.attempt, e.seq}] = e.phase;
+    std::set<std::pair<int, qint64>> testTrials, trainTrials;
+    UnstickCounts c;
+    for (const EventRecord& e : db.events(sessionId)) {
+        if (e.type != QLatin1String("unstick"))
+            continue;
+        const std::pair<int, qint64> key{e.attempt, e.episodeSeq};
+        const auto phase = phaseOf.find(key);
+        if (phase == phaseOf.end())
+            continue;
+        if (phase->second == Phase::Train) {
+            ++c.trainSpells;
+            trainTrials.insert(key);
+        } else {
+            ++c.testSpells;
+            testTrials.insert(key);
+        }
+    }
+    c.testTrials = int(testTrials.size());
+    c.trainTrials = int(trainTrials.size());
+    return c;
+}
+
 } // namespace cotilt::app

@@ -554,6 +554,12 @@ QString presetDescription(const QString& spec) {
                          .arg(c.testUnstickSteps)
                          .arg(c.testUnstickRandom ? QStringLiteral("at random")
                                                   : QStringLiteral("from its training policy"));
+        if (c.trainUnstickSteps > 0)
+            parts << QStringLiteral("in a training trial whose ball has moved less than %1 m "
+                                    "along the agent's axis in %2 steps, the agent acts at "
+                                    "random until it moves")
+                         .arg(number(c.trainUnstickDistanceM))
+                         .arg(c.trainUnstickSteps);
         return parts.join(QStringLiteral("; "));
     } catch (const std::exception& e) {
         return QStringLiteral("preset unknown to this build: %1").arg(QString::fromUtf8(e.what()));

@@ -50,6 +50,7 @@ void compareWithItsBase(const SacConfig& x, const SacConfig& base) {
     QCOMPARE(x.learnFromTests, base.learnFromTests);
     QCOMPARE(x.testUnstickSteps, base.testUnstickSteps);
     QCOMPARE(x.testUnstickRandom, base.testUnstickRandom);
+    QCOMPARE(x.trainUnstickSteps, base.trainUnstickSteps);
 }
 
 } // namespace

@@ -351,7 +351,8 @@ private slots:
         }
     }
 
-    // SacConfig::testUnstickSteps and testUnstickDistanceM (read by the
+    // SacConfig::testUnstickSteps, testUnstickDistanceM and their training
+    // twins trainUnstickSteps, trainUnstickDistanceM (read by the
     // session; tests/app/test_control_loop and test_experiment show what they
     // do): out-of-range values are refused by name.
     void testUnstickSettingsAreChecked() {
@@ -376,6 +377,19 @@ private slots:
             SacConfig b = c;
             b.testUnstickDistanceM = bad;
             QVERIFY(refused(b, "testUnstickDistanceM"));
+        }
+        c.trainUnstickSteps = 10;
+        c.trainUnstickDistanceM = 0.01f;
+        c.validate();
+        for (int bad : {-1, 1001}) {
+            SacConfig b = c;
+            b.trainUnstickSteps = bad;
+            QVERIFY(refused(b, "trainUnstickSteps"));
+        }
+        for (float bad : {0.0f, -0.01f, 1.5f, std::nanf("")}) {
+            SacConfig b = c;
+            b.trainUnstickDistanceM = bad;
+            QVERIFY(refused(b, "trainUnstickDistanceM"));
         }
     }
 };

@@ -15,6 +15,7 @@
 
 #include <QCryptographicHash>
 #include <QFile>
+#include <QMap>
 #include <QProcess>
 #include <QRegularExpression>
 #include <QSqlQuery>
@@ -228,8 +229,9 @@ private slots:
     }
 
     void summaryCountsTheUnstickSpells() {
-        // A block whose two test trials use the mean action, with the unstick
-        // rule at 2 steps: the summary's line is the database's events.
+        // Block 1's training samples the policy and its two test trials use
+        // the mean, with both unstick rules at 2 steps: the summary's lines
+        // are the database's events, by phase.
         QTemporaryDir dir;
         const QString protocol = dir.filePath("mean-tests.json");
         QFile in(QDir(COTILT_RESOURCES_DIR).filePath("protocols/smoke.json"));
@@ -241,21 +243,36 @@ private slots:
         writeFile(protocol, json);
         const QString db = dir.filePath("study.sqlite");
         const Run r = cotiltRun({"--protocol", protocol, "--partner", "expert", "--seed", "3",
-                                 "--sac", "testUnstickSteps=2", "--db", db});
+                                 "--sac", "testUnstickSteps=2,trainUnstickSteps=2", "--db", db});
         QCOMPARE(r.exitCode, 0);
         StudyDatabase study(db);
         const qint64 id = study.sessions().front().id;
-        int spells = 0;
-        QSet<qint64> trials;
+        QMap<qint64, EpisodeRecord> episodes;
+        for (const EpisodeRecord& e : study.episodes(id))
+            episodes.insert(e.seq, e);
+        int spells[2] = {0, 0}; // test, training
+        QSet<qint64> trials[2];
+        int count[2] = {0, 0};
+        for (const EpisodeRecord& e : episodes)
+            if (e.phase == Phase::Train || e.phase == Phase::Test)
+                ++count[e.phase == Phase::Train ? 1 : 0];
         for (const EventRecord& e : study.events(id))
             if (e.type == "unstick") {
-                ++spells;
-                trials.insert(e.episodeSeq);
+                const int k = episodes[e.episodeSeq].phase == Phase::Train ? 1 : 0;
+                ++spells[k];
+                trials[k].insert(e.episodeSeq);
             }
-        QVERIFY2(spells > 0, qPrintable(r.out));
-        const QString line =
-            QString("unstick: %1 spell(s) in %2 of 4 test trials").arg(spells).arg(trials.size());
-        QVERIFY2(r.out.contains(line), qPrintable(line + "\n" + r.out));
+        QVERIFY2(spells[0] > 0 && spells[1] > 0, qPrintable(r.out));
+        QCOMPARE(count[0], 4);
+        const QString tests = QString("unstick: %1 spell(s) in %2 of 4 test trials")
+                                  .arg(spells[0])
+                                  .arg(trials[0].size());
+        const QString training = QString("unstick: %1 spell(s) in %2 of %3 training trials")
+                                     .arg(spells[1])
+                                     .arg(trials[1].size())
+                                     .arg(count[1]);
+        QVERIFY2(r.out.contains(tests), qPrintable(tests + "\n" + r.out));
+        QVERIFY2(r.out.contains(training), qPrintable(training + "\n" + r.out));
     }
 
     void rigSessionResumeNamesTheFlagsAndChecksTheCalibration() {

@@ -273,6 +273,55 @@ private slots:
         }
     }
 
+    // SacConfig::trainUnstickSteps: a training step whose ball has not moved
+    // along the agent's axis (y) acts at random, however far the partner rolls
+    // it in x; measured in both coordinates, the same ball is not still.
+    void aBallPinnedOnTheAgentsAxisGetsRandomTrainingActions() {
+        for (const bool agentAxis : {true, false}) {
+            Rig rig;
+            rig.world->ballXAt = [](int k) { return 0.02 * k; }; // y stays 0
+            const auto policy = policyWithSeed(3);
+            rig.slot->publish(policy);
+            QSignalSpy transitions(rig.loop.get(), &ControlLoop::transitionsReady);
+            QSignalSpy events(rig.loop.get(), &ControlLoop::eventOccurred);
+            SegmentPlan p = rig.plan(Phase::Train, AgentMode::Stochastic);
+            p.stepBudget = 20;
+            p.episodeStepCap = 20;
+            p.rngSeed = 78;
+            p.unstickSteps = 5;
+            p.unstickDistanceM = 0.01;
+            p.unstickRandom = true;
+            p.unstickAgentAxis = agentAxis;
+            const SegmentResult r = rig.loop->runSegment(p);
+            QVERIFY(r.completed);
+            QCOMPARE(r.unstuckSteps, agentAxis ? 15 : 0);
+            QVector<TransitionRecord> all;
+            for (const auto& call : transitions)
+                all += call.at(0).value<QVector<TransitionRecord>>();
+            QCOMPARE(all.size(), 20);
+            agent::Rng draws(78);
+            for (int i = 0; i < 20; ++i) {
+                float expect = 0;
+                if (agentAxis && i >= 5)
+                    agent::randomAction(draws, &expect, 1);
+                else
+                    policy->act(all[i].state.data(), &expect, false, draws);
+                QCOMPARE(all[i].agentAction, expect);
+            }
+            int unstick = 0;
+            for (const auto& call : events) {
+                const auto e = call.at(0).value<EventRecord>();
+                if (e.type == QLatin1String("unstick")) {
+                    ++unstick;
+                    QVERIFY2(e.detail.startsWith(QStringLiteral("step 5:")) &&
+                                 e.detail.contains(QStringLiteral("along the agent's axis")),
+                             qPrintable(e.detail));
+                }
+            }
+            QCOMPARE(unstick, agentAxis ? 1 : 0);
+        }
+    }
+
     // SacConfig::testUnstickSteps: where the ball has moved less than the
     // distance over the last N steps, the mean gives way to the stochastic
     // policy (or to random actions), drawn from the segment's seed in order,

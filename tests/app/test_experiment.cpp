@@ -8,6 +8,7 @@
 #include "cotilt/app/experiment_controller.h"
 #include "cotilt/app/protocol.h"
 #include "cotilt/app/sac_spec.h"
+#include "cotilt/app/study_analysis.h"
 #include "cotilt/app/study_database.h"
 #include "cotilt/sim/layout.h"
 #include "support/session_support.h"
@@ -205,6 +206,52 @@ private slots:
         QVERIFY(d.run().completed);
         for (const EventRecord& e : StudyDatabase(plain).events(id2))
             QVERIFY(e.type != QLatin1String("unstick"));
+    }
+
+    // SacConfig::trainUnstickSteps reaches the training trials that sample
+    // the policy, and only them: not the first training block's random
+    // actions, not the tests. A distance of 1 m along the agent's axis finds
+    // every ball still after 5 steps.
+    void trainUnstickActsInTheSampledTrainingTrialsOnly() {
+        QTemporaryDir dir;
+        const QString path = dir.filePath("unstick.sqlite");
+        Protocol protocol = shipped("smoke");
+        protocol.blocks.push_back(protocol.blocks[1]);
+        protocol.blocks[2].randomAgent = false;
+        SessionSetup setup = setupFor(protocol);
+        setup.preset = "paper+trainUnstickSteps=5,trainUnstickDistanceM=1";
+        ExperimentController c(path);
+        const qint64 id = c.prepareSession(addSubject(path), setup);
+        const SessionOutcome out = c.run();
+        QVERIFY2(out.completed, qPrintable(out.message));
+        StudyDatabase db(path);
+        QMap<qint64, EpisodeRecord> episodes;
+        for (const EpisodeRecord& e : db.episodes(id))
+            episodes.insert(e.seq, e);
+        QSet<qint64> unstuck;
+        for (const EventRecord& e : db.events(id)) {
+            if (e.type != QLatin1String("unstick"))
+                continue;
+            QVERIFY2(episodes.contains(e.episodeSeq), qPrintable(e.detail));
+            const EpisodeRecord& ep = episodes[e.episodeSeq];
+            QCOMPARE(ep.phase, Phase::Train);
+            QCOMPARE(ep.agentMode, QString("stochastic"));
+            QVERIFY2(e.detail.startsWith(QStringLiteral("step 5:")), qPrintable(e.detail));
+            QVERIFY2(e.detail.contains(QStringLiteral("along the agent's axis")),
+                     qPrintable(e.detail));
+            QVERIFY(!unstuck.contains(e.episodeSeq));
+            unstuck.insert(e.episodeSeq);
+        }
+        int sampled = 0;
+        for (const EpisodeRecord& e : episodes)
+            sampled += e.phase == Phase::Train && e.agentMode == QLatin1String("stochastic") &&
+                       e.steps > 5;
+        QVERIFY(sampled > 0);
+        QCOMPARE(int(unstuck.size()), sampled);
+        const UnstickCounts counts = unstickCounts(db, id);
+        QCOMPARE(counts.trainTrials, sampled);
+        QCOMPARE(counts.trainSpells, sampled);
+        QCOMPARE(counts.testSpells, 0);
     }
 
     void sameSeedSameSession() {

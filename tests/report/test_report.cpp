@@ -572,6 +572,12 @@ void TestReport::methodsDescribeEveryLearnerSetting() {
                               "the agent acts at random until it moves"),
              qPrintable(unstick));
     QVERIFY(!paper.contains("test trial whose ball"));
+    const QString training = presetDescription("paper+trainUnstickSteps=8");
+    QVERIFY2(training.contains("in a training trial whose ball has moved less than 0.01 m along "
+                               "the agent's axis in 8 steps, the agent acts at random until it "
+                               "moves"),
+             qPrintable(training));
+    QVERIFY(!paper.contains("training trial whose ball"));
     QVERIFY(presetDescription("fastest").startsWith("preset unknown to this build"));
 }
 

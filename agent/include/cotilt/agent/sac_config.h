@@ -171,6 +171,20 @@ struct SacConfig {
     int testUnstickSteps = 0;
     float testUnstickDistanceM = 0.01f;
     bool testUnstickRandom = false;
+    // The same for training trials, where the policy samples (also read by the
+    // session). A weak partner's subject can train for blocks with the ball at
+    // a wall of the agent's axis: the partner rolls it along the wall, so the
+    // ball is not still, but its coordinate on the agent's axis does not
+    // change, and the policy's spread (about 0.09 of the tilt range at the
+    // target entropy) lies in the rolling-resistance dead band
+    // (docs/learner-robustness.md). With trainUnstickSteps = N > 0, a training
+    // step whose ball has moved less than trainUnstickDistanceM along the
+    // agent's axis (the ball's y, which the agent's tilt about x moves) in the
+    // last N steps acts uniformly at random instead of sampling the policy,
+    // until it has moved that far. 0 = the policy throughout. N in 0..1000,
+    // the distance in (0, 1] m.
+    int trainUnstickSteps = 0;
+    float trainUnstickDistanceM = 0.01f;
 
     float logStdMin = -20.0f; // clamp of the policy's log standard deviation
     float logStdMax = 2.0f;
@@ -202,7 +216,8 @@ struct SacConfig {
     // "paper-n3-lft-unstick": paper-n3-lft with testUnstickSteps 10 (1 cm) and
     //          testUnstickRandom, the default: a test trial's still ball gets
     //          random actions until it moves. On the suite 0 collapses and
-    //          180 runs at >= 0.9 (docs/learner-robustness.md).
+    //          180 runs at >= 0.9; on seeds 4-6, 1 collapse and 176 runs
+    //          (docs/learner-robustness.md).
     // "sb3":   2×256 ReLU, lr 3e-4, batch 256, γ 0.99, τ 0.005, replay 1,000,000,
     //          α lr 3e-4, no floor, no random phase (Stable-Baselines3's SAC).
     // Throws std::invalid_argument naming an unknown preset.

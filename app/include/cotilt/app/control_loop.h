@@ -85,13 +85,16 @@ struct SegmentPlan {
     // With a human–human environment factory (setEnvironmentFactory): build
     // this segment's world with it (the rig with the expert's hand tray on x).
     bool humanHumanWorld = false;
-    // AgentMode::Mean only (SacConfig::testUnstickSteps): a step whose observed
-    // ball lies less than unstickDistanceM from where it was unstickSteps steps
-    // earlier in the episode takes the agent's action from the stochastic
-    // policy (or at random, with unstickRandom). 0 = the mean throughout.
+    // AgentMode::Mean or Stochastic (SacConfig::testUnstickSteps and
+    // trainUnstickSteps): a step whose observed ball lies less than
+    // unstickDistanceM from where it was unstickSteps steps earlier in the
+    // episode (along the agent's axis only, the ball's y, with
+    // unstickAgentAxis) acts at random with unstickRandom; otherwise a mean
+    // step acts from the stochastic policy. 0 = the policy throughout.
     int unstickSteps = 0;
     double unstickDistanceM = 0.01;
     bool unstickRandom = false;
+    bool unstickAgentAxis = false;
 };
 
 struct SegmentResult {
@@ -104,7 +107,7 @@ struct SegmentResult {
     int steps = 0;
     QVector<int> scores;  // per finished episode
     qint64 overruns = 0;  // real-time periods whose step finished after the next deadline
-    int unstuckSteps = 0; // mean-action steps that acted otherwise (SegmentPlan::unstickSteps)
+    int unstuckSteps = 0; // steps that acted otherwise (SegmentPlan::unstickSteps)
 };
 
 // What the tray looked like after a step: what the GUI draws (≤ snapshotMaxHz).
@@ -283,8 +286,9 @@ private:
                       const std::array<float, 6>& state, int t, qint64 episodeSeq);
     // SegmentPlan::unstickSteps: whether the ball, observed at step t, lies
     // within the plan's distance of where it was unstickSteps steps before
-    // (recording the position, counting the step, and an "unstick" event when
-    // a still spell begins).
+    // (in both coordinates, or in y with unstickAgentAxis; recording the
+    // position, counting the step, and an "unstick" event when a still spell
+    // begins).
     bool ballStill(SegmentRun& run, const sim::Observation& obs, int t, qint64 episodeSeq);
     void recordPeriod(SegmentRun& run, const StepTiming& timing, int step, qint64 episodeSeq);
     void waitWhilePaused();

@@ -135,6 +135,17 @@ struct StudyAnalysis {
 // Reads the whole study through `db` (reads only). Throws StorageError.
 StudyAnalysis analyzeStudy(const StudyDatabase& db);
 
+// The spells of a session in which the ball was found still and the agent
+// acted otherwise than usual (SacConfig::testUnstickSteps, trainUnstickSteps):
+// its "unstick" events, one per spell, and the trials they fell in, by phase.
+struct UnstickCounts {
+    int testSpells = 0;
+    int testTrials = 0;
+    int trainSpells = 0;
+    int trainTrials = 0;
+};
+UnstickCounts unstickCounts(const StudyDatabase& db, qint64 sessionId);
+
 // sha256 of a file, lower-case hex, and its size; empty if it cannot be read.
 QString fileSha256(const QString& path, qint64* size = nullptr);
 
