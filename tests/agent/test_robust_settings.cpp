@@ -359,6 +359,8 @@ private slots:
         SacConfig c = SacConfig::preset("paper");
         c.testUnstickSteps = 10;
         c.testUnstickDistanceM = 0.01f;
+        c.trainUnstickSteps = 10;
+        c.trainUnstickDistanceM = 0.01f;
         c.validate();
         auto refused = [](const SacConfig& b, const char* field) {
             try {
@@ -368,28 +370,28 @@ private slots:
                 return QString(e.what()).contains(field);
             }
         };
-        for (int bad : {-1, 1001}) {
-            SacConfig b = c;
-            b.testUnstickSteps = bad;
-            QVERIFY(refused(b, "testUnstickSteps"));
-        }
-        for (float bad : {0.0f, -0.01f, 1.5f, std::nanf("")}) {
-            SacConfig b = c;
-            b.testUnstickDistanceM = bad;
-            QVERIFY(refused(b, "testUnstickDistanceM"));
-        }
-        c.trainUnstickSteps = 10;
-        c.trainUnstickDistanceM = 0.01f;
-        c.validate();
-        for (int bad : {-1, 1001}) {
-            SacConfig b = c;
-            b.trainUnstickSteps = bad;
-            QVERIFY(refused(b, "trainUnstickSteps"));
-        }
-        for (float bad : {0.0f, -0.01f, 1.5f, std::nanf("")}) {
-            SacConfig b = c;
-            b.trainUnstickDistanceM = bad;
-            QVERIFY(refused(b, "trainUnstickDistanceM"));
+        const struct {
+            int SacConfig::*steps;
+            float SacConfig::*distance;
+            const char* stepsName;
+            const char* distanceName;
+        } rules[] = {
+            {&SacConfig::testUnstickSteps, &SacConfig::testUnstickDistanceM, "testUnstickSteps",
+             "testUnstickDistanceM"},
+            {&SacConfig::trainUnstickSteps, &SacConfig::trainUnstickDistanceM, "trainUnstickSteps",
+             "trainUnstickDistanceM"},
+        };
+        for (const auto& rule : rules) {
+            for (int bad : {-1, 1001}) {
+                SacConfig b = c;
+                b.*rule.steps = bad;
+                QVERIFY2(refused(b, rule.stepsName), rule.stepsName);
+            }
+            for (float bad : {0.0f, -0.01f, 1.5f, std::nanf("")}) {
+                SacConfig b = c;
+                b.*rule.distance = bad;
+                QVERIFY2(refused(b, rule.distanceName), rule.distanceName);
+            }
         }
     }
 };

@@ -150,6 +150,25 @@ std::shared_ptr<const agent::PolicySnapshot> policyWithSeed(std::uint64_t seed) 
     return agent::SacAgent(c).snapshot();
 }
 
+// Every transition a segment reported, in order (transitionsReady's batches).
+QVector<TransitionRecord> allTransitions(const QSignalSpy& transitions) {
+    QVector<TransitionRecord> all;
+    for (const auto& call : transitions)
+        all += call.at(0).value<QVector<TransitionRecord>>();
+    return all;
+}
+
+// The details of the "unstick" events a segment emitted.
+QStringList unstickDetails(const QSignalSpy& events) {
+    QStringList details;
+    for (const auto& call : events) {
+        const auto e = call.at(0).value<EventRecord>();
+        if (e.type == QLatin1String("unstick"))
+            details << e.detail;
+    }
+    return details;
+}
+
 } // namespace
 
 class TestControlLoop : public QObject {
@@ -176,9 +195,7 @@ private slots:
         QCOMPARE(ep.episodeReturn, -36.0 + 10.0);
         QCOMPARE(ep.agentMode, QString("random"));
         QCOMPARE(ep.partner, QString("constant"));
-        QVector<TransitionRecord> all;
-        for (const auto& call : transitions)
-            all += call.at(0).value<QVector<TransitionRecord>>();
+        const QVector<TransitionRecord> all = allTransitions(transitions);
         QCOMPARE(all.size(), 74);
         for (int i = 0; i < 37; ++i) {
             QCOMPARE(all[i].t, i);
@@ -202,9 +219,7 @@ private slots:
         const SegmentResult r = rig.loop->runSegment(p);
         QCOMPARE(r.scores, QVector<int>{0});
         QCOMPARE(r.steps, 200);
-        QVector<TransitionRecord> all;
-        for (const auto& call : transitions)
-            all += call.at(0).value<QVector<TransitionRecord>>();
+        const QVector<TransitionRecord> all = allTransitions(transitions);
         QCOMPARE(all.size(), 200);
         QVERIFY(!all.back().done); // a time limit is not a terminal state
         // Reaching on the very first step scores 200.
@@ -259,9 +274,7 @@ private slots:
         p.episodes = 1;
         p.episodeStepCap = 10;
         rig.loop->runSegment(p);
-        QVector<TransitionRecord> all;
-        for (const auto& call : transitions)
-            all += call.at(0).value<QVector<TransitionRecord>>();
+        const QVector<TransitionRecord> all = allTransitions(transitions);
         QCOMPARE(all.size(), 10);
         agent::Rng unused(0);
         for (int i = 0; i < 10; ++i) {
@@ -295,9 +308,7 @@ private slots:
             const SegmentResult r = rig.loop->runSegment(p);
             QVERIFY(r.completed);
             QCOMPARE(r.unstuckSteps, agentAxis ? 15 : 0);
-            QVector<TransitionRecord> all;
-            for (const auto& call : transitions)
-                all += call.at(0).value<QVector<TransitionRecord>>();
+            const QVector<TransitionRecord> all = allTransitions(transitions);
             QCOMPARE(all.size(), 20);
             agent::Rng draws(78);
             for (int i = 0; i < 20; ++i) {
@@ -308,17 +319,12 @@ private slots:
                     policy->act(all[i].state.data(), &expect, false, draws);
                 QCOMPARE(all[i].agentAction, expect);
             }
-            int unstick = 0;
-            for (const auto& call : events) {
-                const auto e = call.at(0).value<EventRecord>();
-                if (e.type == QLatin1String("unstick")) {
-                    ++unstick;
-                    QVERIFY2(e.detail.startsWith(QStringLiteral("step 5:")) &&
-                                 e.detail.contains(QStringLiteral("along the agent's axis")),
-                             qPrintable(e.detail));
-                }
-            }
-            QCOMPARE(unstick, agentAxis ? 1 : 0);
+            const QStringList unstick = unstickDetails(events);
+            QCOMPARE(unstick.size(), agentAxis ? 1 : 0);
+            for (const QString& detail : unstick)
+                QVERIFY2(detail.startsWith(QStringLiteral("step 5:")) &&
+                             detail.contains(QStringLiteral("along the agent's axis")),
+                         qPrintable(detail));
         }
     }
 
@@ -348,9 +354,7 @@ private slots:
             QVERIFY(r.completed);
             // Steps 15..30 see the ball where it was 5 steps before.
             QCOMPARE(r.unstuckSteps, 16);
-            QVector<TransitionRecord> all;
-            for (const auto& call : transitions)
-                all += call.at(0).value<QVector<TransitionRecord>>();
+            const QVector<TransitionRecord> all = allTransitions(transitions);
             QCOMPARE(all.size(), 40);
             agent::Rng draws(77), unused(0);
             for (int i = 0; i < 40; ++i) {
@@ -365,15 +369,10 @@ private slots:
                 QCOMPARE(all[i].agentAction, expect);
             }
             // One event, when the spell began.
-            int unstick = 0;
-            for (const auto& call : events) {
-                const auto e = call.at(0).value<EventRecord>();
-                if (e.type == QLatin1String("unstick")) {
-                    ++unstick;
-                    QVERIFY2(e.detail.startsWith(QStringLiteral("step 15:")), qPrintable(e.detail));
-                }
-            }
-            QCOMPARE(unstick, 1);
+            const QStringList unstick = unstickDetails(events);
+            QCOMPARE(unstick.size(), 1);
+            QVERIFY2(unstick.front().startsWith(QStringLiteral("step 15:")),
+                     qPrintable(unstick.front()));
         }
         // Off, the mean acts throughout.
         Rig rig;

@@ -88,6 +88,48 @@ void checkSmokeSession(const QString& dbPath, qint64 sessionId) {
         QVERIFY2(QFileInfo::exists(c.path), qPrintable(c.path));
 }
 
+// The "unstick" spells of a session run with `preset`: each must fall in an
+// episode of `phase` and agent mode `mode`, begin at step 5 (and name
+// `detailHas`), one per episode. `trials` counts those episodes, `eligible`
+// the episodes of that phase and mode longer than 5 steps.
+struct Spells {
+    int trials = 0;
+    int eligible = 0;
+    UnstickCounts counts;
+};
+void runAndCheckSpells(const QString& path, const Protocol& protocol, const QString& preset,
+                       Phase phase, const QString& mode, Spells* out,
+                       const QString& detailHas = QString()) {
+    *out = Spells{};
+    SessionSetup setup = setupFor(protocol);
+    setup.preset = preset;
+    ExperimentController c(path);
+    const qint64 id = c.prepareSession(addSubject(path), setup);
+    const SessionOutcome outcome = c.run();
+    QVERIFY2(outcome.completed, qPrintable(outcome.message));
+    StudyDatabase db(path);
+    QMap<qint64, EpisodeRecord> episodes;
+    for (const EpisodeRecord& e : db.episodes(id))
+        episodes.insert(e.seq, e);
+    QSet<qint64> unstuck;
+    for (const EventRecord& e : db.events(id)) {
+        if (e.type != QLatin1String("unstick"))
+            continue;
+        QVERIFY2(episodes.contains(e.episodeSeq), qPrintable(e.detail));
+        const EpisodeRecord& ep = episodes[e.episodeSeq];
+        QCOMPARE(ep.phase, phase);
+        QCOMPARE(ep.agentMode, mode);
+        QVERIFY2(e.detail.startsWith(QStringLiteral("step 5:")) && e.detail.contains(detailHas),
+                 qPrintable(e.detail));
+        QVERIFY(!unstuck.contains(e.episodeSeq));
+        unstuck.insert(e.episodeSeq);
+    }
+    for (const EpisodeRecord& e : episodes)
+        out->eligible += e.phase == phase && e.agentMode == mode && e.steps > 5;
+    out->trials = int(unstuck.size());
+    out->counts = unstickCounts(db, id);
+}
+
 } // namespace
 
 class TestExperiment : public QObject {
@@ -167,45 +209,22 @@ private slots:
     // so each such trial records one spell, from step 5.
     void unstickActsInTheMeanTestTrialsOnly() {
         QTemporaryDir dir;
-        const QString path = dir.filePath("unstick.sqlite");
         Protocol protocol = shipped("smoke");
         protocol.blocks[1].probeTrials = 1;
-        SessionSetup setup = setupFor(protocol);
-        setup.preset = "paper+testUnstickSteps=5,testUnstickDistanceM=1";
-        ExperimentController c(path);
-        const qint64 id = c.prepareSession(addSubject(path), setup);
-        const SessionOutcome out = c.run();
-        QVERIFY2(out.completed, qPrintable(out.message));
-        StudyDatabase db(path);
-        QMap<qint64, EpisodeRecord> episodes;
-        for (const EpisodeRecord& e : db.episodes(id))
-            episodes.insert(e.seq, e);
-        QSet<qint64> unstuck;
-        for (const EventRecord& e : db.events(id)) {
-            if (e.type != QLatin1String("unstick"))
-                continue;
-            QVERIFY2(episodes.contains(e.episodeSeq), qPrintable(e.detail));
-            const EpisodeRecord& ep = episodes[e.episodeSeq];
-            QCOMPARE(ep.phase, Phase::Test);
-            QCOMPARE(ep.agentMode, QString("mean"));
-            QVERIFY2(e.detail.startsWith(QStringLiteral("step 5:")), qPrintable(e.detail));
-            QVERIFY(!unstuck.contains(e.episodeSeq));
-            unstuck.insert(e.episodeSeq);
-        }
-        int meanTests = 0;
-        for (const EpisodeRecord& e : episodes)
-            meanTests +=
-                e.phase == Phase::Test && e.agentMode == QLatin1String("mean") && e.steps > 5;
-        QCOMPARE(meanTests, 2);
-        QCOMPARE(int(unstuck.size()), meanTests);
+        Spells spells;
+        runAndCheckSpells(dir.filePath("unstick.sqlite"), protocol,
+                          "paper+testUnstickSteps=5,testUnstickDistanceM=1", Phase::Test, "mean",
+                          &spells);
+        if (QTest::currentTestFailed())
+            return;
+        QCOMPARE(spells.eligible, 2);
+        QCOMPARE(spells.trials, spells.eligible);
+        QCOMPARE(spells.counts.testTrials, spells.eligible);
+        QCOMPARE(spells.counts.trainSpells, 0);
         // Without it, no spell.
-        const QString plain = dir.filePath("plain.sqlite");
-        setup.preset = "paper";
-        ExperimentController d(plain);
-        const qint64 id2 = d.prepareSession(addSubject(plain), setup);
-        QVERIFY(d.run().completed);
-        for (const EventRecord& e : StudyDatabase(plain).events(id2))
-            QVERIFY(e.type != QLatin1String("unstick"));
+        runAndCheckSpells(dir.filePath("plain.sqlite"), protocol, "paper", Phase::Test, "mean",
+                          &spells);
+        QCOMPARE(spells.trials, 0);
     }
 
     // SacConfig::trainUnstickSteps reaches the training trials that sample
@@ -214,44 +233,20 @@ private slots:
     // every ball still after 5 steps.
     void trainUnstickActsInTheSampledTrainingTrialsOnly() {
         QTemporaryDir dir;
-        const QString path = dir.filePath("unstick.sqlite");
         Protocol protocol = shipped("smoke");
         protocol.blocks.push_back(protocol.blocks[1]);
         protocol.blocks[2].randomAgent = false;
-        SessionSetup setup = setupFor(protocol);
-        setup.preset = "paper+trainUnstickSteps=5,trainUnstickDistanceM=1";
-        ExperimentController c(path);
-        const qint64 id = c.prepareSession(addSubject(path), setup);
-        const SessionOutcome out = c.run();
-        QVERIFY2(out.completed, qPrintable(out.message));
-        StudyDatabase db(path);
-        QMap<qint64, EpisodeRecord> episodes;
-        for (const EpisodeRecord& e : db.episodes(id))
-            episodes.insert(e.seq, e);
-        QSet<qint64> unstuck;
-        for (const EventRecord& e : db.events(id)) {
-            if (e.type != QLatin1String("unstick"))
-                continue;
-            QVERIFY2(episodes.contains(e.episodeSeq), qPrintable(e.detail));
-            const EpisodeRecord& ep = episodes[e.episodeSeq];
-            QCOMPARE(ep.phase, Phase::Train);
-            QCOMPARE(ep.agentMode, QString("stochastic"));
-            QVERIFY2(e.detail.startsWith(QStringLiteral("step 5:")), qPrintable(e.detail));
-            QVERIFY2(e.detail.contains(QStringLiteral("along the agent's axis")),
-                     qPrintable(e.detail));
-            QVERIFY(!unstuck.contains(e.episodeSeq));
-            unstuck.insert(e.episodeSeq);
-        }
-        int sampled = 0;
-        for (const EpisodeRecord& e : episodes)
-            sampled += e.phase == Phase::Train && e.agentMode == QLatin1String("stochastic") &&
-                       e.steps > 5;
-        QVERIFY(sampled > 0);
-        QCOMPARE(int(unstuck.size()), sampled);
-        const UnstickCounts counts = unstickCounts(db, id);
-        QCOMPARE(counts.trainTrials, sampled);
-        QCOMPARE(counts.trainSpells, sampled);
-        QCOMPARE(counts.testSpells, 0);
+        Spells spells;
+        runAndCheckSpells(dir.filePath("unstick.sqlite"), protocol,
+                          "paper+trainUnstickSteps=5,trainUnstickDistanceM=1", Phase::Train,
+                          "stochastic", &spells, QStringLiteral("along the agent's axis"));
+        if (QTest::currentTestFailed())
+            return;
+        QVERIFY(spells.eligible > 0);
+        QCOMPARE(spells.trials, spells.eligible);
+        QCOMPARE(spells.counts.trainTrials, spells.eligible);
+        QCOMPARE(spells.counts.trainSpells, spells.eligible);
+        QCOMPARE(spells.counts.testSpells, 0);
     }
 
     void sameSeedSameSession() {
