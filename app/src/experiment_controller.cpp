@@ -215,6 +215,8 @@ void ExperimentController::segmentDone(const SegmentResult& result) {
     m_segmentInFlight = false;
     m_overruns += result.overruns;
     ++m_segmentsDone;
+    if (result.phase == Phase::Train)
+        m_trainingGoals += result.goals;
     if (result.completed && result.phase == Phase::Test) {
         LearningCurvePoint point;
         point.block = result.block;

@@ -150,6 +150,7 @@ qint64 ExperimentController::prepareSession(qint64 subjectId, const SessionSetup
         m_startEvents.push_back(e);
     }
     buildStages(0);
+    m_trainingGoals = 0;
     m_prepared = true;
     return s.id;
 }
@@ -326,6 +327,10 @@ qint64 ExperimentController::prepareResume(qint64 sessionId, std::shared_ptr<Par
     }
     m_curve =
         cotilt::app::learningCurve(m_db->scoresByBlock(sessionId, Phase::Test), setup.protocol);
+    m_trainingGoals = 0;
+    for (const BlockScores& b : m_db->scoresByBlock(sessionId, Phase::Train))
+        if (b.block <= last)
+            m_trainingGoals += b.reachedCount;
     buildStages(last + 1);
     m_prepared = true;
     return sessionId;

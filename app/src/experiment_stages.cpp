@@ -144,8 +144,10 @@ SegmentPlan ExperimentController::planFor(const Stage& stage) {
         plan.unstickRandom = sac.testUnstickRandom;
     }
     // Training trials that sample the policy (SacConfig::trainUnstickSteps):
-    // a ball whose coordinate on the agent's axis stays put gets random tilts.
-    if (stage.phase == Phase::Train && stage.mode == AgentMode::Stochastic) {
+    // a ball whose coordinate on the agent's axis stays put gets random tilts,
+    // with trainUnstickUntilFirstGoal only until a training block has a goal.
+    if (stage.phase == Phase::Train && stage.mode == AgentMode::Stochastic &&
+        !(sac.trainUnstickUntilFirstGoal && m_trainingGoals > 0)) {
         plan.unstickSteps = sac.trainUnstickSteps;
         plan.unstickDistanceM = sac.trainUnstickDistanceM;
         plan.unstickRandom = true;

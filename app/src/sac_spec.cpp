@@ -61,6 +61,7 @@ QStringList sacOverrideFields() {
             "testUnstickRandom",
             "trainUnstickSteps",
             "trainUnstickDistanceM",
+            "trainUnstickUntilFirstGoal",
             "variant",
             "activation",
             "hidden"};
@@ -173,6 +174,8 @@ agent::SacConfig applySacOverrides(agent::SacConfig c, const std::string& spec) 
             c.trainUnstickSteps = int(whole());
         else if (key == "trainUnstickDistanceM")
             c.trainUnstickDistanceM = float(number());
+        else if (key == "trainUnstickUntilFirstGoal")
+            c.trainUnstickUntilFirstGoal = number() != 0;
         else if (key == "variant")
             c.variant = choice("value", "twinq") ? agent::SacVariant::ValueNetwork
                                                  : agent::SacVariant::TwinQ;

@@ -557,9 +557,12 @@ QString presetDescription(const QString& spec) {
         if (c.trainUnstickSteps > 0)
             parts << QStringLiteral("in a training trial whose ball has moved less than %1 m "
                                     "along the agent's axis in %2 steps, the agent acts at "
-                                    "random until it moves")
+                                    "random until it moves%3")
                          .arg(number(c.trainUnstickDistanceM))
-                         .arg(c.trainUnstickSteps);
+                         .arg(c.trainUnstickSteps)
+                         .arg(c.trainUnstickUntilFirstGoal
+                                  ? QStringLiteral(" (until the first training goal)")
+                                  : QString());
         return parts.join(QStringLiteral("; "));
     } catch (const std::exception& e) {
         return QStringLiteral("preset unknown to this build: %1").arg(QString::fromUtf8(e.what()));

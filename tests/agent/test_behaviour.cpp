@@ -51,6 +51,7 @@ void compareWithItsBase(const SacConfig& x, const SacConfig& base) {
     QCOMPARE(x.testUnstickSteps, base.testUnstickSteps);
     QCOMPARE(x.testUnstickRandom, base.testUnstickRandom);
     QCOMPARE(x.trainUnstickSteps, base.trainUnstickSteps);
+    QCOMPARE(x.trainUnstickUntilFirstGoal, base.trainUnstickUntilFirstGoal);
 }
 
 } // namespace

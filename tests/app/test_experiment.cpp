@@ -14,6 +14,7 @@
 #include "support/session_support.h"
 
 #include <QMap>
+#include <QPair>
 #include <QSet>
 #include <QSignalSpy>
 #include <QTemporaryDir>
@@ -247,6 +248,105 @@ private slots:
         QCOMPARE(spells.counts.trainTrials, spells.eligible);
         QCOMPARE(spells.counts.trainSpells, spells.eligible);
         QCOMPARE(spells.counts.testSpells, 0);
+    }
+
+    // SacConfig::trainUnstickUntilFirstGoal: the training rule acts in the
+    // sampled training blocks that begin before the session's first training
+    // goal, and in no later one; a session resumed after such a goal (the
+    // count comes from the database) trains as the uninterrupted one did.
+    void trainUnstickEndsWithTheFirstTrainingGoalAndAfterAResume() {
+        Protocol protocol = shipped("smoke");
+        protocol.blocks[1].offlineUpdates = 50;
+        protocol.blocks.push_back(protocol.blocks[1]); // block 2: 600 sampled steps
+        protocol.blocks[2].interactionSteps = 600;
+        protocol.blocks[2].randomAgent = false;
+        protocol.blocks.push_back(protocol.blocks[2]); // block 3: 200 more
+        protocol.blocks[3].interactionSteps = 200;
+        SessionSetup setup = setupFor(protocol, 3);
+        setup.preset = "paper+trainUnstickSteps=5,trainUnstickDistanceM=1,"
+                       "trainUnstickUntilFirstGoal=1";
+        QTemporaryDir dir;
+        // Each sampled training episode of more than 5 steps has a spell if and
+        // only if no earlier training block reached the goal.
+        auto check = [](const QString& path, qint64 id, int* withSpell, int* afterAGoal) {
+            StudyDatabase db(path);
+            QSet<QPair<int, qint64>> spells;
+            for (const EventRecord& e : db.events(id))
+                if (e.type == QLatin1String("unstick"))
+                    spells.insert({e.attempt, e.episodeSeq});
+            QMap<int, int> goalsIn; // training goals by block
+            EpisodeQuery counted;   // without the rows an abort left behind
+            counted.includeInterrupted = false;
+            const QVector<EpisodeRecord> episodes = db.episodes(id, counted);
+            for (const EpisodeRecord& e : episodes)
+                if (e.phase == Phase::Train && e.status == EpisodeStatus::Completed)
+                    goalsIn[e.block] += e.reached;
+            for (const EpisodeRecord& e : episodes) {
+                if (e.phase != Phase::Train || e.agentMode != QLatin1String("stochastic") ||
+                    e.steps <= 5 || e.status != EpisodeStatus::Completed)
+                    continue;
+                int before = 0;
+                for (auto g = goalsIn.cbegin(); g != goalsIn.cend() && g.key() < e.block; ++g)
+                    before += g.value();
+                const bool spell = spells.contains({e.attempt, e.seq});
+                QCOMPARE(spell, before == 0);
+                *(spell ? withSpell : afterAGoal) += 1;
+            }
+        };
+        const QString straight = dir.filePath("straight.sqlite");
+        ExperimentController a(straight);
+        const qint64 id = a.prepareSession(addSubject(straight), setup);
+        const SessionOutcome out = a.run();
+        QVERIFY2(out.completed, qPrintable(out.message));
+        int withSpell = 0, afterAGoal = 0;
+        check(straight, id, &withSpell, &afterAGoal);
+        if (QTest::currentTestFailed())
+            return;
+        // Block 2 trained before any goal and reached one; block 3 did not act.
+        QVERIFY2(
+            withSpell > 0 && afterAGoal > 0,
+            qPrintable(QString("%1 with a spell, %2 after a goal").arg(withSpell).arg(afterAGoal)));
+
+        // Stopped once block 2 is complete (its checkpoint written) and block 3
+        // has trained, then resumed: block 3 is trained again, without spells.
+        const QString resumed = dir.filePath("resumed.sqlite");
+        {
+            ExperimentController b(resumed);
+            b.prepareSession(addSubject(resumed), setup);
+            b.setSegmentHook([&](int segments) {
+                if (segments == 6) // block 3's training
+                    b.abort();
+            });
+            QVERIFY(!b.run().completed);
+        }
+        QCOMPARE(StudyDatabase(resumed).session(id)->lastCompletedBlock, 2);
+        {
+            ExperimentController c(resumed);
+            c.prepareResume(id);
+            const SessionOutcome again = c.run();
+            QVERIFY2(again.completed, qPrintable(again.message));
+        }
+        int resumedSpell = 0, resumedAfter = 0;
+        check(resumed, id, &resumedSpell, &resumedAfter);
+        QCOMPARE(resumedSpell, withSpell);
+        QCOMPARE(resumedAfter, afterAGoal);
+        // Block 3's training as it was straight through, action for action.
+        auto block3 = [&](const QString& path) {
+            StudyDatabase db(path);
+            const int attempt = db.session(id)->attempt;
+            EpisodeQuery q;
+            q.block = 3;
+            q.phase = Phase::Train;
+            q.attempt = attempt;
+            QVector<float> actions;
+            for (const EpisodeRecord& e : db.episodes(id, q))
+                for (const TransitionRecord& t : db.transitions(id, attempt, e.seq))
+                    actions << t.agentAction;
+            return actions;
+        };
+        const QVector<float> want = block3(straight);
+        QVERIFY(!want.isEmpty());
+        QCOMPARE(block3(resumed), want);
     }
 
     void sameSeedSameSession() {

@@ -577,6 +577,10 @@ void TestReport::methodsDescribeEveryLearnerSetting() {
                                "the agent's axis in 8 steps, the agent acts at random until it "
                                "moves"),
              qPrintable(training));
+    QVERIFY(!training.contains("until the first training goal"));
+    QVERIFY(presetDescription("paper+trainUnstickSteps=8,trainUnstickUntilFirstGoal=1")
+                .contains("the agent acts at random until it moves (until the first training "
+                          "goal)"));
     QVERIFY(!paper.contains("training trial whose ball"));
     QVERIFY(presetDescription("fastest").startsWith("preset unknown to this build"));
 }

@@ -185,6 +185,10 @@ struct SacConfig {
     // the distance in (0, 1] m.
     int trainUnstickSteps = 0;
     float trainUnstickDistanceM = 0.01f;
+    // With trainUnstickSteps: only in the training blocks that begin before
+    // the session's first training goal. A session whose training has found
+    // the goal once trains with the policy alone, as without the rule.
+    bool trainUnstickUntilFirstGoal = false;
 
     float logStdMin = -20.0f; // clamp of the policy's log standard deviation
     float logStdMax = 2.0f;

@@ -333,6 +333,9 @@ private:
     std::vector<LearningCurvePoint> m_curve;
     std::function<void(int)> m_segmentHook;
     int m_segmentsDone = 0;
+    // Goals of the training blocks so far (SacConfig::trainUnstickUntilFirstGoal);
+    // a resume counts those of the blocks it keeps.
+    int m_trainingGoals = 0;
     SessionOutcome m_outcome;
 
     // Measured rates for the ETA.
