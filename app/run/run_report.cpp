@@ -22,27 +22,23 @@ namespace {
 // sessions' "unstick" events (one per spell).
 void printUnstickSpells(const StudyDatabase& db, const std::vector<qint64>& sessions) {
     UnstickCounts all;
-    int tests = 0;
-    int trainings = 0;
     for (qint64 id : sessions) {
         const UnstickCounts c = unstickCounts(db, id);
         all.testSpells += c.testSpells;
         all.testTrials += c.testTrials;
         all.trainSpells += c.trainSpells;
         all.trainTrials += c.trainTrials;
-        for (const BlockScores& b : db.scoresByBlock(id, Phase::Test))
-            tests += static_cast<int>(b.scores.size());
-        for (const BlockScores& b : db.scoresByBlock(id, Phase::Train))
-            trainings += static_cast<int>(b.scores.size());
+        all.tests += c.tests;
+        all.trainings += c.trainings;
     }
     if (all.testSpells > 0)
         std::printf("unstick: %d spell(s) in %d of %d test trials, where the ball had stopped and "
                     "the agent did not act on its mean (events of type \"unstick\")\n",
-                    all.testSpells, all.testTrials, tests);
+                    all.testSpells, all.testTrials, all.tests);
     if (all.trainSpells > 0)
         std::printf("unstick: %d spell(s) in %d of %d training trials, where the ball had not "
                     "moved along the agent's axis and the agent acted at random\n",
-                    all.trainSpells, all.trainTrials, trainings);
+                    all.trainSpells, all.trainTrials, all.trainings);
 }
 
 } // namespace

@@ -430,11 +430,21 @@ StudyAnalysis analyzeStudy(const StudyDatabase& db) {
 }
 
 UnstickCounts unstickCounts(const StudyDatabase& db, qint64 sessionId) {
+    EpisodeQuery counted;
+    counted.includeInterrupted = false;
+    counted.completedOnly = true;
     std::map<std::pair<int, qint64>, Phase> phaseOf; // (attempt, episode)
-    for (const EpisodeRecord& e : db.episodes(sessionId))
-        phaseOf[{e.attempt, e.seq}] = e.phase;
-    std::set<std::pair<int, qint64>> testTrials, trainTrials;
     UnstickCounts c;
+    for (const EpisodeRecord& e : db.episodes(sessionId, counted)) {
+        if (e.phase == Phase::Train)
+            ++c.trainings;
+        else if (e.phase == Phase::Test)
+            ++c.tests;
+        else
+            continue;
+        phaseOf[{e.attempt, e.seq}] = e.phase;
+    }
+    std::set<std::pair<int, qint64>> testTrials, trainTrials;
     for (const EventRecord& e : db.events(sessionId)) {
         if (e.type != QLatin1String("unstick"))
             continue;
