@@ -5,6 +5,8 @@
   check_sources.py sizes    no function over 120 lines in agent/ sim/ robot/ app/, no .cpp over 600
                             lines, README.md at most 300 lines; the units listed in
                             tests/checks/source_limits.txt may stay over, but not grow
+  check_sources.py links    every relative link in a tracked .md file names a file of the
+                            repository, and its #anchor a heading of that file (GitHub's slugs)
 
 The function finder is a brace matcher, not a parser: a function is a brace block
 at namespace or class level whose head has a parameter list; its length runs
@@ -184,12 +186,79 @@ def check_sizes():
     return 1 if failures else 0
 
 
+def tracked_markdown():
+    try:
+        out = subprocess.run(["git", "-C", ROOT, "ls-files", "*.md"], check=True,
+                             capture_output=True, text=True).stdout.split()
+        if out:
+            return sorted(out)
+    except (OSError, subprocess.CalledProcessError):
+        pass
+    found = []
+    for dirpath, dirs, files in os.walk(ROOT):
+        dirs[:] = [d for d in dirs if not d.startswith(".") and d != "build"]
+        found += [os.path.relpath(os.path.join(dirpath, f), ROOT) for f in files if f.endswith(".md")]
+    return sorted(found)
+
+
+def heading_slugs(text):
+    """The anchors GitHub gives a file's headings: lower case, punctuation dropped, spaces to
+    hyphens, a repeated slug numbered -1, -2, ..."""
+    slugs, seen = set(), {}
+    in_code = False
+    for line in text.splitlines():
+        if line.startswith("```"):
+            in_code = not in_code
+        if in_code:
+            continue
+        m = re.match(r"^#{1,6}\s+(.*?)\s*#*\s*$", line)
+        if not m:
+            continue
+        title = re.sub(r"\[([^\]]*)\]\([^)]*\)", r"\1", m.group(1))
+        slug = "".join(c for c in title.lower() if c.isalnum() or c in " -_").replace(" ", "-")
+        n = seen.get(slug, 0)
+        seen[slug] = n + 1
+        slugs.add(slug if n == 0 else f"{slug}-{n}")
+    return slugs
+
+
+def check_links():
+    link = re.compile(r"\[[^\]]*\]\(([^)\s]+)\)")
+    failures, checked = 0, 0
+    for path in tracked_markdown():
+        text = open(os.path.join(ROOT, path), encoding="utf-8").read()
+        text_no_code = re.sub(r"```.*?```", "", text, flags=re.S)
+        for target in link.findall(text_no_code):
+            if re.match(r"^[a-z]+:", target):
+                continue  # http:, https:, mailto:
+            file_part, _, anchor = target.partition("#")
+            resolved = os.path.normpath(os.path.join(os.path.dirname(path), file_part)) if file_part else path
+            checked += 1
+            if resolved.startswith(".."):
+                print(f"{path}: {target}: points outside the repository")
+                failures += 1
+                continue
+            full = os.path.join(ROOT, resolved)
+            if not os.path.exists(full):
+                print(f"{path}: {target}: no such file")
+                failures += 1
+                continue
+            if anchor and (not resolved.endswith(".md") or
+                           anchor not in heading_slugs(open(full, encoding="utf-8").read())):
+                print(f"{path}: {target}: no heading #{anchor} in {resolved}")
+                failures += 1
+    print(f"check_sources links: {checked} relative links, {failures} failures")
+    return 1 if failures else 0
+
+
 def main():
     what = sys.argv[1] if len(sys.argv) > 1 else ""
     if what == "format":
         return check_format()
     if what == "sizes":
         return check_sizes()
+    if what == "links":
+        return check_links()
     print(__doc__)
     return 2
 
