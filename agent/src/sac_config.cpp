@@ -50,7 +50,8 @@ SacConfig SacConfig::preset(std::string_view name) {
     if (name == "paper-n3-lft") {
         // paper-n3 that also learns from the test trials (learnFromTests): the
         // states its mean action reaches are in the buffer for the next burst.
-        // The default since the confirmation suite (docs/learner-robustness.md).
+        // The default from its confirmation on seeds 4-6 until
+        // paper-n3-lft-unstick (docs/learner-robustness.md).
         c = preset("paper-n3");
         c.learnFromTests = true;
         return c;
@@ -59,7 +60,8 @@ SacConfig SacConfig::preset(std::string_view name) {
         // paper-n3-lft whose test trials hand a ball that has stopped (less
         // than 1 cm in 10 steps) to random actions until it moves: on the
         // robustness suite 0 collapses (seeds 1-3) and 1 on the confirmation
-        // seeds 4-6, against paper-n3-lft's 2 and 2 (docs/learner-robustness.md).
+        // seeds 4-6, against paper-n3-lft's 2 and 2; 0 on seeds 7-9, 10-12 and
+        // 13-15. The default (docs/learner-robustness.md).
         c = preset("paper-n3-lft");
         c.testUnstickSteps = 10;
         c.testUnstickDistanceM = 0.01f;
