@@ -227,7 +227,8 @@ def check_links():
     failures, checked = 0, 0
     for path in tracked_markdown():
         text = open(os.path.join(ROOT, path), encoding="utf-8").read()
-        text_no_code = re.sub(r"```.*?```", "", text, flags=re.S)
+        text_no_code = re.sub(r"```.*?```", "", text, flags=re.S)  # code blocks, then code spans
+        text_no_code = re.sub(r"`[^`\n]*`", "", text_no_code)
         for target in link.findall(text_no_code):
             if re.match(r"^[a-z]+:", target):
                 continue  # http:, https:, mailto:
