@@ -27,14 +27,20 @@ SIZE_DIRS = ("agent", "sim", "robot", "app")
 LIMITS = os.path.join(ROOT, "tests", "checks", "source_limits.txt")
 
 
-def tracked_sources():
+def git_tracked(*patterns):
+    """The tracked files matching the patterns, or None outside a git checkout."""
     try:
-        out = subprocess.run(["git", "-C", ROOT, "ls-files", "*.cpp", "*.h"], check=True,
+        out = subprocess.run(["git", "-C", ROOT, "ls-files", *patterns], check=True,
                              capture_output=True, text=True).stdout.split()
-        if out:
-            return sorted(out)
+        return sorted(out) if out else None
     except (OSError, subprocess.CalledProcessError):
-        pass
+        return None
+
+
+def tracked_sources():
+    tracked = git_tracked("*.cpp", "*.h")
+    if tracked:
+        return tracked
     found = []  # not a git checkout (a source tarball): walk the tree
     for top in ("agent", "sim", "robot", "app", "report", "ui", "tests", "fuzz", "base"):
         for dirpath, _, files in os.walk(os.path.join(ROOT, top)):
@@ -187,14 +193,10 @@ def check_sizes():
 
 
 def tracked_markdown():
-    try:
-        out = subprocess.run(["git", "-C", ROOT, "ls-files", "*.md"], check=True,
-                             capture_output=True, text=True).stdout.split()
-        if out:
-            return sorted(out)
-    except (OSError, subprocess.CalledProcessError):
-        pass
-    found = []
+    tracked = git_tracked("*.md")
+    if tracked:
+        return tracked
+    found = []  # not a git checkout: every .md outside hidden and build folders
     for dirpath, dirs, files in os.walk(ROOT):
         dirs[:] = [d for d in dirs if not d.startswith(".") and d != "build"]
         found += [os.path.relpath(os.path.join(dirpath, f), ROOT) for f in files if f.endswith(".md")]
