@@ -227,6 +227,7 @@ def heading_slugs(text):
 def check_links():
     link = re.compile(r"\[[^\]]*\]\(([^)\s]+)\)")
     failures, checked = 0, 0
+    slugs_of = {}  # each target's headings, read once
     for path in tracked_markdown():
         text = open(os.path.join(ROOT, path), encoding="utf-8").read()
         text_no_code = re.sub(r"```.*?```", "", text, flags=re.S)  # code blocks, then code spans
@@ -246,8 +247,10 @@ def check_links():
                 print(f"{path}: {target}: no such file")
                 failures += 1
                 continue
-            if anchor and (not resolved.endswith(".md") or
-                           anchor not in heading_slugs(open(full, encoding="utf-8").read())):
+            if anchor and resolved not in slugs_of:
+                slugs_of[resolved] = (heading_slugs(open(full, encoding="utf-8").read())
+                                      if resolved.endswith(".md") else set())
+            if anchor and anchor not in slugs_of[resolved]:
                 print(f"{path}: {target}: no heading #{anchor} in {resolved}")
                 failures += 1
     print(f"check_sources links: {checked} relative links, {failures} failures")

@@ -430,12 +430,9 @@ StudyAnalysis analyzeStudy(const StudyDatabase& db) {
 }
 
 UnstickCounts unstickCounts(const StudyDatabase& db, qint64 sessionId) {
-    EpisodeQuery counted;
-    counted.includeInterrupted = false;
-    counted.completedOnly = true;
     std::map<std::pair<int, qint64>, Phase> phaseOf; // (attempt, episode)
     UnstickCounts c;
-    for (const EpisodeRecord& e : db.episodes(sessionId, counted)) {
+    for (const EpisodeRecord& e : db.episodes(sessionId, EpisodeQuery::counted())) {
         if (e.phase == Phase::Train)
             ++c.trainings;
         else if (e.phase == Phase::Test)

@@ -69,12 +69,8 @@ QVector<EpisodeRecord> StudyDatabase::episodes(qint64 sessionId, const EpisodeQu
 }
 
 QVector<BlockScores> StudyDatabase::scoresByBlock(qint64 sessionId, Phase phase) const {
-    EpisodeQuery query;
-    query.phase = phase;
-    query.includeInterrupted = false;
-    query.completedOnly = true;
     std::map<int, BlockScores> byBlock;
-    for (const EpisodeRecord& e : episodes(sessionId, query)) {
+    for (const EpisodeRecord& e : episodes(sessionId, EpisodeQuery::counted(phase))) {
         BlockScores& b = byBlock[e.block];
         b.block = e.block;
         b.scores.push_back(e.score);

@@ -125,11 +125,8 @@ SessionFigures figures(const StudyDatabase& db, const SessionRecord& s) {
     }
     f.collapsed = learningCollapsed(curve);
     f.steps150 = stepsUntilTestMean(curve, 150.0);
-    EpisodeQuery q;
-    q.phase = Phase::Train;
+    EpisodeQuery q = EpisodeQuery::counted(Phase::Train);
     q.block = protocol.firstTrainingBlock();
-    q.includeInterrupted = false;
-    q.completedOnly = true;
     for (const EpisodeRecord& e : db.episodes(s.id, q))
         f.goals1 += e.reached ? 1 : 0;
     return f;

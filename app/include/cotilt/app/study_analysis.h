@@ -138,8 +138,8 @@ StudyAnalysis analyzeStudy(const StudyDatabase& db);
 // The spells of a session in which the ball was found still and the agent
 // acted otherwise than usual (SacConfig::testUnstickSteps, trainUnstickSteps):
 // its "unstick" events, one per spell, and the trials they fell in, by phase,
-// among the trials that count (completed, not left behind by an interrupted
-// attempt: those of scoresByBlock), and how many such trials there are.
+// among the trials that count (EpisodeQuery::counted), and how many such
+// trials there are.
 struct UnstickCounts {
     int testSpells = 0;
     int testTrials = 0;

@@ -51,6 +51,16 @@ struct EpisodeQuery {
     std::optional<Phase> phase;
     bool includeInterrupted = true;
     bool completedOnly = false; // only status "completed"
+
+    // The episodes whose scores count (scoresByBlock's): completed, and not
+    // left behind by an interrupted attempt.
+    static EpisodeQuery counted(std::optional<Phase> phase = std::nullopt) {
+        EpisodeQuery q;
+        q.phase = phase;
+        q.includeInterrupted = false;
+        q.completedOnly = true;
+        return q;
+    }
 };
 
 // The scores of the completed, non-interrupted episodes of one block and phase.
